@@ -8,5 +8,8 @@ if(CMAKE_CROSSCOMPILING)
                                    common/cortex-m/semihosting.cpp)
   target_include_directories(kiwi_cortex_m PUBLIC common/cortex-m)
   target_link_libraries(kiwi_cortex_m PUBLIC kiwi_board_registers PRIVATE kiwi_warnings)
+  # The emulated boards' console and exit status (semihosting).
+  add_library(kiwi_semihosting_board STATIC common/cortex-m/semihosting_board.cpp)
+  target_link_libraries(kiwi_semihosting_board PUBLIC kiwi_cortex_m kiwi_hal PRIVATE kiwi_warnings)
 endif()
 add_subdirectory(${KIWI_BOARD})

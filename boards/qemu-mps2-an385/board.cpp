@@ -1,19 +1,13 @@
 #include "board.hpp"
 
 #include "registers.hpp"
-#include "semihosting.hpp"
 
 namespace kiwi::board {
 namespace {
 
-SemihostingConsole g_console;
 CmsdkTimerClock g_clock;
 
 }  // namespace
-
-void SemihostingConsole::write(const char* text, std::size_t length) {
-  cortex_m::semihosting::write(text, length);
-}
 
 void CmsdkTimerClock::start() {
   mmio::write(mps2::kTimer0.CTRL, 0);
@@ -31,9 +25,6 @@ std::uint64_t CmsdkTimerClock::now_us() const {
   return static_cast<std::uint64_t>(~mmio::read(mps2::kTimer0.VALUE)) / (kTimerClockHz / 1'000'000U);
 }
 
-SemihostingConsole& console() {
-  return g_console;
-}
 CmsdkTimerClock& clock() {
   return g_clock;
 }
@@ -42,12 +33,4 @@ void init() {
   g_clock.start();
 }
 
-void exit(int status) {
-  cortex_m::semihosting::exit(status);
-}
-
 }  // namespace kiwi::board
-
-extern "C" void kiwi_board_exit(int status) {
-  kiwi::board::exit(status);
-}

@@ -4,17 +4,12 @@
 
 #include <cstdint>
 
-#include "kiwi/hal/console.hpp"
 #include "kiwi/hal/timing.hpp"
+#include "semihosting_board.hpp"  // SemihostingConsole, console(), exit()
 
 namespace kiwi::board {
 
 inline constexpr const char* kDescription = "Cortex-M3 without FPU (QEMU mps2-an385)";
-
-class SemihostingConsole final : public hal::Console {
- public:
-  void write(const char* text, std::size_t length) override;
-};
 
 // TIMER0 counts down at the 25 MHz peripheral clock. Under -icount shift=0 one
 // instruction is 1 ns of virtual time, so one count is exactly 40 instructions:
@@ -30,9 +25,7 @@ class CmsdkTimerClock final : public hal::MonotonicClock {
   static constexpr std::uint32_t kCoreClockHz = 25'000'000;
 };
 
-SemihostingConsole& console();
 CmsdkTimerClock& clock();
 void init();
-[[noreturn]] void exit(int status);
 
 }  // namespace kiwi::board

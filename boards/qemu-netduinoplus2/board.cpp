@@ -1,19 +1,13 @@
 #include "board.hpp"
 
 #include "registers.hpp"
-#include "semihosting.hpp"
 
 namespace kiwi::board {
 namespace {
 
-SemihostingConsole g_console;
 Tim2Clock g_clock;
 
 }  // namespace
-
-void SemihostingConsole::write(const char* text, std::size_t length) {
-  cortex_m::semihosting::write(text, length);
-}
 
 void Tim2Clock::start() {
   // On silicon the clock must be enabled first; QEMU ignores RCC (reads 0), so
@@ -32,9 +26,6 @@ std::uint64_t Tim2Clock::now_us() const {
   return cycle_count() / (kCoreClockHz / 1'000'000U);
 }
 
-SemihostingConsole& console() {
-  return g_console;
-}
 Tim2Clock& clock() {
   return g_clock;
 }
@@ -43,12 +34,4 @@ void init() {
   g_clock.start();
 }
 
-void exit(int status) {
-  cortex_m::semihosting::exit(status);
-}
-
 }  // namespace kiwi::board
-
-extern "C" void kiwi_board_exit(int status) {
-  kiwi::board::exit(status);
-}

@@ -5,17 +5,12 @@
 
 #include <cstdint>
 
-#include "kiwi/hal/console.hpp"
 #include "kiwi/hal/timing.hpp"
+#include "semihosting_board.hpp"  // SemihostingConsole, console(), exit()
 
 namespace kiwi::board {
 
 inline constexpr const char* kDescription = "STM32F405 (QEMU netduinoplus2), FPU enabled";
-
-class SemihostingConsole final : public hal::Console {
- public:
-  void write(const char* text, std::size_t length) override;
-};
 
 // TIM2 counting at the core clock. Has no tick interrupt: the emulated run
 // drives the control loop itself.
@@ -27,9 +22,7 @@ class Tim2Clock final : public hal::MonotonicClock {
   static constexpr std::uint32_t kCoreClockHz = 168'000'000;
 };
 
-SemihostingConsole& console();
 Tim2Clock& clock();
 void init();
-[[noreturn]] void exit(int status);
 
 }  // namespace kiwi::board

@@ -1,25 +1,5 @@
 // STM32F405 device interrupts (82 lines, RM0090 table 61). None is used by the
 // emulated board yet; every line points at Default_Handler.
-#include "vectors.hpp"
+#include "default_device_vectors.hpp"
 
-namespace {
-constexpr int kDeviceIrqCount = 82;
-
-struct DeviceVectors {
-  kiwi::cortex_m::Handler irq[kDeviceIrqCount];
-};
-
-constexpr DeviceVectors make_device_vectors() {
-  DeviceVectors table{};
-  for (auto& handler : table.irq) {
-    handler = Default_Handler;
-  }
-  return table;
-}
-}  // namespace
-
-extern "C" {
-extern const DeviceVectors kiwi_device_vectors;
-}
-__attribute__((section(".isr_vector.device"), used)) const DeviceVectors kiwi_device_vectors =
-    make_device_vectors();
+KIWI_DEFAULT_DEVICE_VECTORS(82);
