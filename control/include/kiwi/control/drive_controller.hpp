@@ -80,6 +80,9 @@ class DriveController {
     dynamics_.setZero();
     integrator_rad_.setZero();
     last_voltage_v_.setZero();
+    angle_innovation_rad_.setZero();
+    measured_increment_rad_.setZero();
+    bus_voltage_v_ = Scalar(0);
   }
 
   void set_twist_command(const Vector& twist) { shaper_.set_command(twist); }
@@ -87,9 +90,17 @@ class DriveController {
   void set_saturation_mode(SaturationMode mode) { saturation_mode_ = mode; }
   void set_rotating_frame_feedforward(bool enabled) { rotating_frame_feedforward_ = enabled; }
 
+  // One tick: observe(in) then control(), split so each half can be timed
+  // (instruction counts on target) on its own; step is exactly the two.
   Output step(const Input& in) {
-    Output out;
-    // --- observer: predict with the voltage applied during the last period.
+    observe(in);
+    return control();
+  }
+
+  // Observer half of the tick: predict with the voltage applied during the
+  // last period, correct with the encoder increments (and currents). Keeps
+  // what control() needs from the input.
+  void observe(const Input& in) {
     const Eigen::Matrix<Scalar, 6, 1> predicted =
         gains_.dynamics.lazyProduct(dynamics_) + gains_.dynamics_from_voltage.lazyProduct(last_voltage_v_);
     const Vector predicted_increment = gains_.angle_from_dynamics.lazyProduct(dynamics_) +
@@ -110,7 +121,15 @@ class DriveController {
     }
     angle_error_rad_ = predicted_angle_error + correction.template head<3>();
     dynamics_ = predicted + correction.template tail<6>();
+    angle_innovation_rad_ = angle_innovation;
+    measured_increment_rad_ = in.wheel_angle_increment_rad;
+    bus_voltage_v_ = in.bus_voltage_v;
+  }
 
+  // Control half of the tick, on the state observe() left: reference and
+  // feedforward, state feedback, saturation, integrators.
+  Output control() {
+    Output out;
     // --- reference and feedforward.
     shaper_.step();
     const Vector speed_ref = shaper_.wheel_speeds();
@@ -143,19 +162,19 @@ class DriveController {
         const Vector back_emf = gains_.back_emf_v_per_rad_s.cwiseProduct(speed_estimate);
         const Vector drive_limit = gains_.resistance_ohm * gains_.current_limit_a;
         const auto limited =
-            limit_keeping_torque_direction<Scalar>(demand, back_emf, drive_limit, in.bus_voltage_v);
+            limit_keeping_torque_direction<Scalar>(demand, back_emf, drive_limit, bus_voltage_v_);
         out.voltage_v = limited.voltage_v;
         out.voltage_saturated = limited.saturated;
         break;
       }
       case SaturationMode::scale_voltage: {
-        const auto limited = saturate_keeping_direction<Scalar>(demand, in.bus_voltage_v);
+        const auto limited = saturate_keeping_direction<Scalar>(demand, bus_voltage_v_);
         out.voltage_v = limited.voltage_v;
         out.voltage_saturated = limited.saturated;
         break;
       }
       case SaturationMode::clip_each_wheel:
-        out.voltage_v = clip_each_wheel<Scalar>(demand, in.bus_voltage_v);
+        out.voltage_v = clip_each_wheel<Scalar>(demand, bus_voltage_v_);
         out.voltage_saturated = (out.voltage_v - demand).cwiseAbs().maxCoeff() > Scalar(0);
         break;
     }
@@ -165,14 +184,14 @@ class DriveController {
     // never the counted angle, so the robot's true speed reaches the command.
     // Anti-windup: conditional integration (frozen while the output is limited), and a clamp.
     if (!out.voltage_saturated) {
-      integrator_rad_ += speed_ref * gains_.ts_s - in.wheel_angle_increment_rad;
+      integrator_rad_ += speed_ref * gains_.ts_s - measured_increment_rad_;
       integrator_rad_ =
           integrator_rad_.cwiseMax(-gains_.integrator_limit_rad).cwiseMin(gains_.integrator_limit_rad);
     }
 
     out.estimated_wheel_speed_rad_s = speed_estimate;
     out.estimated_current_a = dynamics_.template tail<3>();
-    out.angle_innovation_rad = angle_innovation;
+    out.angle_innovation_rad = angle_innovation_rad_;
     return out;
   }
 
@@ -188,6 +207,10 @@ class DriveController {
   Eigen::Matrix<Scalar, 6, 1> dynamics_;  // [ω̂; î]
   Vector integrator_rad_;
   Vector last_voltage_v_;
+  // Handed from observe() to control() within one tick.
+  Vector angle_innovation_rad_;
+  Vector measured_increment_rad_;
+  Scalar bus_voltage_v_{};
   SaturationMode saturation_mode_ = SaturationMode::keep_direction;
   bool rotating_frame_feedforward_ = true;
 };

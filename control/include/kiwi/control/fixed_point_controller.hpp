@@ -131,6 +131,9 @@ class FixedPointDriveController {
     command_ = {};
     twist_ = {};
     accel_ = {};
+    angle_innovation_ = {};
+    measured_increment_ = {};
+    bus_voltage_ = 0;
   }
 
   void set_twist_command(const Twist& twist) {
@@ -149,10 +152,16 @@ class FixedPointDriveController {
   void set_saturation_mode(SaturationMode mode) { saturation_mode_ = mode; }
   void set_rotating_frame_feedforward(bool enabled) { rotating_frame_feedforward_ = enabled; }
 
+  // One tick: observe(in) then control(), as in DriveController.
   Output step(const Input& in) {
+    observe(in);
+    return control();
+  }
+
+  // Observer half of the tick (prediction over [ω i u], correction).
+  void observe(const Input& in) {
     using fixed::add_sat;
     using fixed::sub_sat;
-    Output out;
     // --- observer prediction over [ω i u].
     std::array<std::int32_t, 9> model_in{};
     for (std::size_t k = 0; k < 6; ++k) {
@@ -181,11 +190,21 @@ class FixedPointDriveController {
     }
     for (std::size_t k = 0; k < 3; ++k) {
       angle_error_[k] = add_sat(predicted_error[k], correction[k]);
-      out.angle_innovation[k] = innovation[k];
+      angle_innovation_[k] = innovation[k];
     }
     for (std::size_t k = 0; k < 6; ++k) {
       dynamics_[k] = add_sat(predicted[k], correction[3 + k]);
     }
+    measured_increment_ = in.wheel_angle_increment;
+    bus_voltage_ = in.bus_voltage;
+  }
+
+  // Control half of the tick, on the state observe() left.
+  Output control() {
+    using fixed::add_sat;
+    using fixed::sub_sat;
+    Output out;
+    out.angle_innovation = angle_innovation_;
 
     // --- reference and feedforward.
     shape();
@@ -229,7 +248,7 @@ class FixedPointDriveController {
     }
 
     // --- voltage and current limit (limit_keeping_torque_direction in saturation.hpp).
-    const std::int32_t bus = in.bus_voltage;
+    const std::int32_t bus = bus_voltage_;
     if (saturation_mode_ == SaturationMode::keep_direction) {
       FixedVector emf;
       g_.back_emf.apply(dynamics_.data(), emf.data());
@@ -272,7 +291,7 @@ class FixedPointDriveController {
     if (!out.voltage_saturated) {
       for (std::size_t k = 0; k < 3; ++k) {
         const std::int32_t increment = sub_sat(g_.integrator_step.apply(ref_in[k]),
-                                               g_.integrator_from_angle.apply(in.wheel_angle_increment[k]));
+                                               g_.integrator_from_angle.apply(measured_increment_[k]));
         const std::int32_t z = add_sat(integrator_[k], increment);
         integrator_[k] = z > g_.integrator_limit ? g_.integrator_limit
                                                  : (z < -g_.integrator_limit ? -g_.integrator_limit : z);
@@ -340,6 +359,10 @@ class FixedPointDriveController {
   FixedVector command_{};  // weighted twist
   FixedVector twist_{};
   FixedVector accel_{};
+  // Handed from observe() to control() within one tick.
+  FixedVector angle_innovation_{};
+  FixedVector measured_increment_{};
+  std::int32_t bus_voltage_ = 0;
   SaturationMode saturation_mode_ = SaturationMode::keep_direction;
   bool rotating_frame_feedforward_ = true;
 };
