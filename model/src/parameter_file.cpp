@@ -463,7 +463,10 @@ std::string format_parameters(const Parameters& parameters) {
   row("h_r", p.body.height_m, "m", "robot height");
   row("m_wheel", p.body.wheel_mass_kg, "kg", "wheel mass");
   for (std::size_t i = 0; i < kWheelCount; ++i) {
-    const std::string suffix = "_" + std::to_string(i + 1);
+    // Appended, not "_" + std::to_string(): GCC 12 at -O3 flags operator+(const
+    // char*, string&&) with a -Wrestrict false positive (GCC bug 105329).
+    std::string suffix = "_";
+    suffix += std::to_string(i + 1);
     const auto& m = p.motors[i];
     row("L" + suffix, m.inductance_h, "H", "inductance");
     row("R" + suffix, m.resistance_ohm, "Ohm", "resistance");
