@@ -15,6 +15,11 @@
 #                       twist using only the DBC
 #   lockstep-60s    60 s simulated at 1 kHz: no lost, repeated or out-of-order
 #                   exchange; prints the wall-clock rate and round-trip latency
+#   lockstep-load   unpaced lock-step (the highest exchange rate the host
+#                   sustains) with every telemetry frame at its fastest
+#                   configurable period, for KIWI_HIL_LOAD_SECONDS of wall time
+#                   (default 120; the 10-minute benchmark sets 600): no lost,
+#                   repeated or out-of-order exchange, no dropped transmission
 set -euo pipefail
 build_dir="$1"
 source_dir="$2"
@@ -140,6 +145,62 @@ case "$scenario" in
     grep -q 'hil sequence 0,' "$work/fw.log" || { echo "FAIL: the drive counted HIL sequence errors"; exit 1; }
     grep -q '^kiwi-fw: 60000 ticks' "$work/fw.log" || { echo "FAIL: the drive did not tick exactly 60000 times"; exit 1; }
     echo "lock-step: 60000 exchanges, 60000 drive ticks, none lost, repeated or out of order"
+    ;;
+  lockstep-load)
+    seconds="${KIWI_HIL_LOAD_SECONDS:-120}"
+    start_drive hil
+    # Telemetry at its maximum configurable rates (docs/protocol.md), set
+    # before the first exchange: the heartbeat at 10 ms, every other periodic
+    # frame, the diagnostics too, each 1 ms (every tick at the 1 kHz exchange
+    # rate). The command timeout is raised to 1 s as in lockstep-60s
+    # (unpaced simulated time outruns the commander).
+    "$ctl" --can "$iface" param-write 1 1000 param-write 24 10 param-write 25 1 param-write 26 1 \
+      param-write 27 1 param-write 28 1 param-write 29 1 param-write 30 1 param-write 31 1 >"$work/ctl-params.log" 2>&1 ||
+      { cat "$work/ctl-params.log"; echo "FAIL: the telemetry rates were not accepted"; exit 1; }
+    candump -L -r 16777216 "$iface" >"$work/candump.log" &  # a large receive buffer: no drops at this rate
+    pids+=("$!")
+    sleep 1  # candump is listening before the first exchange
+    "$plant" --can "$iface" --params "$params" --wall-limit-s "$seconds" --pace 0 >"$work/plant.log" 2>&1 &
+    plant_pid=$!
+    "$ctl" --can "$iface" enable twist 0.2 0 0.3 100000 >"$work/ctl.log" 2>&1 &
+    ctl_pid=$!
+    pids+=("$ctl_pid")
+    status=0
+    wait "$plant_pid" || status=$?
+    cat "$work/plant.log"
+    # The commander and the drive stop (the drive would free-run on its own
+    # tick 500 ms after the last sample); candump may still be working through
+    # its receive buffer: let its log stop growing before it is stopped too.
+    kill -TERM "$ctl_pid" "$fw_pid" 2>/dev/null || true
+    wait "$ctl_pid" "$fw_pid" 2>/dev/null || true
+    size=-1
+    for _ in $(seq 30); do
+      [ "$(stat -c %s "$work/candump.log")" != "$size" ] || break
+      size=$(stat -c %s "$work/candump.log")
+      sleep 1
+    done
+    stop_all >"$work/all.log"
+    sed -n '/--- kiwi-fw/,/--- kiwi-plant/p' "$work/all.log"
+    [ "$status" -eq 0 ] || { echo "FAIL: kiwi-plant exit status $status"; exit 1; }
+    exchanges=$(sed -n 's/.*link exchanges \([0-9]*\), retransmits 0, late duplicates 0, out of order 0, undecodable 0.*/\1/p' "$work/plant.log")
+    [ -n "$exchanges" ] || { echo "FAIL: the plant saw lost, repeated or out-of-order exchanges"; exit 1; }
+    grep -q 'hil sequence 0, tx dropped 0' "$work/fw.log" ||
+      { echo "FAIL: the drive counted HIL sequence errors or dropped transmissions"; exit 1; }
+    ticks=$(sed -n 's/^kiwi-fw: \([0-9]*\) ticks.*/\1/p' "$work/fw.log")
+    [ "$ticks" = "$exchanges" ] || { echo "FAIL: the drive ticked $ticks times for $exchanges exchanges"; exit 1; }
+    # The telemetry really ran at its maximum rates: count the drive's frames on the bus.
+    node_hex=$(printf '%X' 1)
+    wheel_speed_frames=$(grep -c " 13${node_hex}#" "$work/candump.log" || true)
+    heartbeats=$(grep -c " 11${node_hex}#" "$work/candump.log" || true)
+    echo "lock-step load: ${exchanges} exchanges in ${seconds} s wall, ${wheel_speed_frames} WheelSpeeds and ${heartbeats} Heartbeat frames on the bus"
+    echo "frames per identifier seen by candump:"
+    awk '{split($3, f, "#"); n[f[1]]++} END {for (id in n) printf "  %s %d\n", id, n[id]}' "$work/candump.log" | sort
+    # WheelSpeeds each tick, heartbeats each 10 ticks (5 % slack: candump starts and stops around the run).
+    [ "$wheel_speed_frames" -ge $((exchanges * 95 / 100)) ] ||
+      { echo "FAIL: WheelSpeeds not sent every tick ($wheel_speed_frames for $exchanges ticks)"; exit 1; }
+    [ "$heartbeats" -ge $((exchanges / 10 * 95 / 100)) ] ||
+      { echo "FAIL: heartbeats not at 10 ms ($heartbeats for $exchanges ticks)"; exit 1; }
+    echo "lock-step load: none lost, repeated or out of order; telemetry at its maximum rates"
     ;;
   *)
     echo "unknown scenario $scenario" >&2

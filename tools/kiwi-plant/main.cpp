@@ -2,7 +2,7 @@
 //
 //   kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz 1000]
 //              [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms 1000]
-//              [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]
+//              [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]
 //
 // lockstep (default): one exchange per control period, simulated time advances
 //   one period per exchange (docs/hil.md). Stalls cost wall time only.
@@ -12,7 +12,9 @@
 //   commander sending at wall-clock rates sees simulated time pass no faster
 //   than its own); 0 runs as fast as the drive answers.
 // --ideal: the linear model only (no friction, PWM steps, bus sag, sensor noise).
-// Runs until --duration-s of simulated time, or SIGINT/SIGTERM; then prints a
+// Runs until --duration-s of simulated time, --wall-limit-s of wall time since
+// the first exchange (load tests: "as many exchanges as fit in 2 minutes"), or
+// SIGINT/SIGTERM; then prints a
 // summary (exchanges, wall-clock rate, round-trip latency, link counters).
 // Exit status 0 unless the link saw an out-of-order answer or the run could
 // not complete.
@@ -51,7 +53,8 @@ struct Options {
   unsigned node_id = 1;
   double rate_hz = 1000.0;
   bool realtime = false;
-  double duration_s = 0.0;  // 0: until signalled
+  double duration_s = 0.0;    // 0: until signalled
+  double wall_limit_s = 0.0;  // 0: no limit; else stop after this much wall time of exchanges
   // Far above the longest stalls seen in user-mode-linux (~0.3 s under heavy
   // load): a retransmit should mean a lost frame, not a slow process.
   unsigned retransmit_ms = 1000;
@@ -67,7 +70,7 @@ struct Options {
   std::fprintf(stderr,
                "usage: kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz HZ]\n"
                "                  [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms MS]\n"
-               "                  [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]\n");
+               "                  [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]\n");
   std::exit(2);
 }
 
@@ -123,6 +126,8 @@ Options parse(int argc, char** argv) {
       }
     } else if (option == "--duration-s") {
       options.duration_s = number(option.c_str(), value);
+    } else if (option == "--wall-limit-s") {
+      options.wall_limit_s = number(option.c_str(), value);
     } else if (option == "--retransmit-ms") {
       options.retransmit_ms = static_cast<unsigned>(number(option.c_str(), value));
       if (options.retransmit_ms == 0) {
@@ -244,7 +249,11 @@ int main(int argc, char** argv) {
     timer.start(period_us, step_handler);
   }
 
-  while (g_stop == 0 && (steps_wanted == 0 || steps < steps_wanted)) {
+  const auto wall_limit_us = static_cast<std::uint64_t>(options.wall_limit_s * 1e6);
+  const auto wall_limit_reached = [&] {
+    return wall_limit_us > 0 && first_exchange_us != 0 && wall.now_us() - first_exchange_us >= wall_limit_us;
+  };
+  while (g_stop == 0 && (steps_wanted == 0 || steps < steps_wanted) && !wall_limit_reached()) {
     if (options.realtime) {
       timer.service(true);
       if (steps > 0 && !link.take_answer(command)) {
