@@ -14,12 +14,19 @@ endif()
 #   #include "kiwi/control/gains/ethon_realistic_20khz.hpp"   (board, 20 kHz)
 #   #include "kiwi/control/gains/ethon_realistic_1khz.hpp"    (HIL exchange rate)
 # namespace kiwi::control::gains::<name>: float_gains(), kFixed, kControlPeriodS.
-# A cross build cannot run a target binary, so it builds kiwi-gains for the
-# host as a separate project first.
+# A cross build cannot run a target binary: it uses the host build's kiwi-gains
+# (scripts/test builds the host preset first) or, without one, builds kiwi-gains
+# for the host as a separate project first.
 if(NOT KIWI_GAINS_STANDALONE)
   set(KIWI_GAIN_SETS "ethon_realistic_20khz=ethon-realistic.csv@20000" "ethon_realistic_1khz=ethon-realistic.csv@1000"
       CACHE STRING "Compiled-in gain sets, NAME=PARAMETER_FILE@RATE_HZ")
-  if(CMAKE_CROSSCOMPILING)
+  set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH
+      "Host build whose tools/kiwi-gains/kiwi-gains a cross build uses (built here if it is absent)")
+  if(CMAKE_CROSSCOMPILING AND EXISTS ${KIWI_HOST_TOOLS_DIR}/tools/kiwi-gains/kiwi-gains)
+    set(gains_tool ${KIWI_HOST_TOOLS_DIR}/tools/kiwi-gains/kiwi-gains)
+    set(gains_tool_dependency ${gains_tool})
+    message(STATUS "kiwi-gains: ${gains_tool}")
+  elseif(CMAKE_CROSSCOMPILING)
     include(ExternalProject)
     set(gains_host_dir ${CMAKE_BINARY_DIR}/kiwi-gains-host)
     ExternalProject_Add(kiwi_gains_host

@@ -12,20 +12,23 @@ target_link_libraries(${image} PRIVATE kiwi_board kiwi_model_core kiwi_warnings)
 kiwi_firmware_image(${image})
 
 # Flashing a real board: OpenOCD through the on-board ST-LINK (st-flash as fallback).
-if(DEFINED KIWI_BOARD_OPENOCD_CONFIG)
+function(kiwi_flash_target name image)
   find_program(KIWI_OPENOCD openocd)
   find_program(KIWI_ST_FLASH st-flash)
   if(KIWI_OPENOCD)
-    add_custom_target(flash
+    add_custom_target(${name}
       COMMAND ${KIWI_OPENOCD} ${KIWI_BOARD_OPENOCD_CONFIG} -c "program $<TARGET_FILE:${image}> verify reset exit"
       DEPENDS ${image} USES_TERMINAL COMMENT "Flashing ${image} with OpenOCD")
   elseif(KIWI_ST_FLASH)
-    add_custom_target(flash
+    add_custom_target(${name}
       COMMAND ${KIWI_ST_FLASH} --reset write $<TARGET_FILE_DIR:${image}>/${image}.bin 0x08000000
       DEPENDS ${image} USES_TERMINAL COMMENT "Flashing ${image} with st-flash")
   else()
-    add_custom_target(flash COMMAND ${CMAKE_COMMAND} -E echo "install openocd or stlink-tools to flash" COMMAND false)
+    add_custom_target(${name} COMMAND ${CMAKE_COMMAND} -E echo "install openocd or stlink-tools to flash" COMMAND false)
   endif()
+endfunction()
+if(DEFINED KIWI_BOARD_OPENOCD_CONFIG)
+  kiwi_flash_target(flash-bringup ${image})
 endif()
 
 if(DEFINED KIWI_BOARD_QEMU_MACHINE)
@@ -46,4 +49,107 @@ if(DEFINED KIWI_BOARD_QEMU_MACHINE)
            COMMAND ${CMAKE_COMMAND} "-DCOMMAND=${PROJECT_SOURCE_DIR}/scripts/run-qemu|${KIWI_BOARD_QEMU_MACHINE}|$<TARGET_FILE:${image}-forced-failure>"
                    -DEXPECTED_STATUS=3 -P ${PROJECT_SOURCE_DIR}/cmake/expect_exit_status.cmake)
   set_tests_properties(${image}-forced-failure.exit_status_propagates PROPERTIES LABELS "target;qemu" TIMEOUT 120)
+endif()
+
+# The closed loop on the emulated boards: the full application with the plant
+# simulated on the target, compared with the host's run of the same scenario
+# (host_tests/boards/closed_loop_reference, from the host build in
+# KIWI_HOST_TOOLS_DIR; scripts/test builds it first). Gains: the build's
+# generated set (kiwi_control_gains, ethon-realistic at 20 kHz).
+set(KIWI_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with the standard library (test scripts)")
+set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH "Host build with the tools and host references")
+# Whole-tick instruction counts allowed (worst, mean), deterministic under
+# -icount shift=0: the measured figures (README "On target") + 10 %, so a
+# regression fails ...closed-loop.instruction_ceiling. The issue's 700 for the
+# float tick is not met yet (see README).
+set(KIWI_TICK_CEILING_float 10120 1880)  # measured 9204 1711
+set(KIWI_TICK_CEILING_fixed 25930 16290)  # measured 23568 14804
+if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
+   AND TARGET kiwi_control_gains)
+  set(closed_loop ${image}-closed-loop)
+  add_executable(${closed_loop} main_closed_loop.cpp)
+  target_include_directories(${closed_loop} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${closed_loop} PRIVATE kiwi_board kiwi_firmware_app kiwi_firmware_text kiwi_control_gains kiwi_eigen
+                                               kiwi_warnings)
+  target_compile_options(${closed_loop} PRIVATE ${KIWI_BOARD_APP_FLAGS})
+  if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
+    target_compile_definitions(${closed_loop} PRIVATE KIWI_CLOSED_LOOP_FIXED)
+  endif()
+  kiwi_firmware_image(${closed_loop})
+
+  set(reference ${KIWI_HOST_TOOLS_DIR}/host_tests/boards/closed_loop_reference)
+  if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
+    set(comparison --exact)
+  else()
+    # Float: the target fuses multiply-adds (vfma), the host does not: 4-30x the
+    # largest differences measured (docs/boards.md).
+    set(comparison --tolerance speed=0.005,current=0.1,voltage=0.2,twist=0.0005)
+  endif()
+  set(log ${CMAKE_CURRENT_BINARY_DIR}/${closed_loop}.log)
+  add_test(NAME ${closed_loop}.matches_host
+           COMMAND ${KIWI_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/compare_trajectory.py
+                   --target "${PROJECT_SOURCE_DIR}/scripts/run-qemu ${KIWI_BOARD_QEMU_MACHINE} $<TARGET_FILE:${closed_loop}>"
+                   --reference "${reference} ${KIWI_BOARD_CLOSED_LOOP}" --target-log ${log} ${comparison})
+  set_tests_properties(${closed_loop}.matches_host PROPERTIES LABELS "target;qemu" TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "trajectories match" FAIL_REGULAR_EXPRESSION "DO NOT match"
+                       FIXTURES_SETUP ${closed_loop}-run)
+  # Reads the run's log (no second QEMU run).
+  list(GET KIWI_TICK_CEILING_${KIWI_BOARD_CLOSED_LOOP} 0 worst_ceiling)
+  list(GET KIWI_TICK_CEILING_${KIWI_BOARD_CLOSED_LOOP} 1 mean_ceiling)
+  add_test(NAME ${closed_loop}.instruction_ceiling
+           COMMAND ${KIWI_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/compare_trajectory.py
+                   --check-log ${log} --worst-tick-ceiling ${worst_ceiling} --mean-tick-ceiling ${mean_ceiling})
+  set_tests_properties(${closed_loop}.instruction_ceiling PROPERTIES LABELS "target;qemu"
+                       FIXTURES_REQUIRED ${closed_loop}-run)
+  # Proves the comparison fails on a departing trajectory: the same run
+  # against the host's run of the other controller must not match.
+  if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
+    set(other_kind float)
+  else()
+    set(other_kind fixed)
+  endif()
+  add_test(NAME ${closed_loop}.departure_is_detected
+           COMMAND ${KIWI_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/compare_trajectory.py
+                   --target "/bin/cat ${log}" --reference "${reference} ${other_kind}" ${comparison})
+  set_tests_properties(${closed_loop}.departure_is_detected PROPERTIES LABELS "target;qemu"
+                       FIXTURES_REQUIRED ${closed_loop}-run PASS_REGULAR_EXPRESSION "trajectories DO NOT match")
+
+  if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
+    set(check ${KIWI_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tick_disassembly_check.py --objdump ${KIWI_ARM_OBJDUMP}
+              --elf $<TARGET_FILE:${closed_loop}>)
+    add_test(NAME ${closed_loop}.tick_has_no_floating_point
+             COMMAND ${check} --root "kiwi::closed_loop::fixed_point_observe(" --root "kiwi::closed_loop::fixed_point_control(")
+    # The same check on the plant simulator's float step must find floating point.
+    add_test(NAME ${closed_loop}.float_code_is_detected
+             COMMAND ${check} --root "kiwi::control::PlantSimulator<float>::advance(" --expect-float)
+    set_tests_properties(${closed_loop}.tick_has_no_floating_point ${closed_loop}.float_code_is_detected
+                         PROPERTIES LABELS "target")
+  endif()
+endif()
+
+# The Nucleo-G474RE drive images (application + float MIMO controller): the
+# drive image on the board's peripherals (20 kHz gains, tick from TIM1), and
+# the HIL image (sensors and duties over CAN, lock-step with kiwi-plant at
+# 1 kHz). `flash` flashes the drive image, flash-hil the HIL one,
+# flash-bringup the peripheral bring-up image.
+if(KIWI_BOARD STREQUAL "nucleo-g474re" AND TARGET kiwi_firmware_app AND TARGET kiwi_control_gains)
+  foreach(variant drive hil)
+    set(drive_image kiwidrive-nucleo-g474re-${variant})
+    add_executable(${drive_image} main_nucleo_g474re_drive.cpp)
+    target_include_directories(${drive_image} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${drive_image} PRIVATE kiwi_board kiwi_firmware_app kiwi_firmware_text kiwi_control_gains
+                                                 kiwi_eigen kiwi_warnings)
+    target_compile_options(${drive_image} PRIVATE ${KIWI_BOARD_APP_FLAGS})
+    if(variant STREQUAL "hil")
+      target_compile_definitions(${drive_image} PRIVATE KIWI_G474_HIL)
+    endif()
+    kiwi_firmware_image(${drive_image})
+    kiwi_flash_target(flash-${variant} ${drive_image})
+  endforeach()
+  add_custom_target(flash)
+  add_dependencies(flash flash-drive)
+endif()
+if(DEFINED KIWI_BOARD_OPENOCD_CONFIG AND NOT TARGET flash)
+  add_custom_target(flash)
+  add_dependencies(flash flash-bringup)
 endif()

@@ -35,3 +35,25 @@ add_test(NAME boards.readme_pin_map.nucleo-g474re
                  ${PROJECT_SOURCE_DIR}/boards/nucleo-g474re/README.md pin-map
                  $<TARGET_FILE:board_register_table> pin-map nucleo-g474re)
 set_tests_properties(boards.readme_pin_map.nucleo-g474re PROPERTIES LABELS "unit;boards;docs")
+
+# The emulated boards' closed-loop scenario on the host: the reference the
+# target runs are compared with (firmware/images/CMakeLists.txt looks for it in
+# KIWI_HOST_TOOLS_DIR, build/host by default). Gains: the build's generated set.
+if(TARGET kiwi_firmware_app AND TARGET kiwi_control_gains AND TARGET kiwi_model)
+  add_executable(closed_loop_reference closed_loop_reference_main.cpp)
+  target_include_directories(closed_loop_reference PRIVATE ${PROJECT_SOURCE_DIR}/firmware/images)
+  target_link_libraries(closed_loop_reference PRIVATE kiwi_firmware_app kiwi_firmware_text kiwi_control_gains kiwi_model
+                                                      kiwi_eigen kiwi_warnings)
+  # Round like the soft-float Cortex-M3: no fused multiply-adds, no SIMD
+  # reordering. Optimised even in Debug: 48 000 ticks of unoptimised Eigen take minutes.
+  target_compile_options(closed_loop_reference PRIVATE -ffp-contract=off -O2)
+  target_compile_definitions(closed_loop_reference PRIVATE EIGEN_DONT_VECTORIZE
+                             KIWI_ETHON_REALISTIC_CSV="${PROJECT_SOURCE_DIR}/model/params/ethon-realistic.csv")
+  foreach(kind float fixed)
+    add_test(NAME boards.closed_loop.host_${kind} COMMAND closed_loop_reference ${kind})
+    set_tests_properties(boards.closed_loop.host_${kind} PROPERTIES LABELS "unit;boards"
+                         PASS_REGULAR_EXPRESSION "closed-loop: passed")
+  endforeach()
+  add_test(NAME boards.closed_loop.parameters_are_ethon_realistic COMMAND closed_loop_reference check-parameters)
+  set_tests_properties(boards.closed_loop.parameters_are_ethon_realistic PROPERTIES LABELS "unit;boards")
+endif()
