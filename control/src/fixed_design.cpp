@@ -95,7 +95,7 @@ struct Layout {
 };
 
 Layout layout(const FixedFormat& f) {
-  Layout l;
+  Layout l{};
   l.model_in = repeat<9>({{3, f.speed_bits}, {3, f.current_bits}, {3, f.voltage_bits}});
   l.feedback_in = repeat<9>({{3, f.speed_bits}, {3, f.current_bits}, {3, f.integrator_bits}});
   l.predict_out = repeat<6>({{3, f.speed_bits}, {3, f.current_bits}});

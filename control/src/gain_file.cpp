@@ -83,7 +83,9 @@ ControllerGains<double> parse_gain_file(const std::string& text, const std::stri
         used = 0;
       }
       if (used != token.size() || !std::isfinite(v)) {
-        fail(line_number, "'" + token + "' is not a finite number (field " + name + ")");
+        std::string problem = "'";
+        problem.append(token).append("' is not a finite number (field ").append(name).append(")");
+        fail(line_number, problem);
       }
       values.push_back(v);
     }
@@ -101,7 +103,10 @@ ControllerGains<double> parse_gain_file(const std::string& text, const std::stri
       fail(line_number, std::string("field ") + name + " missing");
     }
     ++known;
-    const auto& [at, values] = it->second;
+    // Named references, not structured bindings: clang 14 (clang-tidy) cannot
+    // capture bindings in the lambda below.
+    const std::size_t at = it->second.first;
+    const std::vector<double>& values = it->second.second;
     if (values.size() != size_of(field)) {
       fail(at, std::string("field ") + name + " needs " + std::to_string(size_of(field)) + " values, has " +
                    std::to_string(values.size()));
@@ -110,11 +115,12 @@ ControllerGains<double> parse_gain_file(const std::string& text, const std::stri
     for_each_value(field, [&](auto& v) { v = values[k++]; });
   });
   if (known != rows.size()) {
-    for (const auto& [name, row] : rows) {
+    for (const auto& row : rows) {
+      const std::string& name = row.first;
       bool found = false;
       visit_fields(gains, [&](const char* field_name, const auto&) { found = found || name == field_name; });
       if (!found) {
-        fail(row.first, "unknown field " + name);
+        fail(row.second.first, "unknown field " + name);
       }
     }
   }
