@@ -10,14 +10,14 @@ target_include_directories(firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fa
 # The application with the real controllers on the simulated drivetrain.
 if(TARGET kiwi_control_design)
   kiwi_add_test_program(firmware_closed_loop_tests
-    SOURCES test_closed_loop.cpp
+    SOURCES test_closed_loop.cpp test_fault_injection.cpp
     LIBRARIES kiwi_firmware_app kiwi_control_design
     LABELS firmware)
   target_include_directories(firmware_closed_loop_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_closed_loop_tests PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
   # The plant simulation and the controllers are header-only Eigen code: -O0
   # makes this program 10x slower for no debugging benefit.
-  set_source_files_properties(test_closed_loop.cpp PROPERTIES COMPILE_OPTIONS "-O2")
+  set_source_files_properties(test_closed_loop.cpp test_fault_injection.cpp PROPERTIES COMPILE_OPTIONS "-O2")
 
   # Figures, not a test: what a tick costs on this host (build it in host-release).
   add_executable(firmware_tick_benchmark tick_benchmark.cpp)

@@ -1,98 +1,24 @@
 // The application with the real controllers (DriveController<float>,
 // PerWheelPiController<float>) driving the simulated drivetrain
-// (kiwi::control::PlantSimulator) through the fake HAL: commands arrive over
-// CAN, the robot moves, the telemetry reports it, and the safety reactions
-// stop the simulated robot, not just a fake. The robot is the Ethon with
-// realistic drive blocks (model/params/ethon-realistic.csv): with the paper's
-// printed Θ_Σ and B_Σ it barely moves at 24 V.
+// (simulated_robot.hpp) through the fake HAL: commands arrive over CAN, the
+// robot moves, the telemetry reports it, and the safety reactions stop the
+// simulated robot, not just a fake.
 #include <Eigen/Dense>
 #include <cmath>
 #include <cstdint>
 
-#include "app_test_support.hpp"
 #include "eigen_checks.hpp"
-#include "kiwi/control/design.hpp"
-#include "kiwi/control/drive_controller.hpp"
-#include "kiwi/control/per_wheel_pi.hpp"
-#include "kiwi/control/plant_simulator.hpp"
-#include "kiwi/model/parameter_file.hpp"
+#include "simulated_robot.hpp"
 
 using kiwi::test::DriveState;
-using kiwi::test::StateCommandCode;
+using kiwi::test::float_gains;
+using kiwi::test::kTickS;
+using kiwi::test::MimoController;
+using kiwi::test::PiController;
+using kiwi::test::robot;
+using kiwi::test::SimulatedRobot;
 namespace protocol = kiwi::protocol;
 namespace fault = kiwi::protocol::fault;
-
-namespace {
-
-constexpr double kTickS = 0.001;
-
-const kiwi::model::Parameters& robot() {
-  static const auto parameters = kiwi::model::load_parameters(KIWI_PARAMS_DIR "/ethon-realistic.csv");
-  return parameters;
-}
-
-// Designed once per test program: the design is the slow part.
-const kiwi::control::ControllerGains<float>& float_gains() {
-  static const auto gains =
-      kiwi::control::cast_gains<float>(kiwi::control::design_controller_gains(robot(), kTickS));
-  return gains;
-}
-
-// The fake board's sensors follow the plant; its PWM drives the plant.
-template <typename Controller>
-class SimulatedRobot {
- public:
-  SimulatedRobot() : plant(robot(), kTickS), h() { sync_sensors(); }
-
-  // One control period: the drive ticks on the sensors, the plant moves under the duties.
-  void step(int ticks = 1) {
-    for (int i = 0; i < ticks; ++i) {
-      h.app().on_tick();
-      h.app().poll_can();
-      const auto& duty = h.fake.pwm.duty();
-      const bool driven = h.fake.pwm.mode() == kiwi::hal::BridgeMode::drive;
-      // Brake shorts the motors: zero volts. The plant has no open-circuit
-      // model, so coast is approximated by zero volts as well.
-      plant.set_duties(driven ? Eigen::Vector3d(duty[0], duty[1], duty[2]) : Eigen::Vector3d::Zero());
-      plant.advance();
-      sync_sensors();
-    }
-  }
-
-  // Steps while sending the twist every 20 ms.
-  void drive(float xi_dot, float eta_dot, float omega, double seconds) {
-    const int ticks = static_cast<int>(std::lround(seconds / kTickS));
-    for (int i = 0; i < ticks; ++i) {
-      if (i % 20 == 0) {
-        h.twist(xi_dot, eta_dot, omega);
-      }
-      step();
-    }
-  }
-
-  [[nodiscard]] Eigen::Vector3d twist() const { return plant.body_twist(); }
-
-  kiwi::control::PlantSimulator<double> plant;
-  kiwi::test::AppHarness<Controller> h;
-
- private:
-  void sync_sensors() {
-    h.fake.encoders.counts_ref() = plant.encoder_counts();
-    const Eigen::Vector3d current = plant.measured_currents_a();
-    h.fake.analog.sample().motor_current_a = {static_cast<float>(current(0)), static_cast<float>(current(1)),
-                                              static_cast<float>(current(2))};
-    h.fake.analog.sample().bus_voltage_v = static_cast<float>(plant.bus_voltage_v());
-  }
-};
-
-struct MimoController : kiwi::control::DriveController<float> {
-  MimoController() : kiwi::control::DriveController<float>(float_gains()) {}
-};
-struct PiController : kiwi::control::PerWheelPiController<float> {
-  PiController() : kiwi::control::PerWheelPiController<float>(float_gains()) {}
-};
-
-}  // namespace
 
 TEST_GROUP(ClosedLoop){};
 

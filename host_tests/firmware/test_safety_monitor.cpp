@@ -115,3 +115,101 @@ TEST(SafetyMonitor, ResetRestartsEveryCount) {
   monitor.reset();
   LONGS_EQUAL(0, feed(bad, limits.over_current_ticks - 1));
 }
+
+// ------------------------------------------------- current-sense plausibility
+
+namespace {
+
+// A driven winding that obeys u - k_e*w = R*i: 3.4 V across 1.7 ohm, 2 A.
+SafetySample measured_winding(const SafetySample& base) {
+  SafetySample sample = base;
+  sample.currents_measured = true;
+  sample.winding_valid = true;
+  sample.motor_current_a = {2.0F, 2.0F, 2.0F};
+  sample.winding_voltage_v = {3.4F, 3.4F, 3.4F};
+  sample.winding_drop_v = {3.4F, 3.4F, 3.4F};
+  return sample;
+}
+
+}  // namespace
+
+TEST(SafetyMonitor, AConsistentWindingTripsNothing) {
+  LONGS_EQUAL(0, feed(measured_winding(healthy), 10000));
+  // At standstill with the bridges open, noise-sized readings are fine.
+  SafetySample resting = healthy;
+  resting.power_stage_on = false;
+  resting.currents_measured = true;
+  resting.currentless = {true, true, true};
+  resting.motor_current_a = {0.05F, -0.04F, 0.0F};
+  LONGS_EQUAL(0, feed(resting, 10000));
+}
+
+TEST(SafetyMonitor, OpenCircuitIsVoltageAcrossTheWindingWithoutCurrent) {
+  SafetySample bad = measured_winding(healthy);
+  bad.winding_voltage_v[1] = -6.0F;
+  bad.winding_drop_v[1] = 0.1F;
+  bad.motor_current_a[1] = 0.06F;
+  check_trips_after(bad, limits.open_circuit_ticks, fault::motor_open_circuit);
+  LONGS_EQUAL(0, feed(bad, 1) & fault::current_sense);  // named as the open circuit only
+
+  // Little voltage across the winding (cruising near the back-EMF): no current is expected.
+  SafetySample cruising = bad;
+  cruising.winding_voltage_v[1] = 1.0F;
+  monitor.reset();
+  LONGS_EQUAL(0, feed(cruising, 10 * limits.open_circuit_ticks));
+  // Without measured currents (no shunts) nothing can be said.
+  SafetySample unmeasured = bad;
+  unmeasured.currents_measured = false;
+  monitor.reset();
+  LONGS_EQUAL(0, feed(unmeasured, 10 * limits.open_circuit_ticks));
+}
+
+TEST(SafetyMonitor, CurrentWithTheBridgesOpenIsASensorOffset) {
+  SafetySample bad = healthy;
+  bad.power_stage_on = false;
+  bad.currents_measured = true;
+  bad.currentless = {true, true, true};
+  bad.motor_current_a[2] = -0.8F;
+  check_trips_after(bad, limits.current_offset_ticks, fault::current_sense);
+  SafetySample braked = bad;  // a shorted, rolling motor does carry current
+  braked.currentless = {false, false, false};
+  monitor.reset();
+  LONGS_EQUAL(0, feed(braked, 10 * limits.current_offset_ticks));
+}
+
+TEST(SafetyMonitor, AWindingEquationResidualWhileDrivingIsACurrentSenseFault) {
+  SafetySample bad = measured_winding(healthy);
+  bad.motor_current_a[0] = 4.0F;  // reads 2 A high: R*i = 6.8 V against 3.4 V across the winding
+  bad.winding_drop_v[0] = 6.8F;   // |6.8 - 3.4| > 1.5 + 0.3 * 3.4
+  check_trips_after(bad, limits.current_residual_ticks, fault::current_sense);
+  SafetySample hot_winding = measured_winding(healthy);  // R 30 % high at 10 A: 22.1 V across, R*i 17 V
+  hot_winding.winding_voltage_v = {22.1F, 22.1F, 22.1F};
+  hot_winding.winding_drop_v = {17.0F, 17.0F, 17.0F};
+  hot_winding.motor_current_a = {10.0F, 10.0F, 10.0F};
+  monitor.reset();
+  LONGS_EQUAL(0, feed(hot_winding, 10 * limits.current_residual_ticks));
+  SafetySample not_driven = bad;
+  not_driven.winding_valid = false;
+  monitor.reset();
+  LONGS_EQUAL(0, feed(not_driven, 10 * limits.current_residual_ticks));
+}
+
+TEST(SafetyMonitor, AnEncoderSpeedJumpIsAGlitchAndTripsAtOnce) {
+  SafetySample moving = healthy;
+  moving.encoders_valid = true;
+  moving.encoder_speed_rad_s = {5.0F, -8.0F, 3.0F};
+  LONGS_EQUAL(0, feed(moving, 100));
+  SafetySample accelerating = moving;  // 20 rad/s in one tick: hard, but within the limit
+  accelerating.encoder_speed_rad_s[1] = 12.0F;
+  LONGS_EQUAL(0, feed(accelerating, 1));
+  SafetySample glitch = accelerating;
+  glitch.encoder_speed_rad_s[1] = 12.0F + limits.encoder_jump_rad_s + 1.0F;
+  LONGS_EQUAL(fault::encoder_fault, feed(glitch, 1));
+  // Never on the first sample after a reset (nothing to compare with), and only while driving.
+  monitor.reset();
+  LONGS_EQUAL(0, feed(glitch, 1));
+  SafetySample parked_glitch = moving;
+  parked_glitch.power_stage_on = false;
+  parked_glitch.encoder_speed_rad_s[1] = 200.0F;
+  LONGS_EQUAL(0, feed(parked_glitch, 1));
+}

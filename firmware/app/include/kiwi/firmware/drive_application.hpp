@@ -81,6 +81,10 @@ struct AppConfig {
   bool hil_mode = false;                      // sensors and actuators over CAN instead of the HAL
   std::uint32_t watchdog_timeout_ms = 0;      // 0: the application does not start the watchdog
   std::uint32_t max_frames_per_poll = 32;     // bounds the time one poll_can() takes
+  // Motor constants at the wheel for the current-sense plausibility checks
+  // (open circuit, current-sense offset); 0 switches those checks off.
+  float motor_back_emf_v_per_rad_s = 0.0F;  // back-EMF per wheel rad/s
+  float motor_resistance_ohm = 0.0F;        // winding + bridge resistance
 };
 
 template <typename Controller>
@@ -239,6 +243,7 @@ class DriveApplication final : public hal::TickHandler {
     // Encoder increments from wrapping counters (int16 difference).
     std::array<std::int16_t, 3> delta_counts{};
     Vector3f increment_rad = Vector3f::Zero();
+    const bool have_counts_before = have_previous_counts_;
     if (have_previous_counts_) {
       for (std::size_t w = 0; w < 3; ++w) {
         delta_counts[w] =
@@ -329,6 +334,25 @@ class DriveApplication final : public hal::TickHandler {
     sample.power_stage_on = drive_motors;
     sample.tick_overran = last_tick_overran_;
     sample.driver_fault = sensors.driver_fault;
+    // The current this tick measured flowed during the previous period, under
+    // the bridge mode and voltages written last tick and the period's mean
+    // speed (the encoder increment).
+    sample.currents_measured = sensors.currents_valid;
+    sample.winding_valid =
+        last_bridge_ == hal::BridgeMode::drive && have_motor_constants() && sensors.current_a.allFinite();
+    sample.encoders_valid = have_counts_before;
+    for (int w = 0; w < 3; ++w) {
+      const auto i = static_cast<std::size_t>(w);
+      const float encoder_speed_rad_s = increment_rad(w) / tick_period_s_;
+      const float back_emf_v = config_.motor_back_emf_v_per_rad_s * encoder_speed_rad_s;
+      sample.encoder_speed_rad_s[i] = encoder_speed_rad_s;
+      sample.winding_voltage_v[i] = applied_voltage_v_(w) - back_emf_v;
+      sample.winding_drop_v[i] = config_.motor_resistance_ohm * sensors.current_a(w);
+      // Without motor constants only a wheel at rest is known to be currentless.
+      const bool diodes_block = have_motor_constants() ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
+                                                       : std::fabs(encoder_speed_rad_s) < standstill_speed_;
+      sample.currentless[i] = last_bridge_ == hal::BridgeMode::coast && diodes_block;
+    }
     tripped |= safety_.check(sample, safety_limits_);
     raise_faults(tripped);
 
@@ -434,7 +458,12 @@ class DriveApplication final : public hal::TickHandler {
                : hal::BridgeMode::coast;
   }
 
+  [[nodiscard]] bool have_motor_constants() const {
+    return config_.motor_back_emf_v_per_rad_s > 0.0F && config_.motor_resistance_ohm > 0.0F;
+  }
+
   void write_outputs(const std::array<float, 3>& duty, hal::BridgeMode bridge, std::uint8_t sequence) {
+    last_bridge_ = bridge;
     if (config_.hil_mode) {
       protocol::HilActuator actuator;
       actuator.duty_1 = duty[0];
@@ -456,6 +485,7 @@ class DriveApplication final : public hal::TickHandler {
   }
 
   void outputs_off(hal::BridgeMode bridge) {
+    last_bridge_ = bridge;
     board_.pwm.set_duties({});
     board_.pwm.set_mode(bridge);
     board_.driver.set_enable(false);
@@ -1016,6 +1046,7 @@ class DriveApplication final : public hal::TickHandler {
   HilState hil_;
   float bus_voltage_v_ = 0.0F;
   Vector3f applied_voltage_v_ = Vector3f::Zero();
+  hal::BridgeMode last_bridge_ = hal::BridgeMode::coast;  // what the bridges did in the last period
   Vector3f wheel_speed_rad_s_ = Vector3f::Zero();
   Vector3f motor_current_a_ = Vector3f::Zero();
   Vector3f twist_estimate_ = Vector3f::Zero();

@@ -16,10 +16,30 @@ struct SafetyLimits {
   std::uint32_t stall_ticks = 500;
   float innovation_limit_rad = 0.5F;
   std::uint32_t innovation_ticks = 20;
+  // An encoder speed (count difference per tick) that changes by more than
+  // this from one tick to the next is a glitch: 50 rad/s in 1 ms is over ten
+  // times what the motors can do even to a wheel in the air, and 125 counts
+  // at 15 748 counts per wheel revolution.
+  float encoder_jump_rad_s = 50.0F;
   float bus_under_voltage_v = 9.0F;
   float bus_over_voltage_v = 30.0F;
   std::uint32_t bus_voltage_ticks = 10;
   std::uint32_t overrun_trip_count = 3;
+  // Current-sense plausibility (docs/firmware.md, "Safety reactions"). A
+  // healthy winding carries |u - k_e*w| / R; at 4 V that is >= 1.8 A even
+  // with R 30 % high, so < 0.3 A means no current path (noise is ~0.02 A).
+  float open_circuit_voltage_v = 4.0F;
+  float open_circuit_current_a = 0.3F;
+  std::uint32_t open_circuit_ticks = 20;
+  // Bridges open: no current can flow, so a reading is the sensor's offset.
+  float current_offset_limit_a = 0.5F;
+  std::uint32_t current_offset_ticks = 50;
+  // Driving: the winding equation u - k_e*w = R*i must hold within
+  // limit + fraction * |u - k_e*w| (the fraction covers R's tolerance and a
+  // hot winding: copper +0.39 %/K).
+  float current_residual_limit_v = 1.5F;
+  float current_residual_fraction = 0.3F;
+  std::uint32_t current_residual_ticks = 50;
 };
 
 // What one tick saw. Speeds, voltages and innovations count only while the
@@ -34,6 +54,18 @@ struct SafetySample {
   bool power_stage_on = false;
   bool tick_overran = false;  // the previous tick took longer than the period
   bool driver_fault = false;
+  // Current-sense plausibility, from the measured currents (false: no shunts
+  // or no motor constants configured).
+  bool currents_measured = false;
+  // The bridges were open over the last period and the wheel's back-EMF is
+  // well below the bus (the freewheel diodes block): no current can flow.
+  std::array<bool, 3> currentless{};
+  bool winding_valid = false;  // the previous period was driven: winding_voltage_v is meaningful
+  std::array<float, 3> winding_voltage_v{};  // u - k_e*w over the previous period
+  std::array<float, 3> winding_drop_v{};     // R * measured current
+  // Wheel speed from this tick's encoder increment (encoders_valid: there was a previous count).
+  std::array<float, 3> encoder_speed_rad_s{};
+  bool encoders_valid = false;
 };
 
 class SafetyMonitor {
@@ -49,6 +81,11 @@ class SafetyMonitor {
   std::uint32_t under_voltage_ticks_ = 0;
   std::uint32_t over_voltage_ticks_ = 0;
   std::uint32_t consecutive_overruns_ = 0;
+  std::array<std::uint32_t, 3> open_circuit_ticks_{};
+  std::uint32_t current_offset_ticks_ = 0;
+  std::uint32_t current_residual_ticks_ = 0;
+  std::array<float, 3> previous_encoder_speed_rad_s_{};
+  bool have_previous_encoder_speed_ = false;
 };
 
 }  // namespace kiwi::firmware
