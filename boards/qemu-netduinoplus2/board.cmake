@@ -2,8 +2,8 @@
 set(KIWI_BOARD_CPU_FLAGS -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
 set(KIWI_BOARD_QEMU_MACHINE netduinoplus2)
 set(KIWI_BOARD_CLOSED_LOOP float)  # the closed-loop image runs the float controller
-# The application images' own code (controller, application templates): fused
-# multiply-adds (vfma; ISO C++ mode turns contraction off) and an inline vsqrt
-# (no errno): mean float tick 1955 -> 1711 instructions. Float results then
-# differ from the host's in the last bits; the closed-loop comparison allows that.
-set(KIWI_BOARD_APP_FLAGS -ffp-contract=fast -fno-math-errno)
+# The application images' own code (controller, application templates):
+# sqrtf as an inline vsqrt.f32 (no errno to set). GCC already fuses
+# multiply-adds (vfma) in C++ by default; the host reference does not
+# (-ffp-contract=off), which the float closed-loop comparison allows for.
+set(KIWI_BOARD_APP_FLAGS -fno-math-errno)

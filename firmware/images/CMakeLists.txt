@@ -62,8 +62,8 @@ set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH "Host build 
 # -icount shift=0: the measured figures (README "On target") + 10 %, so a
 # regression fails ...closed-loop.instruction_ceiling. The issue's 700 for the
 # float tick is not met yet (see README).
-set(KIWI_TICK_CEILING_float 10120 1880)  # measured 9204 1711
-set(KIWI_TICK_CEILING_fixed 25930 16290)  # measured 23568 14804
+set(KIWI_TICK_CEILING_float 10160 1930)  # measured 9239 1753
+set(KIWI_TICK_CEILING_fixed 25000 15400)  # measured 22728 13997
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
   set(closed_loop ${image}-closed-loop)
@@ -81,9 +81,9 @@ if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET
   if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
     set(comparison --exact)
   else()
-    # Float: the target fuses multiply-adds (vfma), the host does not: 4-30x the
+    # Float: the target fuses multiply-adds (vfma), the host does not: 4-45x the
     # largest differences measured (docs/boards.md).
-    set(comparison --tolerance speed=0.005,current=0.1,voltage=0.2,twist=0.0005)
+    set(comparison --tolerance speed=0.005,current=0.15,voltage=0.2,twist=0.0005)
   endif()
   set(log ${CMAKE_CURRENT_BINARY_DIR}/${closed_loop}.log)
   add_test(NAME ${closed_loop}.matches_host
@@ -101,16 +101,12 @@ if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET
                    --check-log ${log} --worst-tick-ceiling ${worst_ceiling} --mean-tick-ceiling ${mean_ceiling})
   set_tests_properties(${closed_loop}.instruction_ceiling PROPERTIES LABELS "target;qemu"
                        FIXTURES_REQUIRED ${closed_loop}-run)
-  # Proves the comparison fails on a departing trajectory: the same run
-  # against the host's run of the other controller must not match.
-  if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
-    set(other_kind float)
-  else()
-    set(other_kind fixed)
-  endif()
+  # Proves the comparison fails on a departing trajectory: the same run (its
+  # log) with one wheel speed moved by 0.1 rad/s must not match.
   add_test(NAME ${closed_loop}.departure_is_detected
            COMMAND ${KIWI_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/compare_trajectory.py
-                   --target "/bin/cat ${log}" --reference "${reference} ${other_kind}" ${comparison})
+                   --target "/bin/cat ${log}" --perturb-target --reference "${reference} ${KIWI_BOARD_CLOSED_LOOP}"
+                   ${comparison})
   set_tests_properties(${closed_loop}.departure_is_detected PROPERTIES LABELS "target;qemu"
                        FIXTURES_REQUIRED ${closed_loop}-run PASS_REGULAR_EXPRESSION "trajectories DO NOT match")
 

@@ -103,6 +103,9 @@ def main():
     parser.add_argument("--target", help="command running the target image")
     parser.add_argument("--reference", help="command running the host reference")
     parser.add_argument("--target-log", help="file to keep the target's output in")
+    parser.add_argument("--perturb-target", action="store_true",
+                        help="add 0.1 rad/s to one wheel speed of the target's middle trace line "
+                             "(proves a departure fails the comparison)")
     parser.add_argument("--check-log", help="target output to check against --worst-tick-ceiling")
     parser.add_argument("--worst-tick-ceiling", type=int)
     parser.add_argument("--mean-tick-ceiling", type=int)
@@ -125,6 +128,14 @@ def main():
         if name == "target" and arguments.target_log:
             with open(arguments.target_log, "w", encoding="utf-8") as file:
                 file.write("\n".join(lines) + "\n")
+        if name == "target" and arguments.perturb_target:
+            trace = [k for k, line in enumerate(lines) if line.startswith("trace ")]
+            if trace:
+                k = trace[len(trace) // 2]
+                columns = lines[k].split()
+                columns[3] = f"{float(columns[3]) + 0.1:.5f}"
+                lines[k] = " ".join(columns)
+                print(f"perturbed target line: {lines[k]}")
         passed = any(line.startswith("closed-loop: passed") for line in lines)
         print(f"{name}: exit status {status}, {len(lines_with('trace', lines))} trace lines, "
               f"{'passed' if passed else 'NOT passed'}")
