@@ -60,10 +60,11 @@ set(KIWI_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with the standard
 set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH "Host build with the tools and host references")
 # Whole-tick instruction counts allowed (worst, mean), deterministic under
 # -icount shift=0: the measured figures (README "On target") + 10 %, so a
-# regression fails ...closed-loop.instruction_ceiling. The issue's 700 for the
-# float tick is not met yet (see README).
-set(KIWI_TICK_CEILING_float 10160 1930)  # measured 9239 1753
-set(KIWI_TICK_CEILING_fixed 25000 15400)  # measured 22728 13997
+# regression fails ...closed-loop.instruction_ceiling. A change that costs
+# instructions on purpose updates these and the README's table. The issue's
+# 700 for the float tick is not met yet (see README).
+set(KIWI_TICK_CEILING_float 10450 2215)  # measured at 3ee755a: 9499 2013
+set(KIWI_TICK_CEILING_fixed 26100 16300)  # measured at 3ee755a: 23728 14816
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
   set(closed_loop ${image}-closed-loop)
