@@ -110,6 +110,7 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
   Eigen::Vector3d t10 = Eigen::Vector3d::Constant(-1.0);
   double t10_twist = -1.0;
   double max_projection = 0.0;
+  double settled_at = -1.0;
   double standstill_peak = 0.0;
   Eigen::Vector3d standstill_low = Eigen::Vector3d::Zero();
   Eigen::Vector3d standstill_high = Eigen::Vector3d::Zero();
@@ -131,8 +132,11 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
     read_output(controller, out, voltage, speed_estimate);
     // Speed estimate error against the true speed at the same instant.
     const Eigen::Vector3d estimate_error = speed_estimate - plant.wheel_speed_rad_s();
-    const double t_now = t;
-    if (t_now >= 0.5 && est_start_n < window) {
+    const double start_at = sc.estimate_after_settling ? (settled_at < 0.0 ? 1e300 : settled_at + 1.0) : 0.5;
+    if (t >= start_at && est_start_n < window) {
+      if (est_start_n == 0) {
+        m.speed_estimate_start_s = t;
+      }
       est_start_sq += estimate_error.squaredNorm() / 3.0;
       ++est_start_n;
     }
@@ -144,6 +148,9 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
     plant.advance();
 
     const Eigen::Vector3d twist = plant.body_twist();
+    if (settled_at < 0.0 && (twist - sc.twist).cwiseProduct(weight).norm() <= 0.01 * cmd_w.norm()) {
+      settled_at = static_cast<double>(k + 1) * ts;
+    }
     const Eigen::Vector3d ref = sc.shaping ? reference_twist(controller) : sc.twist;
     const Eigen::Vector3d error = twist - sc.twist;
     const double t_after = static_cast<double>(k + 1) * ts;
@@ -254,18 +261,28 @@ bool make_named_scenario(const std::string& name, const model::Parameters& p, Sc
     sc.disturbance_on_s = 1.5;
     sc.disturbance_off_s = 2.0;
   } else if (name == "long-run") {
-    // Top speed along ξ: the fastest wheel at 80 % of the no-load speed (or the limit).
-    const Eigen::Matrix3d j_inv = model::wheel_speeds_from_twist_matrix<double>(p.geometry);
-    const double back_emf = p.motors[0].speed_constant_v_s_per_rad / p.gear_ratio;
-    const double top_wheel =
-        0.8 * std::min(p.electronics.wheel_speed_limit_rad_s, p.electronics.bus_voltage_v / back_emf);
-    sc.twist = Eigen::Vector3d(top_wheel / j_inv.col(0).cwiseAbs().maxCoeff(), 0.0, 0.0);
+    // Top speed along ξ: the fastest wheel where back-EMF plus the resistive
+    // drop of the friction current (Coulomb + viscous) take 90 % of the bus,
+    // the rest left for bus sag and regulation (or the wheel-speed limit). At
+    // 80 % of the no-load speed the friction current alone ran the voltage
+    // into its limit: the robot never reached the command, the integrators froze.
     sc.t_end_s = 3600.0;
     sc.shaping = true;
     sc.effects.rotating_frame = true;
     sc.effects.friction = true;
     sc.effects.bus_sag = true;
     sc.effects.current_offset = true;
+    sc.estimate_after_settling = true;
+    sc.estimate_window_s = 2.0;  // the error is mostly a steady bias; a longer window averages the noise
+    const Eigen::Matrix3d j_inv = model::wheel_speeds_from_twist_matrix<double>(p.geometry);
+    const auto& motor = p.motors[0];
+    const double back_emf = motor.speed_constant_v_s_per_rad / p.gear_ratio;
+    const double ohm_per_wheel_nm = motor.resistance_ohm * p.gear_ratio / motor.torque_constant_nm_per_a;
+    const double top_wheel =
+        std::min(p.electronics.wheel_speed_limit_rad_s,
+                 (0.9 * p.electronics.bus_voltage_v - ohm_per_wheel_nm * sc.effects.coulomb_torque_nm) /
+                     (back_emf + ohm_per_wheel_nm * sc.effects.viscous_torque_nm_s_per_rad));
+    sc.twist = Eigen::Vector3d(top_wheel / j_inv.col(0).cwiseAbs().maxCoeff(), 0.0, 0.0);
   } else if (name == "standstill") {
     sc.twist.setZero();
     sc.t_end_s = 2.0;
@@ -341,6 +358,7 @@ std::string metrics_json(const Metrics& m, const std::string& scenario, const st
     << ",\n  \"peak_current_a\": " << m.peak_current_a << ",\n  \"energy_j\": " << m.energy_j
     << ",\n  \"rms_twist_error\": " << m.rms_twist_error
     << ",\n  \"speed_estimate_rms_start_rad_s\": " << m.speed_estimate_rms_start
+    << ",\n  \"speed_estimate_start_s\": " << m.speed_estimate_start_s
     << ",\n  \"speed_estimate_rms_end_rad_s\": " << m.speed_estimate_rms_end
     << ",\n  \"max_integrator_rad\": " << m.max_integrator_rad
     << ",\n  \"standstill_count_peak\": " << m.standstill_count_peak << ",\n  \"ticks\": " << m.ticks

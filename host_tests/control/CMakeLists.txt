@@ -1,6 +1,7 @@
 kiwi_add_test_program(control_tests
   SOURCES test_saturation.cpp test_riccati.cpp test_plant_simulator.cpp test_reference_shaper.cpp
           test_closed_loop.cpp test_fixed_point.cpp test_gain_file.cpp test_tick_split.cpp
+          test_tick_cost.cpp
   LIBRARIES kiwi_control_design kiwi_model
   LABELS control)
 target_compile_definitions(control_tests PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")

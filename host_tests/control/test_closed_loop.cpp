@@ -57,7 +57,10 @@ TEST(ClosedLoop, RotatingFrameFeedforwardRemovesTheUnwantedDrift) {
   const auto without =
       run_closed_loop("rotating-frame", ControllerKind::mimo, kiwi::control::ScalarKind::double_precision,
                       [](Scenario& sc) { sc.rotating_frame_feedforward = false; });
-  CHECK(with.peak_unwanted < without.peak_unwanted);
+  // Issue 4's targets with the feedforward; without it the drift is several times larger.
+  CHECK(with.peak_unwanted <= 0.01);
+  CHECK(with.direction_error_deg <= 5.0);
+  CHECK(without.peak_unwanted > 3.0 * with.peak_unwanted);
   CHECK(with.steady_state_error.cwiseAbs().maxCoeff() < 2e-3);
 }
 
@@ -69,13 +72,20 @@ TEST(ClosedLoop, WorksWithoutCurrentSensing) {
   CHECK(m.twist_direction_error_deg <= 10.0);
 }
 
-// KNOWN FAILURE (issue 4 open): at top speed the float speed-estimate RMS
-// grows (0.0116 rad/s at 0.5 s to 0.0348 rad/s after 60 s; double 0.0245),
-// with a -0.07 m/s xi error, probably voltage saturation from bus sag.
-IGNORE_TEST(ClosedLoop, FloatObserverDoesNotDegradeOverALongerRun) {
-  // The hour-long run is a benchmark (kiwi-sim --scenario long-run); here 20 s at top speed.
-  const auto m =
+// The observer works on increments and a bounded angle error, never on
+// absolute angles, so float keeps its accuracy at top speed. Both windows are
+// at top speed (the first 1 s after the twist settled, see
+// Scenario::estimate_after_settling): the remaining error is the observer's
+// bias from unmodelled friction and current offset, the same in double.
+TEST(ClosedLoop, FloatObserverDoesNotDegradeOverALongerRun) {
+  // The hour-long run is a benchmark (kiwi-sim --scenario long-run, float and
+  // double figures in docs/control.md); here 25 s, ~11 s of them at top speed.
+  const auto single =
       run_closed_loop("long-run", ControllerKind::mimo, kiwi::control::ScalarKind::single_precision,
-                      [](Scenario& sc) { sc.t_end_s = 20.0; });
-  CHECK(m.speed_estimate_rms_end <= 1.5 * m.speed_estimate_rms_start + 1e-3);
+                      [](Scenario& sc) { sc.t_end_s = 25.0; });
+  CHECK(single.speed_estimate_start_s > 0.0);
+  CHECK(single.speed_estimate_start_s < 20.0);
+  // 5 %: what the bias still moves while the speed creeps the last 1 % (3 % in 16 s, in double too).
+  CHECK(single.speed_estimate_rms_end <= 1.05 * single.speed_estimate_rms_start);
+  CHECK(single.steady_state_error.cwiseAbs().maxCoeff() < 1e-3);
 }

@@ -29,10 +29,17 @@ TEST(FixedPoint, GainsAreQuantisedToWithinAPartPerMillion) {
   CHECK(kiwi::control::worst_quantisation_error(g.mimo, f) < 1e-6);
 }
 
-// KNOWN FAILURE (issue 4 open): on the same inputs the fixed-point voltages
-// differ from the double reference by more than 0.01 V; not yet analysed.
-// Closed loop the two agree to 0.04 % RMS (kiwi-sim --scalar fixed|float).
-IGNORE_TEST(FixedPoint, MatchesFloatOnTheSameInputs) {
+// On the same inputs (the double controller drives the plant, the fixed-point
+// one only listens), 0.3 s of a shaped step. The integer states are rounded to
+// 2^−21 rad/s, 2^−25 A, 2^−28 rad, so each tick's voltage differs by ~1e-5 V;
+// what could grow are the two running sums that have no feedback here, the
+// shaped twist and the integrators. Both carry their rounding remainder
+// (FixedScalar::apply_carrying): without that each tick added the same
+// rounding, the shaped twist drifted 9e-5 m/s and the integrators 2.2e-4 rad
+// in 6000 ticks, 0.033 V through the integral gain. Measured now: 1.0e-3 V,
+// 1.9e-5 rad/s (left: the integer shaper's floor square root and truncating
+// scale, ~4e-6 m/s in the twist reference, integrated).
+TEST(FixedPoint, MatchesFloatOnTheSameInputs) {
   const auto& p = kiwi::test::realistic_parameters();
   const auto& g = kiwi::test::realistic_gains_20khz();
   const auto f = kiwi::control::make_fixed_gains(g.mimo, p);
@@ -60,7 +67,37 @@ IGNORE_TEST(FixedPoint, MatchesFloatOnTheSameInputs) {
     plant.advance();
   }
   CHECK(worst_voltage < 0.01);  // V, against a 24 V bus
-  CHECK(worst_speed < 1e-3);    // rad/s
+  CHECK(worst_speed < 1e-4);    // rad/s
+}
+
+// A raw step: the demand is far beyond the bus and the 24-bit voltage format;
+// it is limited in 64 bits, so the direction is kept as in double (before, each
+// wheel saturated on its own at ±128 V and the voltages differed by 0.78 V).
+TEST(FixedPoint, MatchesFloatBeyondTheVoltageFormat) {
+  const auto& p = kiwi::test::realistic_parameters();
+  auto g = kiwi::test::realistic_gains_20khz();
+  g.mimo.twist_accel_limit = 1e9;
+  g.mimo.twist_jerk_limit = 1e12;
+  const auto f = kiwi::control::make_fixed_gains(g.mimo, p);
+  kiwi::control::DriveController<double> reference(g.mimo);
+  kiwi::control::FixedPointDriveController integer(f);
+  kiwi::control::PlantSimulator<double> plant(p, g.mimo.ts_s);
+  const Eigen::Vector3d twist(0.5, 0.0, 2.0);
+  reference.set_twist_command(twist);
+  integer.set_twist_command(kiwi::control::to_fixed_twist(f.format, twist));
+  double worst_voltage = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    const Eigen::Vector3d increment = plant.take_angle_increment_rad();
+    const auto out = reference.step({increment, plant.measured_currents_a(), true, plant.bus_voltage_v()});
+    const auto fixed_out = integer.step(kiwi::control::to_fixed_input(
+        f.format, increment, plant.measured_currents_a(), true, plant.bus_voltage_v()));
+    worst_voltage = std::max(
+        worst_voltage,
+        (kiwi::control::voltage_from_fixed(f.format, fixed_out) - out.voltage_v).cwiseAbs().maxCoeff());
+    plant.set_voltages(out.voltage_v);
+    plant.advance();
+  }
+  CHECK(worst_voltage < 1e-3);  // measured 3.7e-5 V
 }
 
 TEST(FixedPoint, ClosedLoopRmsErrorWithinOnePercentOfFloat) {

@@ -109,8 +109,12 @@ int main(int argc, char** argv) {
                   gains.mimo.twist_accel_limit, gains.mimo.twist_jerk_limit);
       std::printf("fixed point                  worst gain quantisation %.2e of the row maximum\n",
                   kiwi::control::worst_quantisation_error(gains.mimo, fixed_gains));
+      const bool symmetric = kiwi::control::DriveController<double>(gains.mimo).wheel_symmetric();
       std::printf(
-          "multiply-adds per tick       observer+feedback %d structured (dense %d), reference+ff %d\n",
+          "multiply-adds per tick       observer+feedback %d (%s form runs; wheel-symmetric %d, dense blocks "
+          "%d, plain dense %d), reference+ff %d\n",
+          symmetric ? TickCost::symmetric_observer_and_feedback : TickCost::observer_and_feedback,
+          symmetric ? "wheel-symmetric" : "dense-block", TickCost::symmetric_observer_and_feedback,
           TickCost::observer_and_feedback, TickCost::dense_observer_and_feedback,
           TickCost::reference_and_feedforward);
     }

@@ -76,7 +76,11 @@ std::string effects_text(const kiwi::control::PlantEffects& e) {
   std::string s;
   auto add = [&s](bool on, const char* name) {
     if (on) {
-      s += (s.empty() ? "" : ",") + std::string(name);
+      // Appended piecewise: "," + std::string is GCC 12's -O3 -Wrestrict false positive (bug 105329).
+      if (!s.empty()) {
+        s += ',';
+      }
+      s += name;
     }
   };
   add(e.rotating_frame, "rotating-frame");
@@ -277,8 +281,9 @@ int main(int argc, char** argv) {
                   metrics.steady_state_error(1), metrics.steady_state_error(2));
       std::printf("  peak current               %.2f A\n", metrics.peak_current_a);
       std::printf("  energy                     %.2f J\n", metrics.energy_j);
-      std::printf("  speed estimate rms         %.5f rad/s (t=0.5 s), %.5f rad/s (end)\n",
-                  metrics.speed_estimate_rms_start, metrics.speed_estimate_rms_end);
+      std::printf("  speed estimate rms         %.5f rad/s (from t=%.2f s), %.5f rad/s (end)\n",
+                  metrics.speed_estimate_rms_start, metrics.speed_estimate_start_s,
+                  metrics.speed_estimate_rms_end);
       std::printf("  largest integrator         %.4f rad\n", metrics.max_integrator_rad);
       std::printf("  standstill peak-to-peak    %.2f counts\n", metrics.standstill_count_peak);
       std::printf("  ticks per second           %.3g\n", metrics.ticks_per_second);

@@ -19,6 +19,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstddef>
 
 #include "kiwi/control/drive_gains.hpp"
 #include "kiwi/control/reference_shaper.hpp"
@@ -44,18 +47,59 @@ struct ControlOutput {
   bool voltage_saturated = false;
 };
 
-// Multiply-adds per tick of DriveController::step, counted from the code below.
+// Identical motors and wheels 120° apart make the drivetrain invariant under
+// permuting the wheels, so every 3×3 block of the ZOH model, of the Kalman gains
+// and of the LQR gain is a·I + b·(11ᵀ − I) (checked when the controller is
+// built). Such a block costs 4 multiply-adds on a 3-vector instead of 9:
+// B·x = (a − b)·x + b·(x₁ + x₂ + x₃), the sum shared by every block it feeds.
+template <typename Scalar>
+struct WheelSymmetricBlock {
+  Scalar own{};     // a − b
+  Scalar common{};  // b
+
+  // Nearest block of this form (mean diagonal, mean off-diagonal) and the
+  // largest entry error of that projection.
+  template <typename Derived>
+  static WheelSymmetricBlock project(const Eigen::MatrixBase<Derived>& m, Scalar& largest_error) {
+    const Scalar diagonal = (m(0, 0) + m(1, 1) + m(2, 2)) / Scalar(3);
+    const Scalar off = (m(0, 1) + m(0, 2) + m(1, 0) + m(1, 2) + m(2, 0) + m(2, 1)) / Scalar(6);
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        const Scalar error = std::fabs(m(r, c) - (r == c ? diagonal : off));
+        largest_error = error > largest_error ? error : largest_error;
+      }
+    }
+    return {diagonal - off, off};
+  }
+};
+
+// Multiply-adds per tick of the observer and the state feedback
+// (DriveController::observe and the feedback in control), counted from the code below.
 struct TickCost {
-  static constexpr int prediction = 6 * 6 + 6 * 3 + 3 * 6 + 3 * 3;  // Ad, Bd without the angle columns
+  static constexpr int symmetric_block = 3 + 1;  // (a − b)·x and b·Σx
+  // Wheel-symmetric form (what runs for the parameter sets in model/params):
+  // prediction 3×3 blocks [ω i Δφ] ← [ω̂ î u], correction [e ω i] ← [ν_φ ν_i]
+  // (angles only: ← ν_φ), feedback u ← [ω̃ ĩ z], the integrator's ·ts.
+  static constexpr int symmetric_prediction = 9 * symmetric_block;
+  static constexpr int symmetric_correction_with_currents = 6 * symmetric_block;
+  static constexpr int symmetric_correction_angles_only = 3 * symmetric_block;
+  static constexpr int symmetric_feedback = 3 * symmetric_block + 3;
+  static constexpr int symmetric_observer_and_feedback =
+      symmetric_prediction + symmetric_correction_with_currents + symmetric_feedback;  // 75
+  // Dense blocks (motors that differ): the same without the angle columns of
+  // Ad (an identity: the angle error only accumulates increments).
+  static constexpr int prediction = 6 * 6 + 6 * 3 + 3 * 6 + 3 * 3;
   static constexpr int correction_with_currents = 9 * 6;
   static constexpr int correction_angles_only = 9 * 3;
-  static constexpr int feedback = 3 * 9 + 3;  // K·[ω̃ ĩ z] and the integrator's ·ts
-  static constexpr int observer_and_feedback = prediction + correction_with_currents + feedback;
+  static constexpr int feedback = 3 * 9 + 3;
+  static constexpr int observer_and_feedback = prediction + correction_with_currents + feedback;  // 165
+  // The plain 9-state form x⁺ = Ad·x + Bd·u + L·ν, u = −K·x̃.
   static constexpr int dense_observer_and_feedback = 9 * 9 + 9 * 3 + 9 * 6 + 3 * 9;  // 189
   // Reference path and feedforward: twist→wheel speed and accel (2·9), steady
   // current (3), acceleration current (9), rotating frame (twist 9, force 4,
-  // currents 6), voltage (3 + 3), back-EMF for the limit (3) and its scaling (3).
-  static constexpr int reference_and_feedforward = 18 + 3 + 9 + 19 + 6 + 6;
+  // currents 6), voltage (3 + 3), back-EMF and hold voltage for the limit
+  // (3 + 3) and its scaling (3).
+  static constexpr int reference_and_feedforward = 18 + 3 + 9 + 19 + 6 + 9;
 };
 
 template <typename Scalar>
@@ -70,6 +114,7 @@ class DriveController {
       : gains_(gains),
         shaper_(gains.wheel_speeds_from_twist, gains.pitch_radius_m, gains.wheel_speed_limit_rad_s,
                 gains.twist_accel_limit, gains.twist_jerk_limit, gains.ts_s) {
+    project_blocks();
     reset();
   }
   explicit DriveController(const ControllerGains<Scalar>& gains) : DriveController(gains.mimo) {}
@@ -101,6 +146,10 @@ class DriveController {
   // last period, correct with the encoder increments (and currents). Keeps
   // what control() needs from the input.
   void observe(const Input& in) {
+    if (wheel_symmetric_) {
+      observe_symmetric(in);
+      return;
+    }
     const Eigen::Matrix<Scalar, 6, 1> predicted =
         gains_.dynamics.lazyProduct(dynamics_) + gains_.dynamics_from_voltage.lazyProduct(last_voltage_v_);
     const Vector predicted_increment = gains_.angle_from_dynamics.lazyProduct(dynamics_) +
@@ -135,6 +184,7 @@ class DriveController {
     const Vector speed_ref = shaper_.wheel_speeds();
     Vector current_ref = gains_.current_per_wheel_speed.cwiseProduct(speed_ref) +
                          gains_.current_per_wheel_accel.lazyProduct(shaper_.wheel_accels());
+    Vector hold_current = Vector::Zero();
     if (rotating_frame_feedforward_) {
       // The body needs m·ω×v to turn its velocity with it; the linear model has
       // no such term. Taken from the estimated twist, so it cancels the load
@@ -142,7 +192,8 @@ class DriveController {
       const Vector twist = gains_.twist_from_wheel_speeds.lazyProduct(dynamics_.template head<3>());
       const Eigen::Matrix<Scalar, 2, 1> force(-gains_.body_mass_kg * twist(2) * twist(1),
                                               gains_.body_mass_kg * twist(2) * twist(0));
-      current_ref += gains_.current_per_body_force.lazyProduct(force);
+      hold_current = gains_.current_per_body_force.lazyProduct(force);
+      current_ref += hold_current;
     }
     const Vector voltage_ff =
         gains_.resistance_ohm.cwiseProduct(current_ref) + gains_.back_emf_v_per_rad_s.cwiseProduct(speed_ref);
@@ -154,15 +205,19 @@ class DriveController {
     deviation.template head<3>() = speed_estimate - speed_ref;
     deviation.template segment<3>(3) = dynamics_.template tail<3>() - current_ref;
     deviation.template tail<3>() = integrator_rad_;
-    const Vector demand = voltage_ff - gains_.feedback.lazyProduct(deviation);
+    const Vector demand = voltage_ff - feedback(deviation);
 
     // --- voltage and current limit that keep the torque direction.
     switch (saturation_mode_) {
       case SaturationMode::keep_direction: {
+        // The limit scales only what changes the motion: the back-EMF and the
+        // rotating-frame current hold the present twist and stay whole, else
+        // the body drifts sideways by the scaled-away part of m·ω×v.
         const Vector back_emf = gains_.back_emf_v_per_rad_s.cwiseProduct(speed_estimate);
+        const Vector hold_drive = gains_.resistance_ohm.cwiseProduct(hold_current);
         const Vector drive_limit = gains_.resistance_ohm * gains_.current_limit_a;
         const auto limited =
-            limit_keeping_torque_direction<Scalar>(demand, back_emf, drive_limit, bus_voltage_v_);
+            limit_keeping_torque_direction<Scalar>(demand, back_emf, hold_drive, drive_limit, bus_voltage_v_);
         out.voltage_v = limited.voltage_v;
         out.voltage_saturated = limited.saturated;
         break;
@@ -195,12 +250,133 @@ class DriveController {
     return out;
   }
 
+  // True when the wheel-symmetric blocks run (TickCost::symmetric_*), false
+  // for gains of differing motors (the dense blocks, TickCost::observer_and_feedback).
+  [[nodiscard]] bool wheel_symmetric() const { return wheel_symmetric_; }
+  // Runs the dense blocks even for wheel-symmetric gains (to compare the forms).
+  void use_dense_blocks() { wheel_symmetric_ = false; }
   [[nodiscard]] const Vector& integrator_rad() const { return integrator_rad_; }
   [[nodiscard]] const Vector& angle_error_rad() const { return angle_error_rad_; }
   [[nodiscard]] const ReferenceShaper<Scalar>& reference() const { return shaper_; }
   [[nodiscard]] const Gains& gains() const { return gains_; }
 
  private:
+  using Block = WheelSymmetricBlock<Scalar>;
+  template <std::size_t N>
+  using BlockRow = std::array<Block, N>;
+
+  static Scalar sum(const Vector& x) { return x(0) + x(1) + x(2); }
+
+  // y = Σ_j B_j·x_j for wheel-symmetric B_j, sums Σx_j given.
+  template <std::size_t N>
+  static Vector apply(const BlockRow<N>& row, const std::array<const Vector*, N>& x,
+                      const std::array<Scalar, N>& sums) {
+    Vector y = row[0].own * *x[0];
+    Scalar common = row[0].common * sums[0];
+    for (std::size_t j = 1; j < N; ++j) {
+      y += row[j].own * *x[j];
+      common += row[j].common * sums[j];
+    }
+    return y + Vector::Constant(common);
+  }
+
+  void project_blocks() {
+    Scalar largest_error(0);
+    Scalar largest_entry(0);
+    auto take = [&](const auto& matrix, int r, int c) {
+      largest_entry = std::fmax(largest_entry, matrix.cwiseAbs().maxCoeff());
+      return Block::project(matrix.template block<3, 3>(3 * r, 3 * c), largest_error);
+    };
+    Scalar error(0);
+    auto relative = [&]() {
+      error = std::fmax(error, largest_error / largest_entry);
+      largest_error = Scalar(0);
+      largest_entry = Scalar(0);
+    };
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 2; ++c) {
+        predict_[r][c] = take(gains_.dynamics, r, c);
+      }
+    }
+    relative();
+    for (int r = 0; r < 2; ++r) {
+      predict_[r][2] = take(gains_.dynamics_from_voltage, r, 0);
+    }
+    relative();
+    for (int c = 0; c < 2; ++c) {
+      predict_[2][c] = take(gains_.angle_from_dynamics, 0, c);
+    }
+    relative();
+    predict_[2][2] = take(gains_.angle_from_voltage, 0, 0);
+    relative();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 2; ++c) {
+        correct_[r][c] = take(gains_.observer_gain, r, c);
+      }
+    }
+    relative();
+    for (int r = 0; r < 3; ++r) {
+      correct_angles_[r][0] = take(gains_.observer_gain_angles, r, 0);
+    }
+    relative();
+    for (int c = 0; c < 3; ++c) {
+      feedback_[c] = take(gains_.feedback, 0, c);
+    }
+    relative();
+    // Relative to each matrix's largest entry: float rounding is ~1e-7, the
+    // design's roundoff smaller; differing motors give ~1e-2.
+    wheel_symmetric_ = error < Scalar(1e-5);
+  }
+
+  // observe() in the wheel-symmetric form; same steps as the dense one.
+  void observe_symmetric(const Input& in) {
+    const Vector speed = dynamics_.template head<3>();
+    const Vector current = dynamics_.template tail<3>();
+    const std::array<const Vector*, 3> model_in{&speed, &current, &last_voltage_v_};
+    const std::array<Scalar, 3> model_sums{sum(speed), sum(current), sum(last_voltage_v_)};
+    const Vector predicted_speed = apply(predict_[0], model_in, model_sums);
+    const Vector predicted_current = apply(predict_[1], model_in, model_sums);
+    const Vector predicted_increment = apply(predict_[2], model_in, model_sums);
+    const Vector predicted_angle_error =
+        angle_error_rad_ + (predicted_increment - in.wheel_angle_increment_rad);
+    const Vector angle_innovation = -predicted_angle_error;
+    Vector correction_angle;
+    Vector correction_speed;
+    Vector correction_current;
+    if (in.currents_valid) {
+      const Vector current_innovation = in.motor_current_a - predicted_current;
+      const std::array<const Vector*, 2> nu{&angle_innovation, &current_innovation};
+      const std::array<Scalar, 2> nu_sums{sum(angle_innovation), sum(current_innovation)};
+      correction_angle = apply(correct_[0], nu, nu_sums);
+      correction_speed = apply(correct_[1], nu, nu_sums);
+      correction_current = apply(correct_[2], nu, nu_sums);
+    } else {
+      const std::array<const Vector*, 1> nu{&angle_innovation};
+      const std::array<Scalar, 1> nu_sums{sum(angle_innovation)};
+      correction_angle = apply(correct_angles_[0], nu, nu_sums);
+      correction_speed = apply(correct_angles_[1], nu, nu_sums);
+      correction_current = apply(correct_angles_[2], nu, nu_sums);
+    }
+    angle_error_rad_ = predicted_angle_error + correction_angle;
+    dynamics_.template head<3>() = predicted_speed + correction_speed;
+    dynamics_.template tail<3>() = predicted_current + correction_current;
+    angle_innovation_rad_ = angle_innovation;
+    measured_increment_rad_ = in.wheel_angle_increment_rad;
+    bus_voltage_v_ = in.bus_voltage_v;
+  }
+
+  // K·[ω̃ ĩ z].
+  Vector feedback(const Eigen::Matrix<Scalar, 9, 1>& deviation) const {
+    if (!wheel_symmetric_) {
+      return gains_.feedback.lazyProduct(deviation);
+    }
+    const Vector speed = deviation.template head<3>();
+    const Vector current = deviation.template segment<3>(3);
+    const Vector integrator = deviation.template tail<3>();
+    return apply(feedback_, std::array<const Vector*, 3>{&speed, &current, &integrator},
+                 std::array<Scalar, 3>{sum(speed), sum(current), sum(integrator)});
+  }
+
   Gains gains_;
   ReferenceShaper<Scalar> shaper_;
   Vector angle_error_rad_;
@@ -213,6 +389,11 @@ class DriveController {
   Scalar bus_voltage_v_{};
   SaturationMode saturation_mode_ = SaturationMode::keep_direction;
   bool rotating_frame_feedforward_ = true;
+  bool wheel_symmetric_ = false;
+  std::array<BlockRow<3>, 3> predict_{};         // [ω⁻ i⁻ Δφ̂] ← [ω̂ î u]
+  std::array<BlockRow<2>, 3> correct_{};         // [e ω i] ← [ν_φ ν_i]
+  std::array<BlockRow<1>, 3> correct_angles_{};  // [e ω i] ← ν_φ
+  BlockRow<3> feedback_{};                       // u ← [ω̃ ĩ z]
 };
 
 }  // namespace kiwi::control

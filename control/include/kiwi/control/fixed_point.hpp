@@ -49,12 +49,32 @@ struct FixedScalar {
   [[nodiscard]] constexpr std::int32_t apply(std::int32_t x) const {
     return saturate_to_int32(round_shift(std::int64_t{x} * value, shift));
   }
+  // apply() for a running sum: the rounding remainder is carried into the next
+  // call, so Σ outputs stays within one LSB of Σ x·value·2^−shift (a plain
+  // rounding of a steady x adds the same error every tick).
+  constexpr std::int32_t apply_carrying(std::int32_t x, std::int64_t& carry) const {
+    const std::int64_t exact = std::int64_t{x} * value + carry;
+    const std::int32_t y = saturate_to_int32(round_shift(exact, shift));
+    carry = shift > 0 ? exact - (std::int64_t{y} << shift) : 0;
+    return y;
+  }
 };
 
 template <int R, int C>
 struct FixedMatrix {
   std::array<std::array<std::int32_t, C>, R> entry{};
   std::array<std::int8_t, R> shift{};
+
+  // y = M·x in 64 bits, not saturated to the output format.
+  constexpr void apply_wide(const std::int32_t* x, std::int64_t* y) const {
+    for (int r = 0; r < R; ++r) {
+      std::int64_t acc = 0;
+      for (int c = 0; c < C; ++c) {
+        acc += std::int64_t{entry[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)]} * x[c];
+      }
+      y[r] = round_shift(acc, shift[static_cast<std::size_t>(r)]);
+    }
+  }
 
   // y = M·x, every row with its own shift.
   constexpr void apply(const std::int32_t* x, std::int32_t* y) const {

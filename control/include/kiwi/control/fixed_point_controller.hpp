@@ -103,6 +103,20 @@ inline std::int32_t norm3(const FixedVector& v) {
   return static_cast<std::int32_t>(isqrt(sum));
 }
 
+// Smallest right shift that brings every component into int32 (0 when they fit).
+inline int fitting_shift(const std::array<std::int64_t, 3>& v) {
+  std::int64_t largest = 0;
+  for (const auto c : v) {
+    const std::int64_t magnitude = c < 0 ? -c : c;
+    largest = magnitude > largest ? magnitude : largest;
+  }
+  int shift = 0;
+  while ((largest >> shift) > INT32_MAX) {
+    ++shift;
+  }
+  return shift;
+}
+
 // v·num/den for each component, den > 0.
 inline FixedVector scale(const FixedVector& v, std::int32_t num, std::int32_t den) {
   FixedVector out;
@@ -134,6 +148,8 @@ class FixedPointDriveController {
     angle_innovation_ = {};
     measured_increment_ = {};
     bus_voltage_ = 0;
+    twist_carry_ = {};
+    integrator_carry_ = {};
   }
 
   void set_twist_command(const Twist& twist) {
@@ -229,6 +245,25 @@ class FixedPointDriveController {
                                       ref_in[0],      ref_in[1],      ref_in[2]};
     FixedVector voltage_ff;
     g_.voltage_ff.apply(ff_in.data(), voltage_ff.data());
+    // R·i_h of the rotating-frame current alone: the force columns of
+    // current_ref, then the current columns of voltage_ff.
+    FixedVector hold_drive{};
+    if (rotating_frame_feedforward_) {
+      FixedVector hold_current;
+      for (std::size_t r = 0; r < 3; ++r) {
+        const auto& row = g_.current_ref.entry[r];
+        const std::int64_t acc = std::int64_t{row[6]} * ref_in[6] + std::int64_t{row[7]} * ref_in[7];
+        hold_current[r] = fixed::saturate_to_int32(fixed::round_shift(acc, g_.current_ref.shift[r]));
+      }
+      for (std::size_t r = 0; r < 3; ++r) {
+        const auto& row = g_.voltage_ff.entry[r];
+        std::int64_t acc = 0;
+        for (std::size_t c = 0; c < 3; ++c) {
+          acc += std::int64_t{row[c]} * hold_current[c];
+        }
+        hold_drive[r] = fixed::saturate_to_int32(fixed::round_shift(acc, g_.voltage_ff.shift[r]));
+      }
+    }
 
     // --- state feedback on the deviation, integrator z_k.
     std::array<std::int32_t, 9> deviation{};
@@ -237,40 +272,65 @@ class FixedPointDriveController {
       deviation[3 + k] = sub_sat(dynamics_[3 + k], current_ref[k]);
       deviation[6 + k] = integrator_[k];
     }
-    FixedVector feedback;
-    g_.feedback.apply(deviation.data(), feedback.data());
-    FixedVector demand;
-    std::int32_t largest = 0;
+    // In 64 bits: far from the command (a step) the demand exceeds the voltage
+    // format, and saturating each wheel there would turn its direction.
+    std::array<std::int64_t, 3> feedback{};
+    g_.feedback.apply_wide(deviation.data(), feedback.data());
+    std::array<std::int64_t, 3> wide_demand{};
     for (std::size_t k = 0; k < 3; ++k) {
-      demand[k] = sub_sat(voltage_ff[k], feedback[k]);
-      const std::int32_t magnitude = demand[k] < 0 ? -demand[k] : demand[k];
-      largest = magnitude > largest ? magnitude : largest;
+      wide_demand[k] = std::int64_t{voltage_ff[k]} - feedback[k];
     }
 
     // --- voltage and current limit (limit_keeping_torque_direction in saturation.hpp).
     const std::int32_t bus = bus_voltage_;
+    FixedVector demand;
+    std::int32_t largest = 0;
+    const int demand_shift =
+        saturation_mode_ == SaturationMode::clip_each_wheel ? 0 : fixed::fitting_shift(wide_demand);
+    for (std::size_t k = 0; k < 3; ++k) {
+      demand[k] = fixed::saturate_to_int32(wide_demand[k] >> demand_shift);  // keeps the direction
+      const std::int32_t magnitude = demand[k] < 0 ? -demand[k] : demand[k];
+      largest = magnitude > largest ? magnitude : largest;
+    }
     if (saturation_mode_ == SaturationMode::keep_direction) {
+      constexpr std::int64_t kOne = std::int64_t{1} << kUnitBits;
       FixedVector emf;
       g_.back_emf.apply(dynamics_.data(), emf.data());
-      std::int64_t s = std::int64_t{1} << kUnitBits;
-      FixedVector drive;
+      // A hold current beyond the limit is scaled down first.
+      std::int64_t hold_scale = kOne;
       for (std::size_t k = 0; k < 3; ++k) {
-        drive[k] = sub_sat(demand[k], emf[k]);
-        const std::int64_t d = drive[k];
-        const std::int64_t magnitude = d < 0 ? -d : d;
-        if (((magnitude * s) >> kUnitBits) > g_.drive_limit[k]) {
-          s = (std::int64_t{g_.drive_limit[k]} << kUnitBits) / magnitude;
-        }
-        const std::int64_t side = d > 0 ? bus : -std::int64_t{bus};
-        if (d != 0 && (emf[k] + ((d * s) >> kUnitBits) - side) * (d > 0 ? 1 : -1) > 0) {
-          s = ((side - emf[k]) << kUnitBits) / d;
+        const std::int64_t magnitude = hold_drive[k] < 0 ? -std::int64_t{hold_drive[k]} : hold_drive[k];
+        if (((magnitude * hold_scale) >> kUnitBits) > g_.drive_limit[k]) {
+          hold_scale = (std::int64_t{g_.drive_limit[k]} << kUnitBits) / magnitude;
         }
       }
+      std::int64_t s = kOne;
+      // Largest s with (a + s·d) not beyond ±limit on d's side.
+      auto shrink = [&s](std::int64_t a, std::int64_t d, std::int64_t limit) {
+        const std::int64_t side = d > 0 ? limit : -limit;
+        if (d != 0 && (a + ((d * s) >> kUnitBits) - side) * (d > 0 ? 1 : -1) > 0) {
+          s = ((side - a) << kUnitBits) / d;
+        }
+      };
+      FixedVector hold;
+      std::array<std::int64_t, 3> wide_drive{};
+      for (std::size_t k = 0; k < 3; ++k) {
+        hold_drive[k] = fixed::saturate_to_int32((std::int64_t{hold_drive[k]} * hold_scale) >> kUnitBits);
+        hold[k] = add_sat(emf[k], hold_drive[k]);
+        wide_drive[k] = wide_demand[k] - hold[k];
+      }
+      const int drive_shift = fixed::fitting_shift(wide_drive);
+      FixedVector drive;
+      for (std::size_t k = 0; k < 3; ++k) {
+        drive[k] = static_cast<std::int32_t>(wide_drive[k] >> drive_shift);
+        shrink(hold_drive[k], drive[k], g_.drive_limit[k]);
+        shrink(hold[k], drive[k], bus);
+      }
       s = s < 0 ? 0 : s;
-      out.voltage_saturated = s < (std::int64_t{1} << kUnitBits);
+      out.voltage_saturated = s < kOne || hold_scale < kOne || drive_shift > 0;
       largest = 0;
       for (std::size_t k = 0; k < 3; ++k) {
-        demand[k] = add_sat(emf[k], fixed::saturate_to_int32((std::int64_t{drive[k]} * s) >> kUnitBits));
+        demand[k] = add_sat(hold[k], fixed::saturate_to_int32((std::int64_t{drive[k]} * s) >> kUnitBits));
         const std::int32_t magnitude = demand[k] < 0 ? -demand[k] : demand[k];
         largest = magnitude > largest ? magnitude : largest;
       }
@@ -290,8 +350,9 @@ class FixedPointDriveController {
     last_voltage_ = out.voltage;
     if (!out.voltage_saturated) {
       for (std::size_t k = 0; k < 3; ++k) {
-        const std::int32_t increment = sub_sat(g_.integrator_step.apply(ref_in[k]),
-                                               g_.integrator_from_angle.apply(measured_increment_[k]));
+        const std::int32_t increment =
+            sub_sat(g_.integrator_step.apply_carrying(ref_in[k], integrator_carry_[k]),
+                    g_.integrator_from_angle.apply(measured_increment_[k]));
         const std::int32_t z = add_sat(integrator_[k], increment);
         integrator_[k] = z > g_.integrator_limit ? g_.integrator_limit
                                                  : (z < -g_.integrator_limit ? -g_.integrator_limit : z);
@@ -339,11 +400,12 @@ class FixedPointDriveController {
     FixedVector step;
     for (std::size_t k = 0; k < 3; ++k) {
       accel_[k] = fixed::add_sat(accel_[k], change[k]);
-      step[k] = g_.twist_step.apply(accel_[k]);
+      step[k] = g_.twist_step.apply_carrying(accel_[k], twist_carry_[k]);
     }
     if (fixed::norm3(step) >= distance) {
       twist_ = command_;
       accel_ = {};
+      twist_carry_ = {};
       return;
     }
     for (std::size_t k = 0; k < 3; ++k) {
@@ -363,6 +425,9 @@ class FixedPointDriveController {
   FixedVector angle_innovation_{};
   FixedVector measured_increment_{};
   std::int32_t bus_voltage_ = 0;
+  // Rounding remainders of the two running sums (twist reference, integrator).
+  std::array<std::int64_t, 3> twist_carry_{};
+  std::array<std::int64_t, 3> integrator_carry_{};
   SaturationMode saturation_mode_ = SaturationMode::keep_direction;
   bool rotating_frame_feedforward_ = true;
 };

@@ -30,8 +30,12 @@ struct Scenario {
   Eigen::Vector3d disturbance_nm = Eigen::Vector3d::Zero();
   double disturbance_on_s = 0.0;
   double disturbance_off_s = 0.0;
-  // Windows (seconds) over which the speed-estimate RMS error is reported.
+  // Windows (seconds) over which the speed-estimate RMS error is reported: the
+  // first from t = 0.5 s, or (estimate_after_settling) from 1 s after the twist
+  // has settled within 1 % of the command, so that both windows see the same
+  // speed and load; the second at the end of the run.
   double estimate_window_s = 0.5;
+  bool estimate_after_settling = false;
 };
 
 // False for an unknown name. Named scenarios: step-combined, step-saturating,
@@ -54,7 +58,8 @@ struct Metrics {
   double ticks_per_second = 0.0;
   long ticks = 0;
   double rms_twist_error = 0.0;           // over the whole run, weighted norm (ω·l)
-  double speed_estimate_rms_start = 0.0;  // rad/s, first window after t = 0.5 s
+  double speed_estimate_rms_start = 0.0;  // rad/s, first window (see Scenario::estimate_after_settling)
+  double speed_estimate_start_s = -1.0;   // where that window began, −1 when never
   double speed_estimate_rms_end = 0.0;    // rad/s, last window
   double max_integrator_rad = 0.0;
   double standstill_count_peak = 0.0;  // standstill: peak-to-peak wheel excursion over the 2nd half, counts
