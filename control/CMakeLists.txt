@@ -6,7 +6,7 @@ target_link_libraries(kiwi_control_core INTERFACE kiwi_model_core)
 # Host-side design (Riccati solver, LQR/Kalman, gain files); never on target.
 if(NOT CMAKE_CROSSCOMPILING)
   add_library(kiwi_control_design STATIC src/design.cpp src/fixed_design.cpp src/scenario.cpp src/gain_file.cpp)
-  target_link_libraries(kiwi_control_design PUBLIC kiwi_control_core kiwi_model PRIVATE kiwi_warnings)
+  target_link_libraries(kiwi_control_design PUBLIC kiwi_control_core kiwi_model_params PRIVATE kiwi_warnings)
 endif()
 
 # Gain sets compiled into the firmware, designed at build time by kiwi-gains

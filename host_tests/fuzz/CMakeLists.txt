@@ -33,9 +33,9 @@ endif()
 if(TARGET kiwi_firmware_app)
   kiwi_add_fuzz_target(parameter_store SOURCES fuzz_parameter_store.cpp LIBRARIES kiwi_firmware_app)
 endif()
-if(TARGET kiwi_model)
-  # The parser's own source, not all of kiwi_model: its analysis code (heavy
-  # Eigen) would add minutes to the fuzz build and is not under test here.
+if(TARGET kiwi_model_params)
+  # The parser's own source (kiwi_model_params' only file), linked into the
+  # target itself like the other fuzz targets' code under test.
   kiwi_add_fuzz_target(parameter_file
     SOURCES fuzz_parameter_file.cpp ${PROJECT_SOURCE_DIR}/model/src/parameter_file.cpp
     LIBRARIES kiwi_model_core)

@@ -18,4 +18,4 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 endif()
 
 add_executable(kiwi-gains main.cpp)
-target_link_libraries(kiwi-gains PRIVATE kiwi_control_design kiwi_model kiwi_warnings)
+target_link_libraries(kiwi-gains PRIVATE kiwi_control_design kiwi_model_params kiwi_warnings)

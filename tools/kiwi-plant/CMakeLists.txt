@@ -17,7 +17,7 @@ add_library(kiwi_plant_model STATIC drivetrain_plant.cpp)
 target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_core kiwi_model_core PRIVATE kiwi_warnings)
 
 add_executable(kiwi-plant main.cpp)
-target_link_libraries(kiwi-plant PRIVATE kiwi_plant_model kiwi_model kiwi_warnings)
+target_link_libraries(kiwi-plant PRIVATE kiwi_plant_model kiwi_model_params kiwi_warnings)
 
 # The plant integrates ~50 RK4 sub-steps per millisecond: it has to keep up
 # with real time (and the HIL tests) even in a Debug build.
