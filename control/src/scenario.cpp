@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <sstream>
 
 #include "kiwi/control/fixed_point_design.hpp"
@@ -117,6 +118,7 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
   const double counts_per_rad = p.encoder_counts_per_wheel_rev() / (2.0 * kPi);
 
   const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
   for (long k = 0; k < ticks; ++k) {
     const double t = static_cast<double>(k) * ts;
     if (sc.effects.disturbance) {
@@ -214,8 +216,12 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // CPU time of this (single-threaded) process: the speed on one core, not
+  // how long the neighbours on a shared machine kept it waiting.
+  const double cpu_seconds = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   m.ticks = ticks;
-  m.ticks_per_second = static_cast<double>(ticks) / seconds;
+  m.ticks_per_second = static_cast<double>(ticks) / std::fmax(cpu_seconds, 1e-9);
+  m.ticks_per_wall_second = static_cast<double>(ticks) / seconds;
   m.rms_error = (sq_error / static_cast<double>(std::max(1L, rms_ticks))).cwiseSqrt();
   m.steady_state_error = steady_sum / static_cast<double>(std::max(1L, ticks - steady_from));
   m.overshoot_pct = std::max(0.0, (max_projection - 1.0) * 100.0);
@@ -362,7 +368,8 @@ std::string metrics_json(const Metrics& m, const std::string& scenario, const st
     << ",\n  \"speed_estimate_rms_end_rad_s\": " << m.speed_estimate_rms_end
     << ",\n  \"max_integrator_rad\": " << m.max_integrator_rad
     << ",\n  \"standstill_count_peak\": " << m.standstill_count_peak << ",\n  \"ticks\": " << m.ticks
-    << ",\n  \"ticks_per_second\": " << m.ticks_per_second << "\n}\n";
+    << ",\n  \"ticks_per_second\": " << m.ticks_per_second
+    << ",\n  \"ticks_per_wall_second\": " << m.ticks_per_wall_second << "\n}\n";
   return s.str();
 }
 

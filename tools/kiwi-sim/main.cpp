@@ -286,7 +286,8 @@ int main(int argc, char** argv) {
                   metrics.speed_estimate_rms_end);
       std::printf("  largest integrator         %.4f rad\n", metrics.max_integrator_rad);
       std::printf("  standstill peak-to-peak    %.2f counts\n", metrics.standstill_count_peak);
-      std::printf("  ticks per second           %.3g\n", metrics.ticks_per_second);
+      std::printf("  ticks per second           %.3g per CPU second (%.3g per wall-clock second)\n",
+                  metrics.ticks_per_second, metrics.ticks_per_wall_second);
     }
 
     if (!plot_path.empty()) {

@@ -16,7 +16,7 @@ def load(path):
 def main():
     mimo_csv, pi_csv, out_png, title = sys.argv[1:5]
     runs = [("MIMO (observer + LQR)", load(mimo_csv)), ("per-wheel cascaded PI", load(pi_csv))]
-    fig, axes = plt.subplots(4, 2, figsize=(13, 12), sharex=True, sharey="row")
+    fig, axes = plt.subplots(4, 2, figsize=(12, 10), sharex=True, sharey="row")
     for col, (name, d) in enumerate(runs):
         t = d["t_s"]
         ax = axes[0][col]
@@ -44,7 +44,7 @@ def main():
         ax.grid(True)
     fig.suptitle("kiwi-sim " + title)
     fig.tight_layout()
-    fig.savefig(out_png, dpi=90)
+    fig.savefig(out_png, dpi=64)
 
 
 if __name__ == "__main__":

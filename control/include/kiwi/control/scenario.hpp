@@ -55,7 +55,8 @@ struct Metrics {
   double twist_direction_error_deg = 0.0;
   double peak_current_a = 0.0;
   double energy_j = 0.0;
-  double ticks_per_second = 0.0;
+  double ticks_per_second = 0.0;       // closed loop with metrics, per CPU second (one core)
+  double ticks_per_wall_second = 0.0;  // the same per wall-clock second
   long ticks = 0;
   double rms_twist_error = 0.0;           // over the whole run, weighted norm (ω·l)
   double speed_estimate_rms_start = 0.0;  // rad/s, first window (see Scenario::estimate_after_settling)
