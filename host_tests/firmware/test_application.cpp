@@ -835,6 +835,31 @@ TEST(ApplicationHil, MissingSamplesWhileEnabledLatchAFault) {
   DOUBLES_EQUAL(0.0, actuator.duty_1, 0.0);
 }
 
+TEST(ApplicationHil, LostSamplesEndInTheFaultStateAndARetransmitGetsTheBridgesOff) {
+  h.controller.voltage_offset_v = Vector3f(6.0F, 0.0F, -3.0F);
+  h.enable();
+  exchange();
+  const auto driven = exchange();
+  LONGS_EQUAL(static_cast<int>(protocol::BridgeModeCode::drive), driven.bridge_mode);
+  for (int i = 0; i < 100; ++i) {  // command_timeout_ms of ticks without a sample (the plant is gone)
+    h.app().on_tick();
+  }
+  LONGS_EQUAL(fault::hil_sensor_lost, h.app().faults());
+  // Found in HIL: the immediate reaction used to wait for a sample to complete.
+  CHECK(h.app().state() == DriveState::fault);
+  // The plant comes back and retransmits the sample it had no answer to: the
+  // answer repeats its sequence but no longer the duties of before the fault.
+  --sequence;
+  sensors(sequence);
+  CHECK_FALSE(h.app().hil_sample_pending());
+  protocol::HilActuator again{};
+  CHECK_TRUE(h.last_sent(again));
+  LONGS_EQUAL(driven.sequence, again.sequence);
+  LONGS_EQUAL(static_cast<int>(protocol::BridgeModeCode::coast), again.bridge_mode);
+  DOUBLES_EQUAL(0.0, again.duty_1, 0.0);
+  DOUBLES_EQUAL(0.0, again.duty_3, 0.0);
+}
+
 TEST(ApplicationHil, HalvesOfDifferentSamplesAreCounted) {
   protocol::HilSensorAnalog analog;
   analog.sequence = 7;

@@ -1,14 +1,19 @@
 // kiwi-fw: the drive application (firmware/app) as a Linux process.
 //
 //   kiwi-fw --can IFACE --plant sim|hil [--params FILE] [--controller mimo|pi]
-//           [--rate-hz 1000] [--flash FILE] [--gains FILE]
+//           [--rate-hz 1000] [--flash FILE] [--gains FILE] [--sample-timeout-ms 500]
 //   kiwi-fw [--params FILE] [--rate-hz 1000] --write-gains FILE
 //
 // --plant sim: the drivetrain simulator runs in-process; the control tick is a
 //   1 kHz timerfd (real time), the sensors and duties go through HostPowerStage.
 // --plant hil: sensors arrive as HilSensor* frames and duties leave as
 //   HilActuator frames (docs/hil.md); each complete sample is one tick of a
-//   simulated clock, so the drive runs in lock-step with kiwi-plant.
+//   simulated clock, so the drive runs in lock-step with kiwi-plant. Once the
+//   plant has sent a sample, a wall-clock gap of --sample-timeout-ms without
+//   one (plant gone, cable pulled) makes the clock tick on in real time
+//   without samples, as a board's hardware tick would: the firmware then
+//   raises hil_sensor_lost after command_timeout_ms instead of waiting for
+//   ever (0: wait for ever).
 // --params: the model parameter file the gains are designed from (CSV, see
 //   model/params/); without it the paper's Ethon parameters.
 // --gains: a gain file (kiwi::control::format_gain_file) designed for these
@@ -67,6 +72,7 @@ struct Options {
   std::string gains_path;
   std::string write_gains_path;
   double rate_hz = 1000.0;
+  long sample_timeout_ms = 500;  // above UML's scheduling stalls (~0.3 s), below the plant's 1 s retransmit
 };
 
 [[noreturn]] void usage(const std::string& problem) {
@@ -75,7 +81,7 @@ struct Options {
   }
   std::fprintf(stderr,
                "usage: kiwi-fw --can IFACE --plant sim|hil [--params FILE] [--controller mimo|pi]\n"
-               "               [--rate-hz HZ] [--flash FILE] [--gains FILE]\n"
+               "               [--rate-hz HZ] [--flash FILE] [--gains FILE] [--sample-timeout-ms MS]\n"
                "       kiwi-fw [--params FILE] [--rate-hz HZ] --write-gains FILE\n");
   std::exit(2);
 }
@@ -105,6 +111,13 @@ Options parse(int argc, char** argv) {
       options.write_gains_path = value;
     } else if (option == "--flash") {
       options.flash_path = value;
+    } else if (option == "--sample-timeout-ms") {
+      char* end = nullptr;
+      options.sample_timeout_ms = std::strtol(value.c_str(), &end, 10);
+      if (end == value.c_str() || *end != '\0' || options.sample_timeout_ms < 0 ||
+          options.sample_timeout_ms > 60000) {
+        usage("--sample-timeout-ms must be a whole number in 0..60000");
+      }
     } else if (option == "--rate-hz") {
       char* end = nullptr;
       options.rate_hz = std::strtod(value.c_str(), &end);
@@ -174,6 +187,10 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   config.tick_period_us = period_us;
   config.cycles_per_us = hil ? 1 : 1000;  // SimulatedTime counts µs, HostClock ns
   config.hil_mode = hil;
+  // Motor constants at the wheel for the open-circuit and current-sense checks.
+  config.motor_back_emf_v_per_rad_s =
+      static_cast<float>(parameters.motors[0].speed_constant_v_s_per_rad / parameters.gear_ratio);
+  config.motor_resistance_ohm = static_cast<float>(parameters.motors[0].resistance_ohm);
   // Real time only: a lock-step drive waits for its plant as long as it takes.
   config.watchdog_timeout_ms = hil ? 0 : 1000;
   kiwi::firmware::DriveApplication<Controller> app{board, controller, config};
@@ -200,8 +217,17 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   tick_times_us.reserve(hil ? 1'000'000 : 0);
   pollfd fds[2] = {{socket.fd(), POLLIN, 0}, {timer_tick.fd(), POLLIN, 0}};
   const nfds_t fd_count = hil ? 1 : 2;
+  // Lock-step sensor loss: after the gap, ticks without a sample at the tick rate.
+  const std::uint64_t sample_timeout_ns = static_cast<std::uint64_t>(options.sample_timeout_ms) * 1'000'000U;
+  const std::uint64_t period_ns = static_cast<std::uint64_t>(period_us) * 1000U;
+  bool sample_seen = false;
+  bool free_running = false;
+  std::uint64_t last_sample_ns = 0;
+  std::uint64_t free_run_start_ns = 0;
+  std::uint64_t free_run_ticks = 0;        // of the current gap
+  std::uint64_t ticks_without_sample = 0;  // of the whole run
   while (g_stop == 0) {
-    const int ready = ::poll(fds, fd_count, 100);
+    const int ready = ::poll(fds, fd_count, free_running ? 1 : 100);
     if (ready < 0 && errno != EINTR) {
       std::fprintf(stderr, "kiwi-fw: poll: %s\n", std::strerror(errno));
       return 1;
@@ -216,6 +242,27 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
           tick_times_us.push_back(static_cast<std::uint32_t>(tick_ns / 1000U));
         }
         app.poll_can();
+        sample_seen = true;
+        free_running = false;
+        last_sample_ns = monotonic_ns();
+      }
+      const std::uint64_t now_ns = monotonic_ns();
+      if (sample_timeout_ns > 0 && sample_seen && !free_running &&
+          now_ns - last_sample_ns >= sample_timeout_ns) {
+        free_running = true;
+        free_run_start_ns = now_ns;
+        free_run_ticks = 0;
+        std::printf("kiwi-fw: no sensor sample for %ld ms: ticking without samples\n",
+                    options.sample_timeout_ms);
+        std::fflush(stdout);
+      }
+      if (free_running) {
+        const std::uint64_t due = (now_ns - free_run_start_ns) / period_ns;
+        for (; free_run_ticks < due && !app.hil_sample_pending(); ++free_run_ticks) {
+          simulated_time.advance();  // app.on_tick() without a sample: counts towards hil_sensor_lost
+          ++ticks_without_sample;
+          app.poll_can();
+        }
       }
       continue;
     }
@@ -240,6 +287,9 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
       bad.wrong_length, bad.unknown_id, bad.out_of_range, bad.other_node, bad.stale_alive, bad.wrong_state,
       bad.hil_sequence_error, bad.tx_dropped);
   if (hil) {
+    std::printf("kiwi-fw: lock-step ticks %llu, ticks without a sample %llu\n",
+                static_cast<unsigned long long>(app.tick_count() - ticks_without_sample),
+                static_cast<unsigned long long>(ticks_without_sample));
     const auto tick_stats = kiwi::hil::summarize(tick_times_us);
     std::printf(
         "kiwi-fw: tick wall time (incl. preemption) median %u us, p99 %u us, max %u us over %zu ticks\n",

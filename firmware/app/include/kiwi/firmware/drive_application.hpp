@@ -222,6 +222,12 @@ class DriveApplication final : public hal::TickHandler {
         if (state_machine_.power_stage_on() && hil_.ticks_without_sample >= timeout_ticks_) {
           raise_faults(protocol::fault::hil_sensor_lost);
         }
+        if (state_machine_.state() == DriveState::fault_reaction_active &&
+            stop_kind_ == StopKind::immediate) {
+          // Nothing is driven without samples: the reaction is complete (else
+          // it would wait for a sample that may never come).
+          state_machine_.fault_reaction_complete();
+        }
         return false;
       }
       hil_.pending = false;
@@ -520,6 +526,13 @@ class DriveApplication final : public hal::TickHandler {
         before != DriveState::fault_reaction_active) {
       // Nothing to ramp down: the next tick completes the reaction with the bridges off.
       stop_ticks_ = 0;
+    }
+    if (config_.hil_mode && stop_kind_ == StopKind::immediate && hil_.have_answer) {
+      // A retransmitted sample must not get the duties answered before the fault.
+      protocol::HilActuator actuator;
+      actuator.bridge_mode = static_cast<std::uint8_t>(bridge_code(hal::BridgeMode::coast));
+      actuator.sequence = hil_.answered_sequence;
+      protocol::encode(actuator, node_id_, hil_.answer);
     }
   }
 
