@@ -152,12 +152,16 @@ case "$scenario" in
     # Telemetry at its maximum configurable rates (docs/protocol.md), set
     # before the first exchange: the heartbeat at 10 ms, every other periodic
     # frame, the diagnostics too, each 1 ms (every tick at the 1 kHz exchange
-    # rate). The command timeout is raised to 1 s as in lockstep-60s
-    # (unpaced simulated time outruns the commander).
-    "$ctl" --can "$iface" param-write 1 1000 param-write 24 10 param-write 25 1 param-write 26 1 \
+    # rate). The command timeout is raised to its maximum, 5 s: the commander
+    # shares UML's one CPU with the flood of telemetry it receives and can
+    # stall for seconds; this test is about the link, lockstep-60s and
+    # twist-timeout test the timeout.
+    "$ctl" --can "$iface" param-write 1 5000 param-write 24 10 param-write 25 1 param-write 26 1 \
       param-write 27 1 param-write 28 1 param-write 29 1 param-write 30 1 param-write 31 1 >"$work/ctl-params.log" 2>&1 ||
       { cat "$work/ctl-params.log"; echo "FAIL: the telemetry rates were not accepted"; exit 1; }
-    candump -L -r 16777216 "$iface" >"$work/candump.log" &  # a large receive buffer: no drops at this rate
+    # Only WheelSpeeds and Heartbeat, filtered in the kernel: candump cannot
+    # log the whole bus (~10 frames per exchange) inside UML without drops.
+    candump -L -r 16777216 "$iface,131:7FF,111:7FF" >"$work/candump.log" &
     pids+=("$!")
     sleep 1  # candump is listening before the first exchange
     "$plant" --can "$iface" --params "$params" --wall-limit-s "$seconds" --pace 0 >"$work/plant.log" 2>&1 &
@@ -188,13 +192,13 @@ case "$scenario" in
       { echo "FAIL: the drive counted HIL sequence errors or dropped transmissions"; exit 1; }
     ticks=$(sed -n 's/^kiwi-fw: \([0-9]*\) ticks.*/\1/p' "$work/fw.log")
     [ "$ticks" = "$exchanges" ] || { echo "FAIL: the drive ticked $ticks times for $exchanges exchanges"; exit 1; }
+    grep -q "^kiwi-fw: $ticks ticks, 0 overruns, .*, state 4, faults 0x0000" "$work/fw.log" ||
+      { echo "FAIL: the drive did not stay in operation enabled without faults"; exit 1; }
     # The telemetry really ran at its maximum rates: count the drive's frames on the bus.
     node_hex=$(printf '%X' 1)
     wheel_speed_frames=$(grep -c " 13${node_hex}#" "$work/candump.log" || true)
     heartbeats=$(grep -c " 11${node_hex}#" "$work/candump.log" || true)
     echo "lock-step load: ${exchanges} exchanges in ${seconds} s wall, ${wheel_speed_frames} WheelSpeeds and ${heartbeats} Heartbeat frames on the bus"
-    echo "frames per identifier seen by candump:"
-    awk '{split($3, f, "#"); n[f[1]]++} END {for (id in n) printf "  %s %d\n", id, n[id]}' "$work/candump.log" | sort
     # WheelSpeeds each tick, heartbeats each 10 ticks (5 % slack: candump starts and stops around the run).
     [ "$wheel_speed_frames" -ge $((exchanges * 95 / 100)) ] ||
       { echo "FAIL: WheelSpeeds not sent every tick ($wheel_speed_frames for $exchanges ticks)"; exit 1; }
