@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "kiwi/control/design.hpp"
 #include "kiwi/control/drive_controller.hpp"
 #include "kiwi/control/fixed_point_design.hpp"
@@ -38,34 +39,28 @@ void write(const std::string& path, const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
   std::string params_path, identifier = "generated", header_path, gain_path, octave_path;
   double rate_hz = 0.0;
   bool report = false;
-  for (std::size_t k = 0; k < args.size(); ++k) {
-    const std::string& a = args[k];
-    auto value = [&]() -> std::string {
-      if (k + 1 >= args.size()) {
-        usage(a + " needs a value");
-      }
-      return args[++k];
-    };
+  kiwi::tools::CommandLine args(argc, argv, usage);
+  while (args.next()) {
+    const std::string& a = args.option();
     if (a == "--params") {
-      params_path = value();
+      params_path = args.value();
     } else if (a == "--rate") {
-      rate_hz = std::atof(value().c_str());
+      rate_hz = args.number();
     } else if (a == "--identifier") {
-      identifier = value();
+      identifier = args.value();
     } else if (a == "--header") {
-      header_path = value();
+      header_path = args.value();
     } else if (a == "--gain-file") {
-      gain_path = value();
+      gain_path = args.value();
     } else if (a == "--octave-check") {
-      octave_path = value();
+      octave_path = args.value();
     } else if (a == "--report") {
       report = true;
     } else {
-      usage("unknown option " + a);
+      args.unknown();
     }
   }
   if (params_path.empty() || !(rate_hz >= 100.0 && rate_hz <= 200000.0)) {

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "kiwi/control/design.hpp"
 #include "kiwi/control/gain_file.hpp"
 #include "kiwi/control/scenario.hpp"
@@ -116,7 +117,6 @@ struct CsvWriter {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
   std::string params_path, scenario_name, csv_path, plot_path, gains_path, effects_spec, twist_spec;
   std::string controller_name = "mimo", scalar_name = "double", saturation_name = "direction";
   std::string rotating_ff, shaping;
@@ -124,53 +124,48 @@ int main(int argc, char** argv) {
   double t_end = -1.0;
   bool json = false;
   bool no_current = false;
-  for (std::size_t k = 0; k < args.size(); ++k) {
-    const std::string& a = args[k];
-    auto value = [&]() -> std::string {
-      if (k + 1 >= args.size()) {
-        usage(a + " needs a value");
-      }
-      return args[++k];
-    };
+  kiwi::tools::CommandLine args(argc, argv, usage);
+  while (args.next()) {
+    const std::string& a = args.option();
     if (a == "--params") {
-      params_path = value();
+      params_path = args.value();
     } else if (a == "--controller") {
-      controller_name = value();
+      controller_name = args.value();
     } else if (a == "--scenario") {
-      scenario_name = value();
+      scenario_name = args.value();
     } else if (a == "--twist") {
-      twist_spec = value();
+      twist_spec = args.value();
     } else if (a == "--t-end") {
-      t_end = std::atof(value().c_str());
+      t_end = args.number();
     } else if (a == "--json") {
       json = true;
     } else if (a == "--csv") {
-      csv_path = value();
+      csv_path = args.value();
     } else if (a == "--plot") {
-      plot_path = value();
+      plot_path = args.value();
     } else if (a == "--rate") {
-      rate_hz = std::atof(value().c_str());
+      rate_hz = args.number();
     } else if (a == "--scalar") {
-      scalar_name = value();
+      scalar_name = args.value();
     } else if (a == "--saturation") {
-      saturation_name = value();
+      saturation_name = args.value();
     } else if (a == "--rotating-ff") {
-      rotating_ff = value();
+      rotating_ff = args.value();
     } else if (a == "--shaping") {
-      shaping = value();
+      shaping = args.value();
     } else if (a == "--no-current-sensing") {
       no_current = true;
     } else if (a == "--gains") {
-      gains_path = value();
+      gains_path = args.value();
     } else if (a == "--effects") {
-      effects_spec = value();
+      effects_spec = args.value();
     } else if (a == "--list") {
       for (const auto& name : kiwi::control::named_scenarios()) {
         std::cout << name << "\n";
       }
       return 0;
     } else {
-      usage("unknown option " + a);
+      args.unknown();
     }
   }
   if (params_path.empty()) {
