@@ -19,6 +19,23 @@ if(TARGET kiwi_control_design)
   # makes this program 10x slower for no debugging benefit.
   set_source_files_properties(test_closed_loop.cpp test_fault_injection.cpp PROPERTIES COMPILE_OPTIONS "-O2")
 
+  # A simulated hour of driving (issue 7): prints the estimate errors and the
+  # memory at the start and the end, fails on drift or growth (3.6 million
+  # ticks of plant, firmware and controller).
+  add_executable(firmware_endurance endurance_main.cpp)
+  target_link_libraries(firmware_endurance PRIVATE kiwi_firmware_app kiwi_control_design kiwi_warnings
+                                                   PkgConfig::CPPUTEST)
+  target_include_directories(firmware_endurance PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
+  target_compile_definitions(firmware_endurance PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
+  # -O3 without Eigen's index asserts and without gcov counters: the plant's
+  # ~51 RK4 sub-steps per tick dominate, and this brings the hour from about
+  # 190 s to 40 s of CPU. (Eigen code shared with the design library then
+  # differs only in its asserts; the closed-loop tests keep them.)
+  set_source_files_properties(endurance_main.cpp PROPERTIES COMPILE_OPTIONS
+                              "-O3;-DEIGEN_NO_DEBUG;-fno-profile-arcs;-fno-test-coverage")
+  add_test(NAME firmware.endurance_1h COMMAND firmware_endurance --seconds 3600)
+  set_tests_properties(firmware.endurance_1h PROPERTIES LABELS "firmware;endurance" TIMEOUT 300)
+
   # Figures, not a test: what a tick costs on this host (build it in host-release).
   add_executable(firmware_tick_benchmark tick_benchmark.cpp)
   target_link_libraries(firmware_tick_benchmark PRIVATE kiwi_firmware_app kiwi_control_design kiwi_warnings)

@@ -146,6 +146,13 @@ class SimulatedRobot {
     return true;
   }
 
+  // Drops what the fake CAN and this recorder kept (long runs).
+  void forget_sent_frames() {
+    h.fake.can.sent().clear();
+    scanned_frames_ = 0;
+    heartbeats_.clear();
+  }
+
   [[nodiscard]] Eigen::Vector3d twist() const { return plant.body_twist(); }
   [[nodiscard]] const Pose2d& true_pose() const { return true_pose_; }
   [[nodiscard]] long ticks() const { return ticks_; }
@@ -181,7 +188,7 @@ class SimulatedRobot {
     const double nominal_v = plant.bus_voltage_v();
     // A sagging supply scales what every duty yields (the plant applies duty x its bus voltage).
     const double supply_scale = inject.supply_v > 0.0 ? inject.supply_v / nominal_v : 1.0;
-    Eigen::Vector3d duty_eff;
+    Eigen::Vector3d duty_eff = Eigen::Vector3d::Zero();
     for (int w = 0; w < 3; ++w) {
       const auto i = static_cast<std::size_t>(w);
       const double back_emf_duty = back_emf_(w) * plant.wheel_speed_rad_s()(w) / nominal_v;
