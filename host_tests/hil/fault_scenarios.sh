@@ -57,6 +57,8 @@ case "$scenario" in
     "$plant" --can "$iface" --params "$params" >"$work/plant.log" 2>&1 &
     plant_pid=$!
     pids+=("$plant_pid")
+    # Ready once the exchange runs: 0.1 s of drive time reported (gives up after 6 s wall).
+    "$ctl" --can "$iface" monitor 0.1 >"$work/ctl-ready.log" 2>&1 || fail "the drive and the plant did not start exchanging"
 
     # (a) The commander dies mid-motion: its frames stop at once.
     "$ctl" --can "$iface" enable twist 0.3 0 0.5 60 >"$work/ctl-a.log" 2>&1 &
@@ -66,7 +68,7 @@ case "$scenario" in
     "$ctl" --can "$iface" expect-state operation_enabled >"$work/ctl-a-enabled.log" 2>&1 ||
       fail "(a) the drive was not enabled"
     kill -KILL "$ctl_pid"
-    "$ctl" --can "$iface" monitor 1.0 expect-fault command_timeout expect-state fault expect-twist 0 0 0 0.02 \
+    "$ctl" --can "$iface" monitor 0.8 expect-fault command_timeout expect-state fault expect-twist 0 0 0 0.02 \
       fault-reset >"$work/ctl-a-check.log" 2>&1 || fail "(a) no command_timeout stop after the commander's frames stopped"
     cat "$work/ctl-a-check.log"
     alive "$fw_pid" kiwi-fw
@@ -90,7 +92,7 @@ case "$scenario" in
     alive "$plant_pid" kiwi-plant
 
     # (c) Fault reset, and the drive follows a twist again.
-    "$ctl" --can "$iface" --summary fault-reset enable twist 0.3 0 0.5 2 expect-twist 0.3 0 0.5 0.03 disable \
+    "$ctl" --can "$iface" --summary fault-reset enable twist 0.3 0 0.5 1.5 expect-twist 0.3 0 0.5 0.03 disable \
       >"$work/ctl-c.log" 2>&1 || fail "(c) the drive did not drive again after the fault reset"
     cat "$work/ctl-c.log"
     stop_all
