@@ -1,4 +1,5 @@
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -135,11 +136,25 @@ Matrices matrices(const DriveGains<double>& g) {
 
 }  // namespace
 
+namespace {
+
+// 2^bits, exact; multiplying by it is what std::ldexp does, without the libm
+// call (the simulator converts every signal of every tick).
+double power_of_two(int bits) {
+  if (bits > 62 || bits < -62) {
+    return std::ldexp(1.0, bits);
+  }
+  const auto magnitude = static_cast<double>(std::uint64_t{1} << (bits < 0 ? -bits : bits));
+  return bits < 0 ? 1.0 / magnitude : magnitude;
+}
+
+}  // namespace
+
 std::int32_t to_fixed(double value, int bits) {
-  return fixed::saturate_to_int32(std::llround(std::ldexp(value, bits)));
+  return fixed::saturate_to_int32(std::llround(value * power_of_two(bits)));
 }
 double from_fixed(std::int32_t raw, int bits) {
-  return std::ldexp(static_cast<double>(raw), -bits);
+  return static_cast<double>(raw) * power_of_two(-bits);
 }
 
 FixedFormat choose_fixed_format(const DriveGains<double>& g, const model::Parameters& p) {
