@@ -85,7 +85,9 @@ TEST(ClosedLoop, FloatObserverDoesNotDegradeOverALongerRun) {
                       [](Scenario& sc) { sc.t_end_s = 25.0; });
   CHECK(single.speed_estimate_start_s > 0.0);
   CHECK(single.speed_estimate_start_s < 20.0);
-  // 5 %: what the bias still moves while the speed creeps the last 1 % (3 % in 16 s, in double too).
+  // 5 %: a slow ~1 % drift of current and voltage after the acceleration ends
+  // moves the bias by 2-3 % in the first 15 s at top speed, in double too; flat
+  // from 30 s to 1 h (docs/control.md).
   CHECK(single.speed_estimate_rms_end <= 1.05 * single.speed_estimate_rms_start);
   CHECK(single.steady_state_error.cwiseAbs().maxCoeff() < 1e-3);
 }
