@@ -227,9 +227,7 @@ class FixedPointDriveController {
     std::array<std::int32_t, 8> ref_in{};
     g_.wheel_speeds_from_twist.apply(twist_.data(), ref_in.data());  // ω_r
     g_.wheel_accels_from_twist.apply(accel_.data(), ref_in.data() + 3);
-    ref_in[6] = 0;
-    ref_in[7] = 0;
-    if (rotating_frame_feedforward_) {
+    if (rotating_frame_feedforward_) {  // else the force inputs stay 0
       // F = m·ω×v from the estimated twist (see DriveController), ω·l weighted:
       // (−(ωl)·v_η, (ωl)·v_ξ)·m/l.
       FixedVector twist;
