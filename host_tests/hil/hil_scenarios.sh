@@ -49,10 +49,15 @@ start_drive() {  # start_drive sim|hil
   pids+=("$fw_pid")
   sleep 0.5  # socket open and parameters loaded before the plant offers samples
 }
-start_plant() {  # start_plant [extra kiwi-plant options]
+start_plant() {  # start_plant [extra kiwi-plant options]: returns once the exchange runs
   "$plant" --can "$iface" --params "$params" "$@" >"$work/plant.log" 2>&1 &
   plant_pid=$!
   pids+=("$plant_pid")
+  # Ready once 0.1 s of drive time has been reported (kiwi-ctl gives up after
+  # 6 s wall): on a loaded machine the first heartbeat can take longer than
+  # a commander's own start-up wait.
+  "$ctl" --can "$iface" monitor 0.1 >"$work/ctl-ready.log" 2>&1 ||
+    { cat "$work/ctl-ready.log"; echo "FAIL: the drive and the plant did not start exchanging"; stop_all; exit 1; }
 }
 stop_all() {
   for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
