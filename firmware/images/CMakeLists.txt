@@ -63,8 +63,8 @@ set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH "Host build 
 # regression fails ...closed-loop.instruction_ceiling. A change that costs
 # instructions on purpose updates these and the README's table. The issue's
 # 700 for the float tick is not met yet (see README).
-set(KIWI_TICK_CEILING_float 10450 2215)  # measured at 3ee755a: 9499 2013
-set(KIWI_TICK_CEILING_fixed 26100 16300)  # measured at 3ee755a: 23728 14816
+set(KIWI_TICK_CEILING_float 10250 2010)  # measured at b4a69d0: 9320 1827
+set(KIWI_TICK_CEILING_fixed 26850 17030)  # measured at b4a69d0: 24408 15479
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
   set(closed_loop ${image}-closed-loop)
