@@ -82,7 +82,7 @@ if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET
   if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
     set(comparison --exact)
   else()
-    # Float: the target fuses multiply-adds (vfma), the host does not: 4-45x the
+    # Float: the target fuses multiply-adds (vfma), the host does not: 4-60x the
     # largest differences measured (docs/boards.md).
     set(comparison --tolerance speed=0.005,current=0.15,voltage=0.2,twist=0.0005)
   endif()
