@@ -85,9 +85,8 @@ TEST(ClosedLoop, FloatObserverDoesNotDegradeOverALongerRun) {
                       [](Scenario& sc) { sc.t_end_s = 25.0; });
   CHECK(single.speed_estimate_start_s > 0.0);
   CHECK(single.speed_estimate_start_s < 20.0);
-  // 5 %: a slow ~1 % drift of current and voltage after the acceleration ends
-  // moves the bias by 2-3 % in the first 15 s at top speed, in double too; flat
-  // from 30 s to 1 h (docs/control.md).
+  // 5 %: at ~15 s the standing wheel 2 starts a small current dither that adds
+  // 2-3 % to the RMS, in double too; stationary from then to 1 h (docs/control.md).
   CHECK(single.speed_estimate_rms_end <= 1.05 * single.speed_estimate_rms_start);
   CHECK(single.steady_state_error.cwiseAbs().maxCoeff() < 1e-3);
 }
