@@ -78,7 +78,11 @@ case "$scenario" in
     pids+=("$!")
     start_drive hil
     start_plant
-    "$ctl" --can "$iface" --summary \
+    # Command timeout 250 ms (default 100 ms): the commander runs on UML's one
+    # CPU beside the drive and the plant, paced to real time, and CI may load
+    # the host; a 100 ms scheduling gap in the commander is not what this
+    # test is about. The silent commander below (2 s) must still trip it.
+    "$ctl" --can "$iface" --summary param-write 1 250 \
       enable twist 0.3 0.1 0.6 3 expect-twist 0.3 0.1 0.6 0.03 expect-no-faults \
       silent 2.0 expect-fault command_timeout expect-state fault expect-twist 0 0 0 0.02
     alive "$fw_pid" kiwi-fw
