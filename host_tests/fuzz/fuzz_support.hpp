@@ -33,12 +33,15 @@ class ByteReader {
   template <typename T>
   T value() {
     static_assert(std::is_trivially_copyable_v<T>);
-    unsigned char bytes[sizeof(T)]{};
-    for (auto& b : bytes) {
-      b = byte();
+    // Byte by byte into an integer, then copied: a byte array filled in a loop
+    // trips GCC 12's -O3 -Wstringop-overflow false positive here.
+    static_assert(sizeof(T) <= sizeof(std::uint64_t));
+    std::uint64_t raw = 0;
+    for (std::size_t i = 0; i < sizeof(T); ++i) {
+      raw |= static_cast<std::uint64_t>(byte()) << (8U * i);
     }
     T result;
-    std::memcpy(&result, bytes, sizeof(T));
+    std::memcpy(&result, &raw, sizeof(T));  // little-endian host: the first bytes of raw
     return result;
   }
 

@@ -64,7 +64,10 @@ std::string fault_names(std::uint16_t bits) {
   std::string names;
   for (std::size_t bit = 0; bit < kiwi::protocol::kFaultBitCount; ++bit) {
     if ((bits & (1U << bit)) != 0) {
-      names += (names.empty() ? "" : ",") + std::string(kiwi::protocol::kFaultNames[bit]);
+      if (!names.empty()) {
+        names += ',';  // piecewise: GCC 12 -O3 -Wrestrict false positive on "," + string
+      }
+      names += kiwi::protocol::kFaultNames[bit];
     }
   }
   return names.empty() ? "none" : names;

@@ -42,7 +42,12 @@ std::string json_matrix(const Eigen::MatrixBase<Derived>& m) {
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     out += i == 0 ? "[" : ",[";
     for (Eigen::Index j = 0; j < m.cols(); ++j) {
-      out += (j == 0 ? "" : ",") + json_number(static_cast<double>(m(i, j)));
+      // Appended piecewise: GCC 12 -O3 warns falsely (-Wrestrict, bug 105329)
+      // about operator+ on a literal and a string.
+      if (j != 0) {
+        out += ',';
+      }
+      out += json_number(static_cast<double>(m(i, j)));
     }
     out += "]";
   }
@@ -52,7 +57,10 @@ std::string json_matrix(const Eigen::MatrixBase<Derived>& m) {
 inline std::string json_vector(const std::vector<double>& v) {
   std::string out = "[";
   for (std::size_t i = 0; i < v.size(); ++i) {
-    out += (i == 0 ? "" : ",") + json_number(v[i]);
+    if (i != 0) {
+      out += ',';
+    }
+    out += json_number(v[i]);
   }
   return out + "]";
 }

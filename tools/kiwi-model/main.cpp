@@ -540,7 +540,10 @@ std::string format_polynomial(const std::vector<double>& coefficients) {
     out << (first ? "" : (c < 0 ? " - " : " + ")) << (first ? c : std::abs(c));
     const int power = degree - i;
     if (power > 0) {
-      out << " s" << (power > 1 ? "^" + std::to_string(power) : "");
+      out << " s";
+      if (power > 1) {
+        out << '^' << power;  // streamed, not "^" + to_string: GCC 12 -O3 -Wrestrict false positive
+      }
     }
     first = false;
   }
