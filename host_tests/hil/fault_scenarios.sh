@@ -43,6 +43,13 @@ fail() {
   stop_all
   exit 1
 }
+wait_enabled() {  # wait_enabled LABEL: the commander's enable went through (up to 15 s wall on a loaded machine)
+  for _ in $(seq 30); do
+    "$ctl" --can "$iface" expect-state operation_enabled >"$work/ctl-$1-enabled.log" 2>&1 && return 0
+    sleep 0.5
+  done
+  fail "($1) the drive was not enabled"
+}
 alive() {  # alive PID NAME: the process has not crashed
   kill -0 "$1" 2>/dev/null || fail "$2 is no longer running"
 }
@@ -64,9 +71,8 @@ case "$scenario" in
     "$ctl" --can "$iface" enable twist 0.3 0 0.5 60 >"$work/ctl-a.log" 2>&1 &
     ctl_pid=$!
     pids+=("$ctl_pid")
-    sleep 2
-    "$ctl" --can "$iface" expect-state operation_enabled >"$work/ctl-a-enabled.log" 2>&1 ||
-      fail "(a) the drive was not enabled"
+    wait_enabled a
+    sleep 1  # in motion
     kill -KILL "$ctl_pid"
     "$ctl" --can "$iface" monitor 0.8 expect-fault command_timeout expect-state fault expect-twist 0 0 0 0.02 \
       fault-reset >"$work/ctl-a-check.log" 2>&1 || fail "(a) no command_timeout stop after the commander's frames stopped"
@@ -77,9 +83,8 @@ case "$scenario" in
     "$ctl" --can "$iface" enable twist 0.3 0 0.5 60 >"$work/ctl-b.log" 2>&1 &
     ctl_pid=$!
     pids+=("$ctl_pid")
-    sleep 2
-    "$ctl" --can "$iface" expect-state operation_enabled >"$work/ctl-b-enabled.log" 2>&1 ||
-      fail "(b) the drive was not enabled"
+    wait_enabled b
+    sleep 1  # in motion
     kill -STOP "$plant_pid"
     # --live prints each heartbeat with the wall time since this kiwi-ctl started.
     "$ctl" --can "$iface" --live monitor 1.0 expect-fault hil_sensor_lost expect-state fault \

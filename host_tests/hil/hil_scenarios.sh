@@ -93,7 +93,9 @@ case "$scenario" in
   flood)
     start_drive hil
     start_plant
-    "$ctl" --can "$iface" --summary \
+    # Command timeout 500 ms: eight cangen floods share UML's one CPU with
+    # the commander, which must not time out for scheduling reasons here.
+    "$ctl" --can "$iface" --summary param-write 1 500 \
       enable twist 0.25 0 0.4 2 expect-twist 0.25 0 0.4 0.03 mark \
       twist 0.25 0 0.4 12 expect-steady 0.25 0 0.4 0.05 expect-no-faults expect-bad-input 1000 disable &
     ctl_pid=$!
