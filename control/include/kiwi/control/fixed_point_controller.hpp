@@ -160,8 +160,10 @@ class FixedPointDriveController {
     for (const auto w : wheels) {
       fastest = w > fastest ? w : (-w > fastest ? -w : fastest);
     }
-    command_ =
-        fastest > g_.wheel_speed_limit ? fixed::scale(weighted, g_.wheel_speed_limit, fastest) : weighted;
+    // fastest > 0 as well: a gain set with a negative limit must not divide by zero.
+    command_ = fastest > g_.wheel_speed_limit && fastest > 0
+                   ? fixed::scale(weighted, g_.wheel_speed_limit, fastest)
+                   : weighted;
   }
 
   // Saturation mode and rotating-frame feedforward as in DriveController.
