@@ -5,8 +5,12 @@ target_link_libraries(kiwi_control_core INTERFACE kiwi_model_core)
 
 # Host-side design (Riccati solver, LQR/Kalman, gain files); never on target.
 if(NOT CMAKE_CROSSCOMPILING)
-  add_library(kiwi_control_design STATIC src/design.cpp src/fixed_design.cpp src/scenario.cpp src/gain_file.cpp)
+  add_library(kiwi_control_design STATIC src/design.cpp src/riccati.cpp src/fixed_design.cpp src/gain_file.cpp)
   target_link_libraries(kiwi_control_design PUBLIC kiwi_control_core kiwi_model_params PRIVATE kiwi_warnings)
+  # The closed-loop scenarios of kiwi-sim and the tests: apart, so kiwi-fw and
+  # kiwi-gains (every build's first programs) do not wait for it.
+  add_library(kiwi_control_sim STATIC src/scenario.cpp)
+  target_link_libraries(kiwi_control_sim PUBLIC kiwi_control_design PRIVATE kiwi_warnings)
 endif()
 
 # Gain sets compiled into the firmware, designed at build time by kiwi-gains
@@ -72,4 +76,5 @@ endif()
 # design library is optimised in every configuration.
 if(TARGET kiwi_control_design)
   target_compile_options(kiwi_control_design PRIVATE $<$<CONFIG:Debug>:-O2>)
+  target_compile_options(kiwi_control_sim PRIVATE $<$<CONFIG:Debug>:-O2>)
 endif()

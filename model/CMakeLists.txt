@@ -14,7 +14,7 @@ set(KIWI_MODEL_PARAMS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/params CACHE INTERNAL "mod
 # translation units to compile (Eigen's eigen/SVD solvers, real and complex):
 # kiwi-fw, kiwi-plant and kiwi-gains (also built by every cross build) skip it.
 if(NOT CMAKE_CROSSCOMPILING)
-  add_library(kiwi_model_params STATIC src/parameter_file.cpp)
+  add_library(kiwi_model_params STATIC src/parameter_file.cpp src/discrete_drivetrain.cpp)
   target_link_libraries(kiwi_model_params PUBLIC kiwi_model_core PRIVATE kiwi_warnings)
   if(NOT KIWI_GAINS_STANDALONE)
     add_library(kiwi_model STATIC src/analysis.cpp src/paper_checks.cpp)

@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 #include "kiwi/control/drive_controller.hpp"
-#include "kiwi/model/discretization.hpp"
+#include "kiwi/model/discrete_drivetrain.hpp"
 #include "kiwi/model/drivetrain.hpp"
 #include "kiwi/model/kinematics.hpp"
 
@@ -20,7 +20,7 @@ constexpr double kMaxRelativeResidual = 1e-8;
 using Matrix9 = Eigen::Matrix<double, 9, 9>;
 
 model::DiscreteModel<double> zoh_model(const model::Parameters& p, double ts_s) {
-  return model::discretize(model::continuous_state_space<double>(p), ts_s, model::DiscretizationMethod::zoh);
+  return model::discretize_drivetrain(p, ts_s, model::DiscretizationMethod::zoh);
 }
 
 Eigen::Vector3d per_motor(const model::Parameters& p, double model::DriveBlock::*field) {

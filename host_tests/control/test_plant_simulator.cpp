@@ -4,7 +4,7 @@
 #include "control_test_support.hpp"
 #include "eigen_checks.hpp"
 #include "kiwi/control/plant_simulator.hpp"
-#include "kiwi/model/discretization.hpp"
+#include "kiwi/model/discrete_drivetrain.hpp"
 
 using kiwi::control::PlantEffects;
 using kiwi::control::PlantSimulator;
@@ -59,8 +59,7 @@ TEST(PlantSimulator, EqualVoltagesSettleAtTheClosedFormSpeed) {
 TEST(PlantSimulator, OneTickMatchesTheZohModel) {
   const auto& p = kiwi::test::realistic_parameters();
   PlantSimulator<double> plant(p, 50e-6, ideal());
-  const auto zoh = kiwi::model::discretize(kiwi::model::continuous_state_space<double>(p), 50e-6,
-                                           kiwi::model::DiscretizationMethod::zoh);
+  const auto zoh = kiwi::model::discretize_drivetrain(p, 50e-6);
   Eigen::Matrix<double, 9, 1> x = Eigen::Matrix<double, 9, 1>::Zero();
   const Vector3 u(10.0, -4.0, 7.0);
   plant.set_voltages(u);

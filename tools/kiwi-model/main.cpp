@@ -19,6 +19,7 @@
 
 #include "json.hpp"
 #include "kiwi/model/analysis.hpp"
+#include "kiwi/model/discrete_drivetrain.hpp"
 #include "kiwi/model/drivetrain.hpp"
 #include "kiwi/model/kinematics.hpp"
 #include "kiwi/model/paper_checks.hpp"
@@ -204,7 +205,7 @@ int cmd_c2d(int argc, char** argv) {
   if (prewarp != 0.0 && method != DiscretizationMethod::tustin) {
     throw UsageError("--prewarp applies to --method tustin only");
   }
-  const auto d = discretize(continuous_state_space<double>(p), ts, method, prewarp);
+  const auto d = discretize_drivetrain(p, ts, method, prewarp);
   if (options.has("json")) {
     std::cout << JsonObject()
                      .add("Ad", json_matrix(d.ad))

@@ -3,7 +3,7 @@
 // tuned to the same rise time, and the reference-shaping limits.
 #pragma once
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <string>
 
 #include "kiwi/control/drive_gains.hpp"
@@ -63,12 +63,7 @@ KalmanProblem<3> make_kalman_problem_angles_only(const model::Parameters& p, dou
 // Current-estimator gain L = P⁻Cᵀ(C P⁻ Cᵀ + R)⁻¹ from the a-priori DARE solution.
 template <int P>
 Eigen::Matrix<double, 9, P> kalman_gain(const KalmanProblem<P>& problem, RiccatiReport* report) {
-  const auto solution = solve_dare<9, P>(problem.a.transpose(), problem.c.transpose(), problem.q, problem.r);
-  if (report != nullptr) {
-    *report = solution.report;
-  }
-  const Eigen::Matrix<double, P, P> s = problem.c * solution.x * problem.c.transpose() + problem.r;
-  return (s.ldlt().solve(problem.c * solution.x)).transpose();
+  return kalman_current_estimator_gain(problem.a, problem.c, problem.q, problem.r, report);
 }
 
 // Throws std::runtime_error when a Riccati solution does not converge or its

@@ -9,10 +9,14 @@
 // Hamiltonian Schur method it never forms the badly scaled symplectic pencil.
 // The drive's solutions have cond ≈ 1e11, so the result is always reported with
 // its relative residual; callers reject a solution whose residual is too large.
+//
+// The solver works on dynamic-size matrices in its own translation unit
+// (control/src/riccati.cpp): the decompositions it needs are compiled once
+// instead of once per problem size, which took minutes of build time per
+// including file. The fixed-size wrappers below only copy.
 #pragma once
 
-#include <Eigen/Dense>
-#include <cmath>
+#include <Eigen/Core>
 
 namespace kiwi::control {
 
@@ -20,62 +24,44 @@ struct RiccatiReport {
   bool converged = false;
   int iterations = 0;
   double relative_residual = 0.0;  // ‖X − ric(X)‖_F / ‖X‖_F
-  double condition_number = 0.0;   // 2-norm condition of X
+  double condition_number = 0.0;   // 1-norm condition estimate of X (from its Cholesky factor)
 };
 
-template <int N, int M>
-struct RiccatiSolution {
-  Eigen::Matrix<double, N, N> x;
-  Eigen::Matrix<double, M, N> gain;  // (R + Bᵀ X B)⁻¹ Bᵀ X A: u = −gain·x is optimal
+struct DynamicRiccatiSolution {
+  Eigen::MatrixXd x;
+  Eigen::MatrixXd gain;  // (R + Bᵀ X B)⁻¹ Bᵀ X A: u = −gain·x is optimal
   RiccatiReport report;
 };
 
 // Right-hand side of the DARE, used for the residual and by tests.
+Eigen::MatrixXd riccati_map(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& q,
+                            const Eigen::MatrixXd& r, const Eigen::MatrixXd& x);
+
+DynamicRiccatiSolution solve_dare(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                  const Eigen::MatrixXd& q, const Eigen::MatrixXd& r,
+                                  int max_iterations = 100);
+
+// Steady-state current-estimator gain of the Kalman filter for
+// x⁺ = A x + w, y = C x + v (cov w = Q, cov v = R): L = P⁻Cᵀ(C P⁻ Cᵀ + R)⁻¹,
+// P⁻ the a-priori DARE solution (the dual problem Aᵀ, Cᵀ).
+Eigen::MatrixXd kalman_current_estimator_gain(const Eigen::MatrixXd& a, const Eigen::MatrixXd& c,
+                                              const Eigen::MatrixXd& q, const Eigen::MatrixXd& r,
+                                              RiccatiReport* report);
+
 template <int N, int M>
-Eigen::Matrix<double, N, N> riccati_map(const Eigen::Matrix<double, N, N>& a,
-                                        const Eigen::Matrix<double, N, M>& b,
-                                        const Eigen::Matrix<double, N, N>& q,
-                                        const Eigen::Matrix<double, M, M>& r,
-                                        const Eigen::Matrix<double, N, N>& x) {
-  const Eigen::Matrix<double, M, M> s = r + b.transpose() * x * b;
-  const Eigen::Matrix<double, M, N> bxa = b.transpose() * x * a;
-  return a.transpose() * x * a - bxa.transpose() * s.ldlt().solve(bxa) + q;
-}
+struct RiccatiSolution {
+  Eigen::Matrix<double, N, N> x;
+  Eigen::Matrix<double, M, N> gain;
+  RiccatiReport report;
+};
 
 template <int N, int M>
 RiccatiSolution<N, M> solve_dare(const Eigen::Matrix<double, N, N>& a, const Eigen::Matrix<double, N, M>& b,
                                  const Eigen::Matrix<double, N, N>& q, const Eigen::Matrix<double, M, M>& r,
                                  int max_iterations = 100) {
-  using Square = Eigen::Matrix<double, N, N>;
-  const Square identity = Square::Identity();
-  Square ak = a;
-  Square gk = b * r.ldlt().solve(b.transpose());
-  Square hk = q;
-  RiccatiSolution<N, M> out;
-  for (int k = 0; k < max_iterations; ++k) {
-    const auto lu = (identity + gk * hk).partialPivLu();
-    const Square w_a = lu.solve(ak);  // (I + G H)⁻¹ A
-    const Square w_g = lu.solve(gk);  // (I + G H)⁻¹ G
-    const Square h_next = hk + ak.transpose() * hk * w_a;
-    const Square g_next = gk + ak * w_g * ak.transpose();
-    ak = ak * w_a;
-    const double change = (h_next - hk).norm();
-    hk = 0.5 * (h_next + h_next.transpose());  // keep symmetry against round-off
-    gk = 0.5 * (g_next + g_next.transpose());
-    out.report.iterations = k + 1;
-    if (change <= 1e-15 * hk.norm()) {
-      out.report.converged = true;
-      break;
-    }
-  }
-  out.x = hk;
-  const Eigen::Matrix<double, M, M> s = r + b.transpose() * hk * b;
-  out.gain = s.ldlt().solve(b.transpose() * hk * a);
-  out.report.relative_residual = (hk - riccati_map<N, M>(a, b, q, r, hk)).norm() / hk.norm();
-  const Eigen::SelfAdjointEigenSolver<Square> eig(hk, Eigen::EigenvaluesOnly);
-  const auto magnitudes = eig.eigenvalues().cwiseAbs();
-  out.report.condition_number = magnitudes.maxCoeff() / magnitudes.minCoeff();
-  return out;
+  const DynamicRiccatiSolution dynamic = solve_dare(Eigen::MatrixXd(a), Eigen::MatrixXd(b),
+                                                    Eigen::MatrixXd(q), Eigen::MatrixXd(r), max_iterations);
+  return {dynamic.x, dynamic.gain, dynamic.report};
 }
 
 }  // namespace kiwi::control
