@@ -6,9 +6,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <ctime>
 #include <sstream>
 
+#include "kiwi/control/current_offset.hpp"
 #include "kiwi/control/fixed_point_design.hpp"
 #include "kiwi/model/kinematics.hpp"
 #pragma GCC diagnostic pop
@@ -89,6 +91,18 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
                  const RunOptions& opt) {
   const double ts = 1.0 / opt.rate_hz;
   PlantSimulator<double> plant(p, ts, sc.effects);
+  CurrentOffsetEstimator<double> current_offset;
+  if (sc.calibrate_current_offset && sc.currents_valid) {
+    // At rest with no voltage applied no current flows: the readings are offset and noise.
+    plant.set_voltages(Eigen::Vector3d::Zero());
+    for (std::uint32_t k = 0; k < CurrentOffsetEstimator<double>::kSamplesPerEstimate; ++k) {
+      plant.advance();
+      for (std::size_t w = 0; w < 3; ++w) {
+        current_offset.add_currentless_sample(w, plant.measured_currents_a()(static_cast<Eigen::Index>(w)));
+      }
+    }
+    plant.take_angle_increment_rad();
+  }
   controller.reset();
   command(controller, sc.twist);
 
@@ -126,8 +140,12 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
           t >= sc.disturbance_on_s && t < sc.disturbance_off_s ? sc.disturbance_nm : Eigen::Vector3d::Zero());
     }
     const Eigen::Vector3d increment = plant.take_angle_increment_rad();
-    const auto in = make_input(controller, increment, plant.measured_currents_a(), sc.currents_valid,
-                               plant.bus_voltage_v());
+    Eigen::Vector3d current_a = plant.measured_currents_a();
+    for (std::size_t w = 0; w < 3; ++w) {
+      const auto i = static_cast<Eigen::Index>(w);
+      current_a(i) = current_offset.corrected_a(w, current_a(i));
+    }
+    const auto in = make_input(controller, increment, current_a, sc.currents_valid, plant.bus_voltage_v());
     const auto out = controller.step(in);
     Eigen::Vector3d voltage;
     Eigen::Vector3d speed_estimate;

@@ -287,6 +287,32 @@ TEST(FaultInjection, ASmallOffsetIsCaughtAtTheNextStandstill) {
   CHECK(robot.h.app().state() == DriveState::fault);
 }
 
+TEST(FaultInjection, AnOffsetBelowTheFaultLimitIsLearntAtRestAndSubtracted) {
+  // 0.3 A, under the 0.5 A current-sense limit: no fault. Learnt while the
+  // drive is disabled at rest (bridges open), then the observer and the
+  // telemetry see the current without it.
+  robot.drive(0.0F, 0.0F, 0.0F, 1.0);
+  robot.h.command(StateCommandCode::disable_operation);
+  robot.inject.current_offset_a[1] = 0.3;
+  robot.step(static_cast<int>(kiwi::control::CurrentOffsetEstimator<float>::kSamplesPerEstimate) + 50);
+  LONGS_EQUAL(0, robot.h.app().faults());
+  const auto& learnt = robot.h.app().current_offset();
+  CHECK_TRUE(learnt.calibrated(1));
+  DOUBLES_EQUAL(0.3, learnt.offset_a(1), 0.005);
+  DOUBLES_EQUAL(0.0, learnt.offset_a(0), 0.005);
+  DOUBLES_EQUAL(0.0, learnt.offset_a(2), 0.005);
+
+  robot.h.enable();
+  robot.drive(kXi, kEta, kOmega, 1.5);
+  LONGS_EQUAL(0, robot.h.app().faults());
+  DOUBLES_EQUAL(kXi, robot.twist()(0), 0.03);
+  protocol::MotorCurrents currents;
+  CHECK_TRUE(robot.h.last_sent(currents));
+  // Reported within the noise of the true current, not 0.3 A above it.
+  DOUBLES_EQUAL(robot.plant.current_a()(1), currents.motor_current_2_a, 0.1);
+  DOUBLES_EQUAL(0.3, learnt.offset_a(1), 0.005);  // nothing learnt while driving
+}
+
 // -------------------------------------------------------------- supply
 
 TEST(FaultInjection, BusVoltageSagIsAnUnderVoltageAndCoasts) {

@@ -27,6 +27,9 @@ struct Scenario {
   bool rotating_frame_feedforward = true;
   SaturationMode saturation = SaturationMode::keep_direction;
   bool currents_valid = true;
+  // Learn the current-sense offset before the command, as the firmware does
+  // while switched on with the bridges open (control/current_offset.hpp).
+  bool calibrate_current_offset = true;
   Eigen::Vector3d disturbance_nm = Eigen::Vector3d::Zero();
   double disturbance_on_s = 0.0;
   double disturbance_off_s = 0.0;

@@ -25,6 +25,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "kiwi/control/current_offset.hpp"
 #include "kiwi/firmware/motion_limits.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_store.hpp"
@@ -180,6 +181,9 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] const Vector3f& wheel_speed_estimate_rad_s() const { return wheel_speed_rad_s_; }
   [[nodiscard]] const Vector3f& twist_estimate() const { return twist_estimate_; }
   [[nodiscard]] const Vector3f& motion_reference() const { return reference_; }
+  [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
+    return current_offset_;
+  }
 
  private:
   enum class StopKind : std::uint8_t { none, controlled, immediate };
@@ -276,6 +280,15 @@ class DriveApplication final : public hal::TickHandler {
     raise_faults(tripped);
     tripped = 0;
 
+    // Offset-corrected currents for the observer and the telemetry; the
+    // safety checks below see the raw readings (an offset too large to learn
+    // away is the current-sense fault).
+    Vector3f current_a = sensors.current_a;
+    for (std::size_t w = 0; w < 3; ++w) {
+      const auto i = static_cast<Eigen::Index>(w);
+      current_a(i) = current_offset_.corrected_a(w, current_a(i));
+    }
+
     update_reference();
 
     // Controller or open loop, while the power stage is on.
@@ -294,7 +307,7 @@ class DriveApplication final : public hal::TickHandler {
       controller_.set_twist_command(twist.template cast<Scalar>());
       Input input{};
       input.wheel_angle_increment_rad = increment_rad.template cast<Scalar>();
-      input.motor_current_a = sensors.current_a.template cast<Scalar>();
+      input.motor_current_a = current_a.template cast<Scalar>();
       input.currents_valid = sensors.currents_valid;
       input.bus_voltage_v = static_cast<Scalar>(sensors.bus_voltage_v);
       const Output output = controller_.step(input);
@@ -361,6 +374,7 @@ class DriveApplication final : public hal::TickHandler {
     }
     tripped |= safety_.check(sample, safety_limits_);
     raise_faults(tripped);
+    learn_current_offsets(sample, sensors);
 
     // A fault that must stop the motors now also stops them in this tick.
     const bool still_driving = state_machine_.power_stage_on() && stop_kind_ != StopKind::immediate;
@@ -378,10 +392,21 @@ class DriveApplication final : public hal::TickHandler {
       wheel_speed_rad_s_ = speed_rad_s;
       twist_estimate_ = twist_from_wheel_ * speed_rad_s;
     }
-    motor_current_a_ = sensors.currents_valid ? sensors.current_a : estimated_current_a;
+    motor_current_a_ = sensors.currents_valid ? current_a : estimated_current_a;
     odometry_.add(delta_counts);
 
     complete_stops(speed_rad_s);
+  }
+
+  void learn_current_offsets(const SafetySample& sample, const Sensors& sensors) {
+    for (std::size_t w = 0; w < 3; ++w) {
+      const float reading_a = sensors.current_a(static_cast<Eigen::Index>(w));
+      if (sample.currents_measured && sample.currentless[w] && std::isfinite(reading_a)) {
+        current_offset_.add_currentless_sample(w, reading_a);
+      } else {
+        current_offset_.restart_block(w);
+      }
+    }
   }
 
   // The motion reference of this tick: towards the command while enabled, a
@@ -1017,6 +1042,7 @@ class DriveApplication final : public hal::TickHandler {
   ParameterStore store_;
   DriveStateMachine state_machine_;
   SafetyMonitor safety_;
+  control::CurrentOffsetEstimator<float> current_offset_;
   SafetyLimits safety_limits_;
   Eigen::Matrix3f wheel_from_twist_;
   Eigen::Matrix3f twist_from_wheel_;
