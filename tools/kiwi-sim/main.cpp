@@ -3,7 +3,9 @@
 //   kiwi-sim --params FILE --controller mimo|pi --scenario NAME [--json] [--csv FILE] [--plot FILE.png]
 //   kiwi-sim --params FILE --controller mimo --twist VXI,VETA,OMEGA --t-end T
 // Options: --rate HZ (20000), --scalar double|float|fixed, --saturation direction|clip,
-// --rotating-ff on|off, --shaping on|off, --no-current-sensing, --gains FILE,
+// --rotating-ff on|off, --shaping on|off, --offset-calibration on|off (learn the
+// current-sense offset at rest before the command, as the firmware does; on),
+// --no-current-sensing, --gains FILE,
 // --effects +name,-name,... (rotating-frame pwm bus-sag encoder current-noise
 // current-offset friction spread disturbance), --list.
 // --plot runs the scenario with both controllers and plots them side by side.
@@ -34,6 +36,7 @@ using kiwi::control::ScalarKind;
          "--t-end T)\n"
          "                [--json] [--csv FILE] [--plot FILE.png] [--rate HZ] [--scalar double|float|fixed]\n"
          "                [--saturation direction|clip] [--rotating-ff on|off] [--shaping on|off]\n"
+         "                [--offset-calibration on|off]\n"
          "                [--no-current-sensing] [--gains FILE] [--effects +name,-name,...] [--list]\n";
   std::exit(2);
 }
@@ -119,7 +122,7 @@ struct CsvWriter {
 int main(int argc, char** argv) {
   std::string params_path, scenario_name, csv_path, plot_path, gains_path, effects_spec, twist_spec;
   std::string controller_name = "mimo", scalar_name = "double", saturation_name = "direction";
-  std::string rotating_ff, shaping;
+  std::string rotating_ff, shaping, offset_calibration;
   double rate_hz = 20000.0;
   double t_end = -1.0;
   bool json = false;
@@ -153,6 +156,8 @@ int main(int argc, char** argv) {
       rotating_ff = args.value();
     } else if (a == "--shaping") {
       shaping = args.value();
+    } else if (a == "--offset-calibration") {
+      offset_calibration = args.value();
     } else if (a == "--no-current-sensing") {
       no_current = true;
     } else if (a == "--gains") {
@@ -206,6 +211,9 @@ int main(int argc, char** argv) {
       usage("--saturation takes direction or clip");
     }
     sc.currents_valid = !no_current;
+    if (!offset_calibration.empty()) {
+      sc.calibrate_current_offset = on_off(offset_calibration, "--offset-calibration");
+    }
     std::istringstream effects(effects_spec);
     std::string item;
     while (std::getline(effects, item, ',')) {
