@@ -26,7 +26,7 @@
 //   param-read INDEX | param-write INDEX VALUE | param-save
 // --csv records every EstimatedTwist sample with the commanded twist, odometry
 // pose, motor currents, state and faults; --plot draws it (tools/kiwi-ctl/plot_run.py,
-// /usr/bin/python3 + matplotlib; --truth FILE overlays kiwi-plant --csv's true path); --summary prints
+// /usr/bin/python3 + gnuplot; --truth FILE overlays kiwi-plant --csv's true path); --summary prints
 // tracking error, peak current and the faults seen. Exit status 0 when every command and expectation held.
 #include <unistd.h>
 

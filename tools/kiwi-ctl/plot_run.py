@@ -7,17 +7,17 @@ The commanded path integrates the commanded body twist in the global frame
 at the reported heading; the driven path is the drive's odometry
 pose (OdometryPose frames); TRUTH.csv (kiwi-plant --csv) adds the simulated
 robot's true path. Twists: commanded vs EstimatedTwist, per component.
-Needs Debian's python3-matplotlib (run with /usr/bin/python3).
+Drawn by gnuplot (Debian's gnuplot-nox, pngcairo terminal): a tenth of the
+install of python3-matplotlib, whose dependencies (SciPy, Pythran, Boost
+headers) were most of the demo's set-up time on a fresh machine.
 """
 
 import csv
 import math
+import os
+import subprocess
 import sys
-
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import tempfile
 
 
 def load(path):
@@ -43,40 +43,68 @@ def commanded_path(data):
     return x, y
 
 
+def write_columns(path, *columns):
+    with open(path, "w", encoding="utf-8") as stream:
+        for row in zip(*columns):
+            stream.write(" ".join("%.6g" % value for value in row) + "\n")
+
+
+def gnuplot_script(out_png, work, have_truth):
+    path_plots = [
+        f"'{work}/commanded.dat' with lines dt 2 lc rgb 'gray40' title 'commanded (integrated twist)'",
+        f"'{work}/driven.dat' with lines lw 2 lc rgb '#1f77b4' title 'driven (drive odometry)'",
+    ]
+    if have_truth:
+        path_plots.append(f"'{work}/truth.dat' with lines dt 3 lw 2 lc rgb '#2ca02c' title 'driven (plant truth)'")
+    lines = [
+        f"set terminal pngcairo size 1200,700 font ',10'",
+        f"set output '{out_png}'",
+        "set multiplot",
+        "set grid",
+        "set key top left box opaque",
+        # Left: the path, equal scales on both axes.
+        "set origin 0,0; set size 0.52,1",
+        "set size ratio -1",
+        "set title 'path in the global frame'",
+        "set xlabel 'x / m'; set ylabel 'y / m'",
+        "plot " + ", ".join(path_plots),
+        "set size noratio",
+        "set key top right box opaque",
+    ]
+    # Right: the three twist components, commanded vs estimated.
+    panels = (("2", "5", "ξ̇ / m/s", "body twist"), ("3", "6", "η̇ / m/s", ""), ("4", "7", "ω / rad/s", ""))
+    for row, (cmd, est, label, title) in enumerate(panels):
+        lines += [
+            f"set origin 0.52,{0.66 - 0.33 * row:.2f}; set size 0.48,0.34",
+            f"set title '{title}'",
+            "set xlabel '" + ("drive time / s" if row == 2 else "") + "'",
+            f"set ylabel '{label}'",
+            ("unset key" if row > 0 else "set key top right box opaque"),
+            f"plot '{work}/twist.dat' using 1:{cmd} with lines dt 2 lc rgb 'gray40' title 'commanded', "
+            f"'' using 1:{est} with lines lw 2 lc rgb '#ff7f0e' title 'estimated'",
+        ]
+    lines.append("unset multiplot")
+    return "\n".join(lines) + "\n"
+
+
 def main():
     if len(sys.argv) not in (3, 4):
         sys.exit(__doc__)
     data = load(sys.argv[1])
-    figure = plt.figure(figsize=(12, 7), dpi=100)
-    grid = figure.add_gridspec(3, 2, width_ratios=[1.1, 1])
-    path_axes = figure.add_subplot(grid[:, 0])
-    cx, cy = commanded_path(data)
-    path_axes.plot(cx, cy, "--", color="tab:gray", label="commanded (integrated twist)")
-    path_axes.plot(data["pose_x_m"], data["pose_y_m"], color="tab:blue", label="driven (drive odometry)")
-    if len(sys.argv) == 4:
-        truth = load(sys.argv[3])
-        path_axes.plot(truth["x_m"], truth["y_m"], ":", color="tab:green", label="driven (plant truth)")
-    path_axes.set_aspect("equal", adjustable="datalim")
-    path_axes.set_xlabel("x / m")
-    path_axes.set_ylabel("y / m")
-    path_axes.set_title("path in the global frame")
-    path_axes.grid(True)
-    path_axes.legend(loc="best")
-    for row, (cmd, est, label) in enumerate((("cmd_xi_m_s", "est_xi_m_s", "ξ̇ / m/s"),
-                                             ("cmd_eta_m_s", "est_eta_m_s", "η̇ / m/s"),
-                                             ("cmd_omega_rad_s", "est_omega_rad_s", "ω / rad/s"))):
-        axes = figure.add_subplot(grid[row, 1])
-        axes.plot(data["t_s"], data[cmd], "--", color="tab:gray", label="commanded")
-        axes.plot(data["t_s"], data[est], color="tab:orange", label="estimated")
-        axes.set_ylabel(label)
-        axes.grid(True)
-        if row == 0:
-            axes.set_title("body twist")
-            axes.legend(loc="best")
-        if row == 2:
-            axes.set_xlabel("drive time / s")
-    figure.tight_layout()
-    figure.savefig(sys.argv[2])
+    out_png = os.path.abspath(sys.argv[2])
+    with tempfile.TemporaryDirectory(prefix="kiwi-plot.") as work:
+        write_columns(f"{work}/commanded.dat", *commanded_path(data))
+        write_columns(f"{work}/driven.dat", data["pose_x_m"], data["pose_y_m"])
+        have_truth = len(sys.argv) == 4
+        if have_truth:
+            truth = load(sys.argv[3])
+            write_columns(f"{work}/truth.dat", truth["x_m"], truth["y_m"])
+        write_columns(f"{work}/twist.dat", data["t_s"], data["cmd_xi_m_s"], data["cmd_eta_m_s"],
+                      data["cmd_omega_rad_s"], data["est_xi_m_s"], data["est_eta_m_s"], data["est_omega_rad_s"])
+        result = subprocess.run(["gnuplot"], input=gnuplot_script(out_png, work, have_truth), text=True,
+                                capture_output=True, check=False)
+        if result.returncode != 0:
+            sys.exit(f"plot: gnuplot failed: {result.stderr.strip()}")
     print(f"plot: wrote {sys.argv[2]}")
 
 
