@@ -14,58 +14,13 @@ set -euo pipefail
 build_dir="$1"
 source_dir="$2"
 scenario="$3"
-iface="${KIWI_CAN:-vcan0}"
-params="${source_dir}/model/params/ethon-realistic.csv"
-fw="${build_dir}/tools/kiwi-fw/kiwi-fw"
-plant="${build_dir}/tools/kiwi-plant/kiwi-plant"
-ctl="${build_dir}/tools/kiwi-ctl/kiwi-ctl"
-work="$(mktemp -d "${TMPDIR:-/tmp}/kiwi-hil-fault.XXXXXX")"
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -CONT "$pid" 2>/dev/null || true; kill -TERM "$pid" 2>/dev/null || true; done
-  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
-  rm -rf "$work"
-}
-trap cleanup EXIT
-
-"$fw" --params "$params" --write-gains "$work/gains.txt" >/dev/null
-
-stop_all() {
-  for pid in "${pids[@]}"; do kill -CONT "$pid" 2>/dev/null || true; kill -TERM "$pid" 2>/dev/null || true; done
-  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
-  pids=()
-  echo "--- kiwi-fw"; cat "$work/fw.log"
-  echo "--- kiwi-plant"; cat "$work/plant.log"
-}
-fail() {
-  echo "FAIL: $*"
-  for log in "$work"/ctl-*.log; do [ -f "$log" ] && { echo "--- $log"; cat "$log"; }; done
-  stop_all
-  exit 1
-}
-wait_enabled() {  # wait_enabled LABEL: the commander's enable went through (up to 15 s wall on a loaded machine)
-  for _ in $(seq 30); do
-    "$ctl" --can "$iface" expect-state operation_enabled >"$work/ctl-$1-enabled.log" 2>&1 && return 0
-    sleep 0.5
-  done
-  fail "($1) the drive was not enabled"
-}
-alive() {  # alive PID NAME: the process has not crashed
-  kill -0 "$1" 2>/dev/null || fail "$2 is no longer running"
-}
+# shellcheck source=hil_common.sh
+. "$(dirname "${BASH_SOURCE[0]}")/hil_common.sh"
 
 case "$scenario" in
   cable-pulled)
-    "$fw" --can "$iface" --plant hil --params "$params" --gains "$work/gains.txt" --flash "$work/flash.bin" \
-      >"$work/fw.log" 2>&1 &
-    fw_pid=$!
-    pids+=("$fw_pid")
-    sleep 0.5
-    "$plant" --can "$iface" --params "$params" >"$work/plant.log" 2>&1 &
-    plant_pid=$!
-    pids+=("$plant_pid")
-    # Ready once the exchange runs: 0.1 s of drive time reported (gives up after 6 s wall).
-    "$ctl" --can "$iface" monitor 0.1 >"$work/ctl-ready.log" 2>&1 || fail "the drive and the plant did not start exchanging"
+    start_drive hil
+    start_plant
 
     # (a) The commander dies mid-motion: its frames stop at once.
     "$ctl" --can "$iface" enable twist 0.3 0 0.5 60 >"$work/ctl-a.log" 2>&1 &

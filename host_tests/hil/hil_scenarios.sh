@@ -24,53 +24,8 @@ set -euo pipefail
 build_dir="$1"
 source_dir="$2"
 scenario="$3"
-iface="${KIWI_CAN:-vcan0}"
-params="${source_dir}/model/params/ethon-realistic.csv"
-dbc="${source_dir}/firmware/protocol/kiwidrive.dbc"
-fw="${build_dir}/tools/kiwi-fw/kiwi-fw"
-plant="${build_dir}/tools/kiwi-plant/kiwi-plant"
-ctl="${build_dir}/tools/kiwi-ctl/kiwi-ctl"
-work="$(mktemp -d "${TMPDIR:-/tmp}/kiwi-hil.XXXXXX")"
-pids=()
-cleanup() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
-  rm -rf "$work"
-}
-trap cleanup EXIT
-
-# Gains designed once per run (about a second) for the parameter file.
-"$fw" --params "$params" --write-gains "$work/gains.txt" >/dev/null
-
-start_drive() {  # start_drive sim|hil
-  "$fw" --can "$iface" --plant "$1" --params "$params" --gains "$work/gains.txt" --flash "$work/flash.bin" \
-    >"$work/fw.log" 2>&1 &
-  fw_pid=$!
-  pids+=("$fw_pid")
-  sleep 0.5  # socket open and parameters loaded before the plant offers samples
-}
-start_plant() {  # start_plant [extra kiwi-plant options]: returns once the exchange runs
-  "$plant" --can "$iface" --params "$params" "$@" >"$work/plant.log" 2>&1 &
-  plant_pid=$!
-  pids+=("$plant_pid")
-  # Ready once 0.1 s of drive time has been reported (kiwi-ctl gives up after
-  # 6 s wall): on a loaded machine the first heartbeat can take longer than
-  # a commander's own start-up wait.
-  "$ctl" --can "$iface" monitor 0.1 >"$work/ctl-ready.log" 2>&1 ||
-    { cat "$work/ctl-ready.log"; echo "FAIL: the drive and the plant did not start exchanging"; stop_all; exit 1; }
-}
-stop_all() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
-  pids=()
-  echo "--- kiwi-fw"; cat "$work/fw.log"
-  if [ -f "$work/plant.log" ]; then echo "--- kiwi-plant"; cat "$work/plant.log"; fi
-}
-alive() {  # alive PID NAME: the process has not crashed
-  if ! kill -0 "$1" 2>/dev/null; then
-    echo "FAIL: $2 is no longer running"; stop_all; exit 1
-  fi
-}
+# shellcheck source=hil_common.sh
+. "$(dirname "${BASH_SOURCE[0]}")/hil_common.sh"
 
 case "$scenario" in
   twist-timeout)
@@ -145,16 +100,12 @@ case "$scenario" in
     # so the command timeout (parameter 1) is raised to 1 s for this run.
     "$ctl" --can "$iface" param-write 1 1000 enable twist 0.2 0 0.3 100000 >"$work/ctl.log" 2>&1 &
     pids+=("$!")
-    status=0
-    wait "$plant_pid" || status=$?
+    plant_status=0
+    wait "$plant_pid" || plant_status=$?
     cat "$work/plant.log"
     stop_all >"$work/all.log"
     sed -n '/--- kiwi-fw/,/--- kiwi-plant/p' "$work/all.log"
-    [ "$status" -eq 0 ] || { echo "FAIL: kiwi-plant exit status $status"; exit 1; }
-    grep -q 'link exchanges 60000, retransmits 0, late duplicates 0, out of order 0, undecodable 0' "$work/plant.log" ||
-      { echo "FAIL: the plant saw lost, repeated or out-of-order exchanges"; exit 1; }
-    grep -q 'hil sequence 0,' "$work/fw.log" || { echo "FAIL: the drive counted HIL sequence errors"; exit 1; }
-    grep -q '^kiwi-fw: 60000 ticks' "$work/fw.log" || { echo "FAIL: the drive did not tick exactly 60000 times"; exit 1; }
+    check_lockstep_run 60000
     echo "lock-step: 60000 exchanges, 60000 drive ticks, none lost, repeated or out of order"
     ;;
   lockstep-load)
@@ -172,7 +123,9 @@ case "$scenario" in
       { cat "$work/ctl-params.log"; echo "FAIL: the telemetry rates were not accepted"; exit 1; }
     # Only WheelSpeeds and Heartbeat, filtered in the kernel: candump cannot
     # log the whole bus (~10 frames per exchange) inside UML without drops.
-    candump -L -r 16777216 "$iface,131:7FF,111:7FF" >"$work/candump.log" &
+    wheel_speeds_id=$(frame_id_hex WheelSpeeds)
+    heartbeat_id=$(frame_id_hex Heartbeat)
+    candump -L -r 16777216 "$iface,${wheel_speeds_id}:7FF,${heartbeat_id}:7FF" >"$work/candump.log" &
     pids+=("$!")
     sleep 1  # candump is listening before the first exchange
     "$plant" --can "$iface" --params "$params" --wall-limit-s "$seconds" --pace 0 >"$work/plant.log" 2>&1 &
@@ -180,8 +133,8 @@ case "$scenario" in
     "$ctl" --can "$iface" enable twist 0.2 0 0.3 100000 >"$work/ctl.log" 2>&1 &
     ctl_pid=$!
     pids+=("$ctl_pid")
-    status=0
-    wait "$plant_pid" || status=$?
+    plant_status=0
+    wait "$plant_pid" || plant_status=$?
     cat "$work/plant.log"
     # The commander and the drive stop (the drive would free-run on its own
     # tick 500 ms after the last sample); candump may still be working through
@@ -196,19 +149,10 @@ case "$scenario" in
     done
     stop_all >"$work/all.log"
     sed -n '/--- kiwi-fw/,/--- kiwi-plant/p' "$work/all.log"
-    [ "$status" -eq 0 ] || { echo "FAIL: kiwi-plant exit status $status"; exit 1; }
-    exchanges=$(sed -n 's/.*link exchanges \([0-9]*\), retransmits 0, late duplicates 0, out of order 0, undecodable 0.*/\1/p' "$work/plant.log")
-    [ -n "$exchanges" ] || { echo "FAIL: the plant saw lost, repeated or out-of-order exchanges"; exit 1; }
-    grep -q 'hil sequence 0, tx dropped 0' "$work/fw.log" ||
-      { echo "FAIL: the drive counted HIL sequence errors or dropped transmissions"; exit 1; }
-    ticks=$(sed -n 's/^kiwi-fw: \([0-9]*\) ticks.*/\1/p' "$work/fw.log")
-    [ "$ticks" = "$exchanges" ] || { echo "FAIL: the drive ticked $ticks times for $exchanges exchanges"; exit 1; }
-    grep -q "^kiwi-fw: $ticks ticks, 0 overruns, .*, state 4, faults 0x0000" "$work/fw.log" ||
-      { echo "FAIL: the drive did not stay in operation enabled without faults"; exit 1; }
+    check_lockstep_run any enabled
     # The telemetry really ran at its maximum rates: count the drive's frames on the bus.
-    node_hex=$(printf '%X' 1)
-    wheel_speed_frames=$(grep -c " 13${node_hex}#" "$work/candump.log" || true)
-    heartbeats=$(grep -c " 11${node_hex}#" "$work/candump.log" || true)
+    wheel_speed_frames=$(grep -c " ${wheel_speeds_id}#" "$work/candump.log" || true)
+    heartbeats=$(grep -c " ${heartbeat_id}#" "$work/candump.log" || true)
     echo "lock-step load: ${exchanges} exchanges in ${seconds} s wall, ${wheel_speed_frames} WheelSpeeds and ${heartbeats} Heartbeat frames on the bus"
     # WheelSpeeds each tick, heartbeats each 10 ticks (5 % slack: candump starts and stops around the run).
     [ "$wheel_speed_frames" -ge $((exchanges * 95 / 100)) ] ||
