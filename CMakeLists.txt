@@ -27,6 +27,16 @@ endif()
 
 include(cmake/KiwiWarnings.cmake)
 
+# The host's numeric code that must run fast even in a Debug build (the gain
+# design's searches, the closed-loop simulations): -O2, or -O1 under the
+# sanitizers, where -O2 takes a third more compile time (ASan instruments
+# everything the inliner made) for little gain in the tests' run time.
+if(KIWI_SANITIZE)
+  set(KIWI_NUMERIC_OPT -O1)
+else()
+  set(KIWI_NUMERIC_OPT -O2)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # One alignment setting for every translation unit, host and target alike.
 add_library(kiwi_eigen INTERFACE)

@@ -9,8 +9,11 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(kiwi_control_design PUBLIC kiwi_control_core kiwi_model_params PRIVATE kiwi_warnings)
   # The closed-loop scenarios of kiwi-sim and the tests: apart, so kiwi-fw and
   # kiwi-gains (every build's first programs) do not wait for it.
-  add_library(kiwi_control_sim STATIC src/scenario.cpp)
-  target_link_libraries(kiwi_control_sim PUBLIC kiwi_control_design PRIVATE kiwi_warnings)
+  if(NOT KIWI_GAINS_STANDALONE)
+    add_library(kiwi_control_sim STATIC src/scenario.cpp)
+    target_link_libraries(kiwi_control_sim PUBLIC kiwi_control_design PRIVATE kiwi_warnings)
+    target_compile_options(kiwi_control_sim PRIVATE $<$<CONFIG:Debug>:${KIWI_NUMERIC_OPT}>)
+  endif()
 endif()
 
 # Gain sets compiled into the firmware, designed at build time by kiwi-gains
@@ -75,6 +78,5 @@ endif()
 # tens of thousands of ticks; unoptimised Eigen is ~500× slower, so the host
 # design library is optimised in every configuration.
 if(TARGET kiwi_control_design)
-  target_compile_options(kiwi_control_design PRIVATE $<$<CONFIG:Debug>:-O2>)
-  target_compile_options(kiwi_control_sim PRIVATE $<$<CONFIG:Debug>:-O2>)
+  target_compile_options(kiwi_control_design PRIVATE $<$<CONFIG:Debug>:${KIWI_NUMERIC_OPT}>)
 endif()

@@ -17,7 +17,7 @@ if(TARGET kiwi_control_design)
   target_compile_definitions(firmware_closed_loop_tests PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
   # The plant simulation and the controllers are header-only Eigen code: -O0
   # makes this program 10x slower for no debugging benefit.
-  set_source_files_properties(test_closed_loop.cpp test_fault_injection.cpp PROPERTIES COMPILE_OPTIONS "-O2")
+  set_source_files_properties(test_closed_loop.cpp test_fault_injection.cpp PROPERTIES COMPILE_OPTIONS "${KIWI_NUMERIC_OPT}")
 
   # A simulated hour of driving (issue 7): prints the estimate errors and the
   # memory at the start and the end, fails on drift or growth (3.6 million
@@ -35,6 +35,10 @@ if(TARGET kiwi_control_design)
                               "-O3;-DEIGEN_NO_DEBUG;-fno-profile-arcs;-fno-test-coverage")
   add_test(NAME firmware.endurance_1h COMMAND firmware_endurance --seconds 3600)
   set_tests_properties(firmware.endurance_1h PROPERTIES LABELS "firmware;endurance" TIMEOUT 300)
+  # The same checks over two simulated minutes: what the host-asan run
+  # (scripts/asan) takes instead of the hour.
+  add_test(NAME firmware.endurance_2min COMMAND firmware_endurance --seconds 120)
+  set_tests_properties(firmware.endurance_2min PROPERTIES LABELS "firmware" TIMEOUT 300)
 
   # Figures, not a test: what a tick costs on this host (build it in host-release).
   add_executable(firmware_tick_benchmark tick_benchmark.cpp)
