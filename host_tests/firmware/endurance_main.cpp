@@ -169,7 +169,13 @@ int main(int argc, char** argv) {
   require(last.speed_error_rms_rad_s < 1.5 * first.speed_error_rms_rad_s + 0.01,
           "wheel-speed estimate error grew");
   require(last.position_error_m < 0.01 && last.heading_error_rad < 0.002, "odometry drifted");
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan keeps freed blocks in a quarantine (up to 256 MB) and its own
+  // bookkeeping grows the RSS; a leak is LeakSanitizer's to report at exit.
+  std::printf("firmware_endurance: RSS check skipped under AddressSanitizer (LeakSanitizer checks leaks)\n");
+#else
   require(last.rss_kb <= one_second.rss_kb + 64 && last.peak_rss_kb <= one_second.peak_rss_kb + 64,
           "memory grew");
+#endif
   return ok ? 0 : 1;
 }
