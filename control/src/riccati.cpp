@@ -7,12 +7,17 @@ namespace kiwi::control {
 
 using Eigen::MatrixXd;
 
+namespace {
+
+// Right-hand side of the DARE, for the residual.
 MatrixXd riccati_map(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q, const MatrixXd& r,
                      const MatrixXd& x) {
   const MatrixXd s = r + b.transpose() * x * b;
   const MatrixXd bxa = b.transpose() * x * a;
   return a.transpose() * x * a - bxa.transpose() * s.llt().solve(bxa) + q;
 }
+
+}  // namespace
 
 DynamicRiccatiSolution solve_dare(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q, const MatrixXd& r,
                                   int max_iterations) {

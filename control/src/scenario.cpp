@@ -141,10 +141,7 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
     }
     const Eigen::Vector3d increment = plant.take_angle_increment_rad();
     Eigen::Vector3d current_a = plant.measured_currents_a();
-    for (std::size_t w = 0; w < 3; ++w) {
-      const auto i = static_cast<Eigen::Index>(w);
-      current_a(i) = current_offset.corrected_a(w, current_a(i));
-    }
+    current_offset.correct(current_a);
     const auto in = make_input(controller, increment, current_a, sc.currents_valid, plant.bus_voltage_v());
     const auto out = controller.step(in);
     Eigen::Vector3d voltage;

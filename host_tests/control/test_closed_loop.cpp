@@ -85,8 +85,9 @@ TEST(ClosedLoop, FloatObserverDoesNotDegradeOverALongerRun) {
                       [](Scenario& sc) { sc.t_end_s = 25.0; });
   CHECK(single.speed_estimate_start_s > 0.0);
   CHECK(single.speed_estimate_start_s < 20.0);
-  // 5 %: at ~15 s the standing wheel 2 starts a small current dither that adds
-  // 2-3 % to the RMS, in double too; stationary from then to 1 h (docs/control.md).
+  // 5 %: the windows scatter by ~0.2 % once the current-sense offset is learnt;
+  // without that calibration the standing wheel 2 started a current dither at
+  // ~15 s that added 2-3 %, in double too (docs/control.md, long run).
   CHECK(single.speed_estimate_rms_end <= 1.05 * single.speed_estimate_rms_start);
   CHECK(single.steady_state_error.cwiseAbs().maxCoeff() < 1e-3);
 }

@@ -1,3 +1,4 @@
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 
@@ -38,6 +39,16 @@ TEST(CurrentOffset, AFullBlockIsAveragedAndSubtracted) {
   DOUBLES_EQUAL(1.2, estimator.corrected_a(2, 1.25), 1e-12);
   CHECK_FALSE(estimator.calibrated(0));  // each wheel on its own
   DOUBLES_EQUAL(1.25, estimator.corrected_a(0, 1.25), 0.0);
+}
+
+TEST(CurrentOffset, AVectorOfReadingsIsCorrectedPerWheel) {
+  feed(estimator, 0, 0.05, 0.0, kBlock);
+  feed(estimator, 2, -0.03, 0.0, kBlock);
+  Eigen::Vector3d readings(1.0, 2.0, 3.0);
+  estimator.correct(readings);
+  DOUBLES_EQUAL(0.95, readings(0), 1e-12);
+  DOUBLES_EQUAL(2.0, readings(1), 0.0);
+  DOUBLES_EQUAL(3.03, readings(2), 1e-12);
 }
 
 TEST(CurrentOffset, ARestartedBlockDropsItsPartialSamples) {

@@ -50,6 +50,14 @@ class CurrentOffsetEstimator {
   [[nodiscard]] Scalar corrected_a(std::size_t wheel, Scalar reading_a) const {
     return reading_a - offset_a_[wheel];
   }
+  // All three readings of an Eigen vector indexed by wheel, in place.
+  template <typename Vector>
+  void correct(Vector& readings_a) const {
+    for (std::size_t w = 0; w < kWheels; ++w) {
+      auto& reading_a = readings_a(static_cast<typename Vector::Index>(w));
+      reading_a = corrected_a(w, reading_a);
+    }
+  }
 
   void reset() { *this = CurrentOffsetEstimator{}; }
 

@@ -33,10 +33,6 @@ struct DynamicRiccatiSolution {
   RiccatiReport report;
 };
 
-// Right-hand side of the DARE, used for the residual and by tests.
-Eigen::MatrixXd riccati_map(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& q,
-                            const Eigen::MatrixXd& r, const Eigen::MatrixXd& x);
-
 DynamicRiccatiSolution solve_dare(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                   const Eigen::MatrixXd& q, const Eigen::MatrixXd& r,
                                   int max_iterations = 100);

@@ -284,10 +284,7 @@ class DriveApplication final : public hal::TickHandler {
     // safety checks below see the raw readings (an offset too large to learn
     // away is the current-sense fault).
     Vector3f current_a = sensors.current_a;
-    for (std::size_t w = 0; w < 3; ++w) {
-      const auto i = static_cast<Eigen::Index>(w);
-      current_a(i) = current_offset_.corrected_a(w, current_a(i));
-    }
+    current_offset_.correct(current_a);
 
     update_reference();
 
