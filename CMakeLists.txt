@@ -7,6 +7,15 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# A compiler cache where one is installed (scripts/setup installs ccache): a
+# second build of the same tree on the same machine is mostly cache hits.
+# CCACHE_DISABLE=1 builds cold.
+find_program(KIWI_CCACHE ccache)
+if(KIWI_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${KIWI_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${KIWI_CCACHE})
+endif()
+
 # Which board the firmware is built for: "host" (Linux process, SocketCAN) or a
 # directory under boards/ when cross-compiling.
 set(KIWI_BOARD "host" CACHE STRING "Board under boards/ to build the firmware for")

@@ -23,6 +23,10 @@ using Status = kiwi::protocol::ParameterStatus;
 namespace {
 
 constexpr float kTickS = 0.001F;
+constexpr int kTicksPerSecond = 1000;
+constexpr int kCommandTimeoutTicks = 100;        // command_timeout_ms default
+constexpr int kFirstCommandTimeoutTicks = 1000;  // first_command_timeout_ms default
+constexpr int kHeartbeatPeriodTicks = 100;       // heartbeat_period_ms default
 
 void check_outputs_off(AppHarness<>& h, BridgeMode expected_mode) {
   CHECK(h.fake.pwm.mode() == expected_mode);
@@ -196,6 +200,30 @@ TEST(Application, QuickStopRampsDownThenDisablesVoltage) {
   check_outputs_off(h, BridgeMode::coast);
 }
 
+TEST(Application, AStateChangeIsReportedAtOnce) {
+  h.tick(5);
+  h.fake.can.sent().clear();
+  h.command(StateCommandCode::shutdown);
+  LONGS_EQUAL(1, h.count_sent<protocol::Heartbeat>());
+  protocol::Heartbeat heartbeat;
+  CHECK_TRUE(h.last_sent(heartbeat));
+  LONGS_EQUAL(static_cast<int>(DriveState::ready_to_switch_on), heartbeat.state);
+  h.tick(kHeartbeatPeriodTicks - 1);  // the periodic heartbeat follows a full period later
+  LONGS_EQUAL(1, h.count_sent<protocol::Heartbeat>());
+  h.tick(1);
+  LONGS_EQUAL(2, h.count_sent<protocol::Heartbeat>());
+}
+
+TEST(Application, ALatchedFaultIsReportedAtOnce) {
+  h.enable();
+  h.tick(kFirstCommandTimeoutTicks);
+  h.fake.can.sent().clear();
+  h.tick(1);
+  protocol::Heartbeat heartbeat;
+  CHECK_TRUE(h.last_sent(heartbeat));
+  LONGS_EQUAL(fault::command_timeout, heartbeat.fault_bits);
+}
+
 TEST(Application, HeartbeatAtTenHertzWithStateFaultsAndAliveCounter) {
   h.tick(1000);
   LONGS_EQUAL(10, h.count_sent<protocol::Heartbeat>());
@@ -342,10 +370,58 @@ TEST(ApplicationSafety, CommandTimeoutDeceleratesAtTheLimitThenHolds) {
 
 TEST(ApplicationSafety, TimeoutAlsoTripsWhenNoCommandEverCame) {
   h.enable();
-  h.tick(100);
+  h.tick(kFirstCommandTimeoutTicks);
   LONGS_EQUAL(0, h.app().faults());
   h.tick(1);
   LONGS_EQUAL(fault::command_timeout, h.app().faults());
+}
+
+TEST(ApplicationSafety, UntilTheFirstMotionFrameTheDriveHoldsZeroForTheFirstCommandWindow) {
+  h.enable();
+  h.tick(kFirstCommandTimeoutTicks - 1);
+  DOUBLES_EQUAL(0.0, h.controller.last_twist.norm(), 0.0);
+  LONGS_EQUAL(0, h.app().faults());
+  h.twist(0.2F, 0.0F, 0.0F);
+  h.tick(kCommandTimeoutTicks);
+  LONGS_EQUAL(0, h.app().faults());
+  h.tick(1);  // from the first motion frame on, the commander has command_timeout_ms
+  LONGS_EQUAL(fault::command_timeout, h.app().faults());
+}
+
+TEST(ApplicationSafety, TheFirstCommandWindowStartsAgainWithEachEnable) {
+  h.enable();
+  h.hold_twist(0.2F, 0.0F, 0.0F, 50);
+  h.command(StateCommandCode::disable_operation);
+  h.command(StateCommandCode::enable_operation);
+  h.tick(kFirstCommandTimeoutTicks);
+  LONGS_EQUAL(0, h.app().faults());
+}
+
+// The sequence docs/protocol.md gives a client: send the state commands,
+// wait until the heartbeat shows operation_enabled, react (40 ms here) and
+// stream at 50 Hz.
+TEST(ApplicationSafety, ADocumentedClientThatWaitsForTheHeartbeatBeforeStreamingIsNotTimedOut) {
+  for (int phase_ticks = 0; phase_ticks < kHeartbeatPeriodTicks; phase_ticks += 7) {
+    h.restart();
+    h.tick(phase_ticks);  // the enable lands anywhere in the heartbeat period
+    h.command(StateCommandCode::shutdown);
+    h.command(StateCommandCode::switch_on);
+    h.fake.can.sent().clear();
+    h.command(StateCommandCode::enable_operation);
+    int ticks_until_state_seen = 0;
+    protocol::Heartbeat heartbeat{};
+    while (!(h.last_sent(heartbeat) &&
+             heartbeat.state == static_cast<std::uint8_t>(DriveState::operation_enabled))) {
+      h.tick();
+      ++ticks_until_state_seen;
+      CHECK(ticks_until_state_seen <= kHeartbeatPeriodTicks);
+    }
+    LONGS_EQUAL(0, ticks_until_state_seen);  // reported at once, not at the next period
+    h.tick(40);
+    h.hold_twist(0.2F, 0.0F, 0.0F, kTicksPerSecond);
+    LONGS_EQUAL(0, h.app().faults());
+    CHECK(h.app().state() == DriveState::operation_enabled);
+  }
 }
 
 TEST(ApplicationSafety, OverCurrentCoastsAtOnce) {
@@ -650,6 +726,7 @@ TEST(ApplicationParameters, WriteChangesTheBehaviour) {
   CHECK_EQUAL(static_cast<int>(Status::ok),
               h.parameter(Operation::write, ParameterIndex::command_timeout_ms, 50000).status);
   h.enable();
+  h.twist(0.0F, 0.0F, 0.0F);
   h.tick(50);
   LONGS_EQUAL(0, h.app().faults());
   h.tick(1);

@@ -28,17 +28,17 @@ if(TARGET kiwi_plant_model)
   kiwi_add_test_program(plant_model_tests SOURCES test_drivetrain_plant.cpp LIBRARIES kiwi_plant_model LABELS hil_unit)
 endif()
 
-# The HIL scenarios (issue 5): kiwi-fw + kiwi-plant + kiwi-ctl / python-can.
+# The HIL scenarios: kiwi-fw + kiwi-plant + kiwi-ctl / a python-can client.
 if(TARGET kiwi-fw AND TARGET kiwi-plant)
   set(hil_scenario_script ${CMAKE_CURRENT_SOURCE_DIR}/hil_scenarios.sh)
-  foreach(scenario twist-timeout flood python-can lockstep-60s lockstep-load)
+  foreach(scenario twist-timeout flood docs-client lockstep-60s lockstep-load)
     add_test(NAME hil.${scenario}
              COMMAND ${KIWI_WITH_VCAN} ${hil_scenario_script} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${scenario})
     set_tests_properties(hil.${scenario} PROPERTIES LABELS "hil" TIMEOUT 300 FAIL_REGULAR_EXPRESSION "FAIL:")
   endforeach()
 endif()
 
-# Fault scenarios (issue 7): the bus or the plant goes away mid-motion.
+# Fault scenarios: the bus or the plant goes away mid-motion.
 if(TARGET kiwi-fw AND TARGET kiwi-plant)
   add_test(NAME hil.fault-cable-pulled
            COMMAND ${KIWI_WITH_VCAN} ${CMAKE_CURRENT_SOURCE_DIR}/fault_scenarios.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} cable-pulled)

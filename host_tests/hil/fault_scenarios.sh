@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# HIL fault scenarios (issue 7, "Faults") on a real SocketCAN bus, run under
+# HIL fault scenarios on a real SocketCAN bus, run under
 # scripts/with-vcan: kiwi-fw in HIL mode, kiwi-plant in lock-step (paced to
 # real time), kiwi-ctl commanding and watching the heartbeat.
 #
@@ -26,8 +26,8 @@ case "$scenario" in
     "$ctl" --can "$iface" enable twist 0.3 0 0.5 60 >"$work/ctl-a.log" 2>&1 &
     ctl_pid=$!
     pids+=("$ctl_pid")
-    wait_enabled a
-    sleep 1  # in motion
+    wait_enabled a "$ctl_pid"
+    drive_time 1.0  # in motion
     kill -KILL "$ctl_pid"
     "$ctl" --can "$iface" monitor 0.8 expect-fault command_timeout expect-state fault expect-twist 0 0 0 0.02 \
       fault-reset >"$work/ctl-a-check.log" 2>&1 || fail "(a) no command_timeout stop after the commander's frames stopped"
@@ -38,8 +38,8 @@ case "$scenario" in
     "$ctl" --can "$iface" enable twist 0.3 0 0.5 60 >"$work/ctl-b.log" 2>&1 &
     ctl_pid=$!
     pids+=("$ctl_pid")
-    wait_enabled b
-    sleep 1  # in motion
+    wait_enabled b "$ctl_pid"
+    drive_time 1.0  # in motion
     kill -STOP "$plant_pid"
     # --live prints each heartbeat with the wall time since this kiwi-ctl started.
     "$ctl" --can "$iface" --live monitor 1.0 expect-fault hil_sensor_lost expect-state fault \

@@ -52,13 +52,29 @@ fail() {
 alive() {  # alive PID NAME: the process has not crashed
   kill -0 "$1" 2>/dev/null || fail "$2 is no longer running"
 }
+# wait_for_line FILE REGEX PID WHAT: returns once FILE has a line matching
+# REGEX (grep -E). Fails with WHAT when the process PID that writes FILE ends
+# without it, or after 120 s of wall time (a wedged machine, not a slow one).
+wait_for_line() {
+  local file="$1" regex="$2" pid="$3" what="$4"
+  for _ in $(seq 1200); do
+    grep -Eq -- "$regex" "$file" 2>/dev/null && return 0
+    if ! kill -0 "$pid" 2>/dev/null; then
+      grep -Eq -- "$regex" "$file" 2>/dev/null && return 0
+      fail "$what"
+    fi
+    sleep 0.1
+  done
+  fail "$what (nothing within 120 s)"
+}
 
 start_drive() {  # start_drive sim|hil: sets fw_pid
   "$fw" --can "$iface" --plant "$1" --params "$params" --gains "$work/gains.txt" --flash "$work/flash.bin" \
     >"$work/fw.log" 2>&1 &
   fw_pid=$!
   pids+=("$fw_pid")
-  sleep 0.5  # socket open and parameters loaded before the plant offers samples
+  # Socket open, parameters loaded and filters set before the plant offers samples.
+  wait_for_line "$work/fw.log" '^kiwi-fw: node ' "$fw_pid" "kiwi-fw did not start"
 }
 start_plant() {  # start_plant [extra kiwi-plant options]: sets plant_pid, returns once the exchange runs
   "$plant" --can "$iface" --params "$params" "$@" >"$work/plant.log" 2>&1 &
@@ -70,12 +86,15 @@ start_plant() {  # start_plant [extra kiwi-plant options]: sets plant_pid, retur
   "$ctl" --can "$iface" monitor 0.1 >"$work/ctl-ready.log" 2>&1 ||
     fail "the drive and the plant did not start exchanging"
 }
-wait_enabled() {  # wait_enabled LABEL: the commander's enable went through (up to 15 s wall on a loaded machine)
-  for _ in $(seq 30); do
-    "$ctl" --can "$iface" expect-state operation_enabled >"$work/ctl-$1-enabled.log" 2>&1 && return 0
-    sleep 0.5
-  done
-  fail "($1) the drive was not enabled"
+# wait_enabled LABEL PID: the commander PID, logging to ctl-LABEL.log, has
+# seen the drive report operation_enabled (fails at once if it gave up).
+wait_enabled() {
+  wait_for_line "$work/ctl-$1.log" '^kiwi-ctl: operation enabled' "$2" "($1) the drive was not enabled"
+}
+# drive_time SECONDS: returns after SECONDS of the drive's own (simulated) time.
+drive_time() {
+  "$ctl" --can "$iface" monitor "$1" >"$work/ctl-drive-time.log" 2>&1 ||
+    fail "the drive stopped reporting (waiting for $1 s of drive time)"
 }
 
 # After an unpaced lock-step run (kiwi-plant exited with plant_status; its log

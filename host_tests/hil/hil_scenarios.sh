@@ -11,8 +11,11 @@
 #                   (4) the candump log of the run decodes against the DBC
 #   flood           (3) cangen floods the bus for 10 s while the drive holds
 #                       a twist: no crash, no change of motion, bad frames counted
-#   python-can      (5) a python-can client enables the drive and commands a
-#                       twist using only the DBC
+#   docs-client     (5) a client written from docs/protocol.md and the DBC
+#                       alone (python-can) follows the documented enable
+#                       sequence (no motion frame before the heartbeat shows
+#                       operation enabled) against a fresh drive,
+#                       KIWI_DOCS_CLIENT_RUNS times (default 20)
 #   lockstep-60s    60 s simulated at 1 kHz: no lost, repeated or out-of-order
 #                   exchange; prints the wall-clock rate and round-trip latency
 #   lockstep-load   unpaced lock-step (the highest exchange rate the host
@@ -52,9 +55,11 @@ case "$scenario" in
     # the commander, which must not time out for scheduling reasons here.
     "$ctl" --can "$iface" --summary param-write 1 500 \
       enable twist 0.25 0 0.4 2 expect-twist 0.25 0 0.4 0.03 mark \
-      twist 0.25 0 0.4 12 expect-steady 0.25 0 0.4 0.05 expect-no-faults expect-bad-input 1000 disable &
+      twist 0.25 0 0.4 12 expect-steady 0.25 0 0.4 0.05 expect-no-faults expect-bad-input 1000 disable \
+      >"$work/ctl-flood.log" 2>&1 &
     ctl_pid=$!
-    sleep 3.5  # the drive holds the twist
+    pids+=("$ctl_pid")
+    wait_for_line "$work/ctl-flood.log" '^kiwi-ctl: expect twist .*: yes$' "$ctl_pid" "the drive did not reach the twist"
     # Random payloads and lengths on identifiers the drive must reject, at full rate:
     # unknown ids, other nodes' command ids, wrong lengths and out-of-range values
     # on this node's command ids. (Random ids over all 2048 would also hit valid
@@ -77,25 +82,32 @@ case "$scenario" in
     alive "$plant_pid" kiwi-plant
     status=0
     wait "$ctl_pid" || status=$?
+    cat "$work/ctl-flood.log"
     stop_all
     exit "$status"
     ;;
-  python-can)
-    # Lock-step HIL (paced to real time), so a loaded machine slows the run
-    # down instead of making the real-time tick overrun.
-    start_drive hil
-    start_plant
-    sleep 0.5
-    /usr/bin/python3 "${source_dir}/host_tests/hil/python_can_client.py" --can "$iface" --dbc "$dbc" \
-      --xi 0.3 --eta -0.1 --omega 0.5 --seconds 4 --tolerance 0.03
-    alive "$fw_pid" kiwi-fw
-    stop_all
+  docs-client)
+    # The client of docs/protocol.md (python-can and the DBC, nothing else)
+    # against a fresh drive each run, so the enable lands anywhere in the
+    # heartbeat period. Lock-step HIL, paced to real time.
+    runs="${KIWI_DOCS_CLIENT_RUNS:-20}"
+    for run in $(seq "$runs"); do
+      rm -f "$work/flash.bin"
+      start_drive hil
+      start_plant
+      /usr/bin/python3 "${source_dir}/host_tests/hil/python_can_client.py" --can "$iface" --dbc "$dbc" \
+        --xi 0.3 --eta -0.1 --omega 0.5 --seconds 1.5 --reaction-ms 40 --tolerance 0.03 >"$work/client.log" 2>&1 ||
+        { cat "$work/client.log"; fail "docs client run $run of $runs"; }
+      alive "$fw_pid" kiwi-fw
+      signal_all
+      echo "docs client run $run of $runs: $(grep -E 'reported|twist reached' "$work/client.log" | tr '\n' ' ')"
+    done
+    echo "docs client: $runs of $runs runs enabled the drive, streamed after the heartbeat and reached the twist"
     ;;
   lockstep-60s)
     start_drive hil
     "$plant" --can "$iface" --params "$params" --duration-s 60 --pace 0 >"$work/plant.log" 2>&1 &
     plant_pid=$!
-    sleep 0.3
     # A commander keeps the drive busy. Unpaced, simulated time may outrun it,
     # so the command timeout (parameter 1) is raised to 1 s for this run.
     "$ctl" --can "$iface" param-write 1 1000 enable twist 0.2 0 0.3 100000 >"$work/ctl.log" 2>&1 &
@@ -125,9 +137,18 @@ case "$scenario" in
     # log the whole bus (~10 frames per exchange) inside UML without drops.
     wheel_speeds_id=$(frame_id_hex WheelSpeeds)
     heartbeat_id=$(frame_id_hex Heartbeat)
-    candump -L -r 16777216 "$iface,${wheel_speeds_id}:7FF,${heartbeat_id}:7FF" >"$work/candump.log" &
-    pids+=("$!")
-    sleep 1  # candump is listening before the first exchange
+    response_id=$(frame_id_hex ParameterResponse)
+    candump -L -r 16777216 "$iface,${wheel_speeds_id}:7FF,${heartbeat_id}:7FF,${response_id}:7FF" \
+      >"$work/candump.log" &
+    candump_pid=$!
+    pids+=("$candump_pid")
+    # candump is listening before the first exchange once it logs the answer to a parameter read.
+    for _ in $(seq 100); do
+      grep -q " ${response_id}#" "$work/candump.log" && break
+      alive "$candump_pid" candump
+      "$ctl" --can "$iface" param-read 1 >/dev/null 2>&1 || true
+    done
+    grep -q " ${response_id}#" "$work/candump.log" || fail "candump logged no ParameterResponse"
     "$plant" --can "$iface" --params "$params" --wall-limit-s "$seconds" --pace 0 >"$work/plant.log" 2>&1 &
     plant_pid=$!
     "$ctl" --can "$iface" enable twist 0.2 0 0.3 100000 >"$work/ctl.log" 2>&1 &

@@ -1,17 +1,21 @@
 #!/usr/bin/python3
-"""A client we did not write the CAN stack of: python-can (Debian's python3-can)
-drives kiwidrive using nothing but the DBC file.
+"""A client written from docs/protocol.md and the DBC alone: python-can
+(Debian's python3-can), nothing from kiwidrive.
 
 python-can has no DBC parser, so this script reads the DBC's BO_, SG_ and VAL_
-lines itself (little-endian "@1" signals, which is all the DBC uses) and never
-imports anything from kiwidrive. It
-  1. waits for the drive's Heartbeat,
-  2. walks the state machine to operation enabled with StateCommand frames
-     (command names looked up in the DBC's value tables),
-  3. sends a TwistCommand stream with an advancing alive counter,
-  4. checks that EstimatedTwist reports the commanded twist back,
-  5. stops and disables the drive.
-Exit status 0 when the twist was reached, 1 otherwise.
+lines itself (little-endian "@1" signals, which is all the DBC uses). It does
+exactly what "Driving a drive from a host" in docs/protocol.md says:
+  1. waits for the drive's Heartbeat (a fault is reset first),
+  2. sends shutdown, switch_on, enable_operation, each time waiting until the
+     heartbeat shows the new state (2, 3, 4); it sends no motion frame before,
+  3. reacts after --reaction-ms, then sends TwistCommand at 50 Hz with an
+     advancing alive counter,
+  4. checks that EstimatedTwist reports the commanded twist back and that no
+     fault was latched,
+  5. commands zero, disables the drive and waits for switched_on.
+Durations are drive time, counted in EstimatedTwist frames (10 ms each by
+default): in lock-step HIL the drive's clock may run slower than the wall.
+Exit status 0 when the twist was reached without a fault, 1 otherwise.
 
 usage: python_can_client.py --can vcan0 --dbc kiwidrive.dbc [--xi 0.3 --eta 0 --omega 0.5]
 """
@@ -111,11 +115,16 @@ class Dbc:
 
 
 class Client:
+    # A drive answers state commands at once; this long only a gone drive stays silent.
+    SILENT_DRIVE_S = 5.0
+
     def __init__(self, bus, dbc):
         self.bus = bus
         self.dbc = dbc
         self.latest = {}
+        self.counts = {}
         self.alive = 0
+        self.faults_seen = 0
 
     def send(self, name, **values):
         message = self.dbc.messages[name]
@@ -129,23 +138,27 @@ class Client:
                 continue
             message = self.dbc.by_id.get(frame.arbitration_id)
             if message is not None and len(frame.data) == message.dlc:
-                self.latest[message.name] = message.decode(frame.data)
+                values = message.decode(frame.data)
+                self.latest[message.name] = values
+                self.counts[message.name] = self.counts.get(message.name, 0) + 1
+                if message.name == "Heartbeat":
+                    self.faults_seen |= int(values["fault_bits"])
 
     def state(self):
         heartbeat = self.latest.get("Heartbeat")
         return None if heartbeat is None else self.dbc.name_of("Heartbeat", "state", heartbeat["state"])
 
-    def wait_for_state(self, wanted, seconds=2.0, stream_zero_twist=False):
-        # Once enable_operation is sent the drive's command timeout runs: like a
-        # cyclic CAN master, keep sending (zero) twists while waiting.
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            if stream_zero_twist:
-                self.twist(0.0, 0.0, 0.0)
-            self.pump(0.02)
-            if self.state() == wanted:
-                return True
-        return False
+    def wait_for_heartbeat(self):
+        deadline = time.monotonic() + self.SILENT_DRIVE_S
+        while "Heartbeat" not in self.latest and time.monotonic() < deadline:
+            self.pump(0.01)
+        return "Heartbeat" in self.latest
+
+    def wait_for_state(self, wanted):
+        deadline = time.monotonic() + self.SILENT_DRIVE_S
+        while self.state() != wanted and time.monotonic() < deadline:
+            self.pump(0.01)
+        return self.state() == wanted
 
     def command(self, text, mode="twist"):
         self.send("StateCommand", command=self.dbc.value("StateCommand", "command", text),
@@ -155,6 +168,21 @@ class Client:
         self.alive = (self.alive + 1) % 256
         self.send("TwistCommand", xi_dot_m_s=xi, eta_dot_m_s=eta, omega_rad_s=omega, alive_counter=self.alive)
 
+    def stream(self, xi, eta, omega, drive_seconds, telemetry_period_s):
+        """Sends the twist at 50 Hz for drive_seconds of drive time; returns the EstimatedTwist seen."""
+        seen = []
+        first = self.counts.get("EstimatedTwist", 0)
+        wall_limit = time.monotonic() + 10.0 * drive_seconds + self.SILENT_DRIVE_S
+        while (self.counts.get("EstimatedTwist", 0) - first) * telemetry_period_s < drive_seconds:
+            if time.monotonic() > wall_limit:
+                return None
+            self.twist(xi, eta, omega)
+            before = self.counts.get("EstimatedTwist", 0)
+            self.pump(0.02)
+            if self.counts.get("EstimatedTwist", 0) != before:
+                seen.append(self.latest["EstimatedTwist"])
+        return seen
+
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -163,7 +191,10 @@ def main():
     parser.add_argument("--xi", type=float, default=0.3)
     parser.add_argument("--eta", type=float, default=0.0)
     parser.add_argument("--omega", type=float, default=0.5)
-    parser.add_argument("--seconds", type=float, default=3.0)
+    parser.add_argument("--seconds", type=float, default=3.0, help="drive time of the twist stream")
+    parser.add_argument("--reaction-ms", type=float, default=40.0,
+                        help="wall time between seeing operation_enabled and the first motion frame")
+    parser.add_argument("--telemetry-period-ms", type=float, default=10.0, help="twist_period_ms of the drive")
     parser.add_argument("--tolerance", type=float, default=0.03, help="per twist component, in its unit")
     args = parser.parse_args()
 
@@ -174,8 +205,7 @@ def main():
     bus = can.interface.Bus(channel=args.can, interface="socketcan")
     client = Client(bus, dbc)
     try:
-        client.pump(0.5)
-        if client.state() is None:
+        if not client.wait_for_heartbeat():
             print("python-can client: no Heartbeat from the drive")
             return 1
         print(f"python-can client: drive is in {client.state()}")
@@ -188,27 +218,21 @@ def main():
         for command, wanted in (("shutdown", "ready_to_switch_on"), ("switch_on", "switched_on"),
                                 ("enable_operation", "operation_enabled")):
             client.command(command)
-            streaming = command == "enable_operation"
-            if streaming:
-                client.twist(0.0, 0.0, 0.0)
-            if not client.wait_for_state(wanted, stream_zero_twist=streaming):
+            if not client.wait_for_state(wanted):
                 print(f"python-can client: after {command} the drive is in {client.state()}, not {wanted}")
                 return 1
             print(f"python-can client: {command} -> {wanted}")
-        samples = []
-        start = time.monotonic()
-        while time.monotonic() - start < args.seconds:
-            client.twist(args.xi, args.eta, args.omega)
-            client.pump(0.02)
-            if time.monotonic() - start > args.seconds - 1.0 and "EstimatedTwist" in client.latest:
-                samples.append(client.latest["EstimatedTwist"])
-        for _ in range(25):
-            client.twist(0.0, 0.0, 0.0)
-            client.pump(0.02)
+        client.faults_seen = 0
+        time.sleep(args.reaction_ms / 1000.0)
+        samples = client.stream(args.xi, args.eta, args.omega, args.seconds, args.telemetry_period_ms / 1000.0)
+        if samples is None:
+            print("python-can client: the drive stopped reporting EstimatedTwist")
+            return 1
+        samples = samples[len(samples) // 2:]  # the second half: past the acceleration ramp
+        client.stream(0.0, 0.0, 0.0, 0.25, args.telemetry_period_ms / 1000.0)
+        faults = client.faults_seen
         client.command("disable_operation")
-        client.pump(0.2)
-        client.command("shutdown")
-        client.pump(0.2)
+        client.wait_for_state("switched_on")
         if not samples:
             print("python-can client: no EstimatedTwist received")
             return 1
@@ -217,8 +241,10 @@ def main():
         wanted = {"xi_dot_m_s": args.xi, "eta_dot_m_s": args.eta, "omega_rad_s": args.omega}
         print("python-can client: commanded " + ", ".join(f"{k}={v:+.3f}" for k, v in wanted.items()))
         print("python-can client: reported  " + ", ".join(f"{k}={v:+.3f}" for k, v in reached.items()))
-        heartbeat = client.latest.get("Heartbeat", {})
-        print(f"python-can client: final state {client.state()}, fault_bits {int(heartbeat.get('fault_bits', 0)):#06x}")
+        print(f"python-can client: final state {client.state()}, fault_bits seen while driving {faults:#06x}")
+        if faults != 0:
+            print("python-can client: a fault was latched while streaming")
+            return 1
         if all(abs(reached[k] - wanted[k]) <= args.tolerance for k in wanted):
             print("python-can client: twist reached")
             return 0

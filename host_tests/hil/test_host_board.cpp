@@ -1,5 +1,5 @@
 // The host board's HAL pieces that need no CAN bus: file-backed flash,
-// simulated and timerfd tick sources, the watchdog, the driver lines.
+// simulated and timerfd tick sources, the clocks, the watchdog, the driver lines.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,8 +10,10 @@
 #include <vector>
 
 #include "kiwi/board/file_flash.hpp"
+#include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/host_lines.hpp"
 #include "kiwi/board/host_tick.hpp"
+#include "kiwi/board/sample_watch.hpp"
 
 // CppUTest last: it redefines new.
 #include "CppUTest/TestHarness.h"
@@ -165,6 +167,83 @@ TEST(TimerfdTickSource, NothingRunsWhenStopped) {
   tick.stop();
   CHECK_FALSE(tick.service(false));
   LONGS_EQUAL(0, handler.ticks);
+}
+
+// kiwi-fw's lock-step loop sleeps at most 100 ms per pass; 500 ms of watched
+// time without a sample means the plant is gone.
+TEST_GROUP(SampleWatch) {
+  static constexpr std::uint64_t kMs = 1'000'000;
+  static constexpr std::uint64_t kTimeoutNs = 500 * kMs;
+  static constexpr std::uint64_t kLongestSleepNs = 150 * kMs;
+  kiwi::board::SampleWatch watch{kTimeoutNs, kLongestSleepNs, 0};
+
+  bool gone_after_passes_every_100_ms(std::uint64_t from_ns, int passes) {
+    bool gone = false;
+    for (int pass = 1; pass <= passes; ++pass) {
+      gone = watch.plant_gone(from_ns + static_cast<std::uint64_t>(pass) * 100 * kMs);
+    }
+    return gone;
+  }
+};
+
+TEST(SampleWatch, NothingIsMissingBeforeTheFirstSample) {
+  CHECK_FALSE(gone_after_passes_every_100_ms(0, 50));
+}
+
+TEST(SampleWatch, HalfASecondAwakeWithoutASampleIsAGonePlant) {
+  watch.sample_seen(0);
+  CHECK_FALSE(gone_after_passes_every_100_ms(0, 4));
+  CHECK_TRUE(watch.plant_gone(500 * kMs));
+}
+
+TEST(SampleWatch, AStallOfTheWholeMachineIsNotAGonePlant) {
+  watch.sample_seen(0);
+  CHECK_FALSE(watch.plant_gone(1'200 * kMs));  // nobody ran for 1.2 s
+  CHECK_FALSE(gone_after_passes_every_100_ms(1'200 * kMs, 3));
+  CHECK_TRUE(watch.plant_gone(1'600 * kMs));
+}
+
+TEST(SampleWatch, ASampleStartsTheCountAgain) {
+  watch.sample_seen(0);
+  CHECK_FALSE(gone_after_passes_every_100_ms(0, 4));
+  watch.sample_seen(450 * kMs);
+  CHECK_FALSE(gone_after_passes_every_100_ms(450 * kMs, 4));
+}
+
+TEST(SampleWatch, ATimeoutOfZeroWaitsForEver) {
+  kiwi::board::SampleWatch patient{0, kLongestSleepNs, 0};
+  patient.sample_seen(0);
+  CHECK_FALSE(patient.plant_gone(60'000 * kMs));
+}
+
+// The tick-cost clock of kiwi-fw --plant sim: time the process spends
+// descheduled (a busy desktop) is not the tick's cost, so it is no overrun.
+TEST_GROUP(HostThreadCpuClock) {
+  static constexpr std::uint32_t kDescheduledNs = 20'000'000;
+  static constexpr std::uint32_t kTickPeriodNs = 1'000'000;
+
+  static std::uint32_t cycles_across_a_sleep(const kiwi::hal::MonotonicClock& clock) {
+    const std::uint32_t start = clock.cycle_count();
+    ::usleep(kDescheduledNs / 1000U);
+    return clock.cycle_count() - start;
+  }
+};
+
+TEST(HostThreadCpuClock, TimeSpentDescheduledIsNotCounted) {
+  const kiwi::board::HostThreadCpuClock cpu_clock;
+  CHECK(cycles_across_a_sleep(cpu_clock) < kTickPeriodNs);
+}
+
+TEST(HostThreadCpuClock, TheWallClockWouldCountItAsAnOverrun) {
+  const kiwi::board::HostClock wall_clock;
+  CHECK(cycles_across_a_sleep(wall_clock) >= kDescheduledNs);
+}
+
+TEST(HostThreadCpuClock, NowIsWallTime) {
+  const kiwi::board::HostThreadCpuClock cpu_clock;
+  const std::uint64_t before_us = cpu_clock.now_us();
+  ::usleep(kDescheduledNs / 1000U);
+  CHECK(cpu_clock.now_us() - before_us >= kDescheduledNs / 1000U);
 }
 
 TEST_GROUP(HostWatchdog) {

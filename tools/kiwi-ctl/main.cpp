@@ -52,6 +52,10 @@ namespace {
 using kiwi::protocol::DriveState;
 
 constexpr double kPi = 3.14159265358979323846;
+// How long a drive may stay silent before a commander gives up on it. The
+// drive answers state commands and parameter requests at once; this bounds
+// only the wait for a drive that is gone (or a machine that stalls).
+constexpr double kSilentDriveS = 5.0;
 
 const char* state_name(std::uint8_t state) {
   static const char* const kNames[] = {
@@ -155,6 +159,28 @@ class Session {
   }
   void pump_for(double seconds) { pump_until(clock_.now_us() + static_cast<std::uint64_t>(seconds * 1e6)); }
 
+  // Waits for the next heartbeat (one received from now on); false when the
+  // drive stays silent for `seconds` of wall time.
+  bool wait_for_fresh_heartbeat(double seconds) {
+    const std::uint64_t seen = heartbeats_received_;
+    const std::uint64_t deadline = clock_.now_us() + static_cast<std::uint64_t>(seconds * 1e6);
+    while (heartbeats_received_ == seen && clock_.now_us() < deadline) {
+      pump_for(0.01);
+    }
+    return heartbeats_received_ != seen;
+  }
+  // The same for the next complete round of diagnostics frames.
+  bool wait_for_fresh_diagnostics(double seconds) {
+    const std::uint64_t seen = diagnostics_received_;
+    const std::uint64_t deadline = clock_.now_us() + static_cast<std::uint64_t>(seconds * 1e6);
+    while (diagnostics_received_ == seen && clock_.now_us() < deadline) {
+      pump_for(0.01);
+    }
+    return diagnostics_received_ != seen;
+  }
+
+  // The drive reports a state change at once, so this returns as soon as the
+  // drive has acted; `seconds` only bounds the wait for a silent drive.
   bool wait_for_state(DriveState wanted, double seconds) {
     const std::uint64_t deadline = clock_.now_us() + static_cast<std::uint64_t>(seconds * 1e6);
     while (clock_.now_us() < deadline) {
@@ -246,6 +272,7 @@ class Session {
     using namespace kiwi::protocol;
     if (base == Heartbeat::kBaseId && decode(frame, heartbeat_) == DecodeStatus::ok) {
       have_heartbeat_ = true;
+      ++heartbeats_received_;
       faults_seen_ = static_cast<std::uint16_t>(faults_seen_ | heartbeat_.fault_bits);
       if (live_) {
         std::printf(
@@ -287,8 +314,9 @@ class Session {
       }
     } else if (base == DiagnosticsInput::kBaseId && decode(frame, diagnostics_input_) == DecodeStatus::ok) {
       have_diagnostics_ = true;
-    } else if (base == DiagnosticsProtocol::kBaseId) {
-      decode(frame, diagnostics_protocol_);
+    } else if (base == DiagnosticsProtocol::kBaseId &&
+               decode(frame, diagnostics_protocol_) == DecodeStatus::ok && have_diagnostics_) {
+      ++diagnostics_received_;  // the input counters came just before, in the same round
     } else if (base == ParameterResponse::kBaseId && decode(frame, parameter_response_) == DecodeStatus::ok) {
       have_parameter_response_ = true;
     }
@@ -305,6 +333,8 @@ class Session {
   std::uint64_t next_command_us_ = 0;
   double telemetry_period_s_ = 0.01;
   bool have_heartbeat_ = false;
+  std::uint64_t heartbeats_received_ = 0;
+  std::uint64_t diagnostics_received_ = 0;
   bool live_ = false;
   kiwi::protocol::Heartbeat heartbeat_;
   kiwi::protocol::EstimatedTwist estimated_;
@@ -533,9 +563,11 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < commands.size() && ok;) {
     const std::string command = commands[i++];
     if (command == "enable") {
-      session.pump_for(0.3);
-      if (!session.have_heartbeat()) {
-        std::fprintf(stderr, "kiwi-ctl: no Heartbeat from node %u on %s\n", node_id, interface_name.c_str());
+      if (!session.wait_for_fresh_heartbeat(kSilentDriveS)) {
+        std::fprintf(stderr,
+                     "kiwi-ctl: no Heartbeat from node %u on %s within %.0f s: is the drive powered and on "
+                     "this bus, is its node id %u, is %s up?\n",
+                     node_id, interface_name.c_str(), kSilentDriveS, node_id, interface_name.c_str());
         ok = false;
         break;
       }
@@ -549,7 +581,7 @@ int main(int argc, char** argv) {
           session.send_twist({});
           session.set_streaming(true);  // zero twist until told otherwise
         }
-        if (!session.wait_for_state(wanted, 2.0)) {
+        if (!session.wait_for_state(wanted, kSilentDriveS)) {
           std::fprintf(stderr, "kiwi-ctl: enable: drive stayed in %s (faults %s), wanted %s\n",
                        state_name(session.heartbeat().state),
                        fault_names(session.heartbeat().fault_bits).c_str(),
@@ -565,13 +597,13 @@ int main(int argc, char** argv) {
       session.set_streaming(false);
       session.send_twist({});
       session.send_state_command(StateCommandCode::disable_operation);
-      session.pump_for(0.2);
+      session.wait_for_state(DriveState::switched_on, kSilentDriveS);
       session.send_state_command(StateCommandCode::shutdown);
-      ok = session.wait_for_state(DriveState::ready_to_switch_on, 2.0);
+      ok = session.wait_for_state(DriveState::ready_to_switch_on, kSilentDriveS);
       std::printf("kiwi-ctl: disabled: %s\n", state_name(session.heartbeat().state));
     } else if (command == "fault-reset") {
       session.send_state_command(StateCommandCode::fault_reset);
-      ok = session.wait_for_state(DriveState::switch_on_disabled, 2.0);
+      ok = session.wait_for_state(DriveState::switch_on_disabled, kSilentDriveS);
     } else if (command == "estop") {
       kiwi::protocol::EmergencyStop stop;
       stop.confirm = 23294;  // 0x5AFE, as the protocol demands
@@ -614,8 +646,7 @@ int main(int argc, char** argv) {
       if (state_of(name) < 0) {
         usage("unknown state " + name);
       }
-      session.pump_for(0.25);  // a fresh heartbeat (10 Hz)
-      ok = session.have_heartbeat() && session.heartbeat().state == state_of(name);
+      ok = session.wait_for_fresh_heartbeat(kSilentDriveS) && session.heartbeat().state == state_of(name);
       std::printf("kiwi-ctl: expect state %s: %s (is %s)\n", name.c_str(), ok ? "yes" : "NO",
                   state_name(session.heartbeat().state));
     } else if (command == "expect-fault") {
@@ -627,8 +658,7 @@ int main(int argc, char** argv) {
       if (bit < 0) {
         usage("unknown fault " + name);
       }
-      session.pump_for(0.25);
-      ok = (session.heartbeat().fault_bits & (1U << bit)) != 0;
+      ok = session.wait_for_fresh_heartbeat(kSilentDriveS) && (session.heartbeat().fault_bits & (1U << bit)) != 0;
       std::printf("kiwi-ctl: expect fault %s latched: %s (faults %s)\n", name.c_str(), ok ? "yes" : "NO",
                   fault_names(session.heartbeat().fault_bits).c_str());
     } else if (command == "expect-twist") {
@@ -675,7 +705,8 @@ int main(int argc, char** argv) {
           wanted.xi_m_s, wanted.eta_m_s, wanted.omega_rad_s, tolerance, worst, count, ok ? "yes" : "NO");
     } else if (command == "expect-bad-input") {
       const double at_least = number_arg(commands, i, "COUNT");
-      session.pump_for(1.1);  // diagnostics come once a second
+      // Diagnostics come once a second of drive time, which in lock-step HIL may run slower than the wall clock.
+      session.wait_for_fresh_diagnostics(10.0 + kSilentDriveS);
       const auto& in = session.diagnostics_input();
       const auto& pr = session.diagnostics_protocol();
       const double counted = static_cast<double>(in.wrong_length_count) + in.unknown_id_count +
@@ -708,7 +739,8 @@ int main(int argc, char** argv) {
       session.send(request);
       kiwi::protocol::ParameterResponse response;
       bool answered = false;
-      for (int wait = 0; wait < 50 && !answered; ++wait) {
+      const std::uint64_t give_up_us = static_cast<std::uint64_t>(kSilentDriveS * 1e6);
+      for (std::uint64_t waited_us = 0; waited_us < give_up_us && !answered; waited_us += 20'000) {
         session.pump_for(0.02);
         answered = session.parameter_answered(response);
       }

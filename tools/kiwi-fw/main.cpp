@@ -6,14 +6,19 @@
 //
 // --plant sim: the drivetrain simulator runs in-process; the control tick is a
 //   1 kHz timerfd (real time), the sensors and duties go through HostPowerStage.
+//   A tick's cost is its CPU time, as a board's cycle counter measures it: a
+//   busy desktop that deschedules the process delays ticks (counted as late
+//   wake-ups in the summary) but does not make them overrun.
 // --plant hil: sensors arrive as HilSensor* frames and duties leave as
 //   HilActuator frames (docs/hil.md); each complete sample is one tick of a
 //   simulated clock, so the drive runs in lock-step with kiwi-plant. Once the
-//   plant has sent a sample, a wall-clock gap of --sample-timeout-ms without
-//   one (plant gone, cable pulled) makes the clock tick on in real time
-//   without samples, as a board's hardware tick would: the firmware then
-//   raises hil_sensor_lost after command_timeout_ms instead of waiting for
-//   ever (0: wait for ever).
+//   plant has sent a sample, --sample-timeout-ms without one (plant gone,
+//   cable pulled) makes the clock tick on in real time without samples, as a
+//   board's hardware tick would: the firmware then raises hil_sensor_lost
+//   after command_timeout_ms instead of waiting for ever (0: wait for ever).
+//   Only time this process was awake to see samples counts: when the whole
+//   machine stalls (user-mode-linux descheduled by its host), the plant
+//   stalls too and nothing is missing.
 // --params: the model parameter file the gains are designed from (CSV, see
 //   model/params/); without it the paper's Ethon parameters.
 // --gains: a gain file (kiwi::control::format_gain_file) designed for these
@@ -41,6 +46,7 @@
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/host_lines.hpp"
 #include "kiwi/board/host_tick.hpp"
+#include "kiwi/board/sample_watch.hpp"
 #include "kiwi/board/socket_can.hpp"
 #include "kiwi/control/design.hpp"
 #include "kiwi/control/drive_controller.hpp"
@@ -72,7 +78,7 @@ struct Options {
   std::string gains_path;
   std::string write_gains_path;
   double rate_hz = 1000.0;
-  long sample_timeout_ms = 500;  // above UML's scheduling stalls (~0.3 s), below the plant's 1 s retransmit
+  long sample_timeout_ms = 500;  // of watched time; below the plant's 1 s retransmit
 };
 
 [[noreturn]] void usage(const std::string& problem) {
@@ -164,7 +170,7 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
     return 1;
   }
   kiwi::fw::HostPowerStage power_stage;
-  kiwi::board::HostClock wall_clock;
+  kiwi::board::HostThreadCpuClock tick_cost_clock;
   kiwi::board::SimulatedTime simulated_time;
   kiwi::board::TimerfdTickSource timer_tick;
   kiwi::board::HostWatchdog watchdog;
@@ -172,7 +178,7 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   kiwi::board::FdConsole console{2};
   // Lock-step: simulated time stands still during a tick, so a tick cannot
   // overrun; its wall-clock cost is measured here instead (tick_times_us).
-  kiwi::hal::MonotonicClock* clock = &wall_clock;
+  kiwi::hal::MonotonicClock* clock = &tick_cost_clock;
   kiwi::hal::TickSource* tick = &timer_tick;
   if (hil) {
     clock = &simulated_time;
@@ -185,7 +191,7 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   config.geometry = parameters.geometry;
   config.encoder_counts_per_wheel_rev = static_cast<float>(parameters.encoder_counts_per_wheel_rev());
   config.tick_period_us = period_us;
-  config.cycles_per_us = hil ? 1 : 1000;  // SimulatedTime counts µs, HostClock ns
+  config.cycles_per_us = hil ? 1 : 1000;  // SimulatedTime counts µs, HostThreadCpuClock ns
   config.hil_mode = hil;
   // Motor constants at the wheel for the open-circuit and current-sense checks.
   config.motor_back_emf_v_per_rad_s =
@@ -220,9 +226,9 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   // Lock-step sensor loss: after the gap, ticks without a sample at the tick rate.
   const std::uint64_t sample_timeout_ns = static_cast<std::uint64_t>(options.sample_timeout_ms) * 1'000'000U;
   const std::uint64_t period_ns = static_cast<std::uint64_t>(period_us) * 1000U;
-  bool sample_seen = false;
+  // The loop sleeps at most 100 ms per pass (poll timeout), plus slack.
+  kiwi::board::SampleWatch sample_watch{sample_timeout_ns, 150'000'000, monotonic_ns()};
   bool free_running = false;
-  std::uint64_t last_sample_ns = 0;
   std::uint64_t free_run_start_ns = 0;
   std::uint64_t free_run_ticks = 0;        // of the current gap
   std::uint64_t ticks_without_sample = 0;  // of the whole run
@@ -242,13 +248,11 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
           tick_times_us.push_back(static_cast<std::uint32_t>(tick_ns / 1000U));
         }
         app.poll_can();
-        sample_seen = true;
         free_running = false;
-        last_sample_ns = monotonic_ns();
+        sample_watch.sample_seen(monotonic_ns());
       }
       const std::uint64_t now_ns = monotonic_ns();
-      if (sample_timeout_ns > 0 && sample_seen && !free_running &&
-          now_ns - last_sample_ns >= sample_timeout_ns) {
+      if (sample_watch.plant_gone(now_ns) && !free_running) {
         free_running = true;
         free_run_start_ns = now_ns;
         free_run_ticks = 0;

@@ -12,6 +12,12 @@ std::uint64_t monotonic_ns() {
   return static_cast<std::uint64_t>(now.tv_sec) * 1'000'000'000U + static_cast<std::uint64_t>(now.tv_nsec);
 }
 
+std::uint64_t thread_cpu_ns() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return static_cast<std::uint64_t>(now.tv_sec) * 1'000'000'000U + static_cast<std::uint64_t>(now.tv_nsec);
+}
+
 }  // namespace
 
 void FdConsole::write(const char* text, std::size_t length) {
@@ -31,6 +37,14 @@ std::uint64_t HostClock::now_us() const {
 
 std::uint32_t HostClock::cycle_count() const {
   return static_cast<std::uint32_t>(monotonic_ns());
+}
+
+std::uint64_t HostThreadCpuClock::now_us() const {
+  return monotonic_ns() / 1000U;
+}
+
+std::uint32_t HostThreadCpuClock::cycle_count() const {
+  return static_cast<std::uint32_t>(thread_cpu_ns());
 }
 
 }  // namespace kiwi::board

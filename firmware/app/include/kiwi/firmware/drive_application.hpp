@@ -161,6 +161,11 @@ class DriveApplication final : public hal::TickHandler {
       handle_frame(frame);
     }
     send_telemetry();
+    // A state or fault change is reported at once (CiA 402 drives send the
+    // statusword on change), not at the next heartbeat period.
+    if (heartbeat_stale()) {
+      send_heartbeat();
+    }
   }
 
   // HIL: a complete sensor sample is waiting for on_tick().
@@ -270,10 +275,12 @@ class DriveApplication final : public hal::TickHandler {
       tripped |= protocol::fault::non_finite;
     }
 
-    // Command timeout: only while following commands.
+    // Command timeout: only while following commands. Until the first motion
+    // frame after enabling the drive holds zero for the longer first-command
+    // window, so a commander may wait for the heartbeat before it streams.
     if (state_machine_.motion_allowed()) {
       ++ticks_since_command_;
-      if (ticks_since_command_ > timeout_ticks_) {
+      if (ticks_since_command_ > (motion_command_seen_ ? timeout_ticks_ : first_command_timeout_ticks_)) {
         tripped |= protocol::fault::command_timeout;
       }
     }
@@ -869,18 +876,7 @@ class DriveApplication final : public hal::TickHandler {
     }
     last_telemetry_tick_ = tick_count_;
     if (due(0, ParameterIndex::heartbeat_period_ms)) {
-      protocol::Heartbeat heartbeat;
-      heartbeat.state = static_cast<std::uint8_t>(state_machine_.state());
-      heartbeat.mode = static_cast<std::uint8_t>(mode_);
-      heartbeat.fault_bits = state_machine_.faults();
-      heartbeat.alive_counter = heartbeat_alive_++;
-      heartbeat.voltage_saturated = voltage_saturated_;
-      heartbeat.command_limited = command_limited_;
-      heartbeat.hil_mode = config_.hil_mode;
-      heartbeat.parameters_from_defaults = parameters_from_defaults_;
-      heartbeat.motion_command_seen = motion_command_seen_;
-      heartbeat.bad_input_total = bad_input_.total();
-      send(heartbeat);
+      send_heartbeat();
     }
     if (due(1, ParameterIndex::wheel_speed_period_ms)) {
       protocol::WheelSpeeds speeds;
@@ -952,6 +948,31 @@ class DriveApplication final : public hal::TickHandler {
     }
   }
 
+  [[nodiscard]] bool heartbeat_stale() const {
+    return !have_reported_state_ || reported_state_ != state_machine_.state() ||
+           reported_faults_ != state_machine_.faults();
+  }
+
+  // Sends the heartbeat now; the periodic one follows a full period later.
+  void send_heartbeat() {
+    protocol::Heartbeat heartbeat;
+    heartbeat.state = static_cast<std::uint8_t>(state_machine_.state());
+    heartbeat.mode = static_cast<std::uint8_t>(mode_);
+    heartbeat.fault_bits = state_machine_.faults();
+    heartbeat.alive_counter = heartbeat_alive_++;
+    heartbeat.voltage_saturated = voltage_saturated_;
+    heartbeat.command_limited = command_limited_;
+    heartbeat.hil_mode = config_.hil_mode;
+    heartbeat.parameters_from_defaults = parameters_from_defaults_;
+    heartbeat.motion_command_seen = motion_command_seen_;
+    heartbeat.bad_input_total = bad_input_.total();
+    send(heartbeat);
+    have_reported_state_ = true;
+    reported_state_ = state_machine_.state();
+    reported_faults_ = state_machine_.faults();
+    next_send_tick_[0] = tick_count_ + ticks_for_ms(ParameterIndex::heartbeat_period_ms);
+  }
+
   static protocol::CanBusStateCode bus_state_code(hal::CanBusState state) {
     switch (state) {
       case hal::CanBusState::error_passive:
@@ -998,6 +1019,7 @@ class DriveApplication final : public hal::TickHandler {
   void apply_parameters_except_node_id() {
     const Parameters& p = parameters_;
     timeout_ticks_ = ticks_for_ms(ParameterIndex::command_timeout_ms);
+    first_command_timeout_ticks_ = ticks_for_ms(ParameterIndex::first_command_timeout_ms);
     max_linear_speed_ = p.value(ParameterIndex::max_linear_speed_m_s);
     max_angular_speed_ = p.value(ParameterIndex::max_angular_speed_rad_s);
     max_linear_accel_ = p.value(ParameterIndex::max_linear_accel_m_s2);
@@ -1063,6 +1085,7 @@ class DriveApplication final : public hal::TickHandler {
   bool command_limited_ = false;
   std::uint32_t ticks_since_command_ = 0;
   std::uint32_t timeout_ticks_ = 100;
+  std::uint32_t first_command_timeout_ticks_ = 1000;
 
   // Limits from the parameters, in SI units.
   float max_linear_speed_ = 0.0F;
@@ -1100,6 +1123,9 @@ class DriveApplication final : public hal::TickHandler {
   std::array<std::uint64_t, 8> next_send_tick_{0, 1, 2, 3, 4, 5, 6, 7};
   std::uint64_t last_telemetry_tick_ = ~std::uint64_t{0};
   std::uint8_t heartbeat_alive_ = 0;
+  bool have_reported_state_ = false;
+  DriveState reported_state_ = DriveState::not_ready_to_switch_on;
+  std::uint16_t reported_faults_ = 0;
   std::uint16_t received_frames_ = 0;
   std::uint16_t sent_frames_ = 0;
   std::uint8_t bus_off_count_ = 0;
