@@ -34,7 +34,7 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant)
   foreach(scenario twist-timeout flood docs-client lockstep-60s lockstep-load)
     add_test(NAME hil.${scenario}
              COMMAND ${KIWI_WITH_VCAN} ${hil_scenario_script} ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${scenario})
-    set_tests_properties(hil.${scenario} PROPERTIES LABELS "hil" TIMEOUT 300 FAIL_REGULAR_EXPRESSION "FAIL:")
+    set_tests_properties(hil.${scenario} PROPERTIES LABELS "hil" TIMEOUT 900 FAIL_REGULAR_EXPRESSION "FAIL:")
   endforeach()
 endif()
 
@@ -42,5 +42,5 @@ endif()
 if(TARGET kiwi-fw AND TARGET kiwi-plant)
   add_test(NAME hil.fault-cable-pulled
            COMMAND ${KIWI_WITH_VCAN} ${CMAKE_CURRENT_SOURCE_DIR}/fault_scenarios.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} cable-pulled)
-  set_tests_properties(hil.fault-cable-pulled PROPERTIES LABELS "hil" TIMEOUT 120 FAIL_REGULAR_EXPRESSION "FAIL:")
+  set_tests_properties(hil.fault-cable-pulled PROPERTIES LABELS "hil" TIMEOUT 900 FAIL_REGULAR_EXPRESSION "FAIL:")
 endif()

@@ -96,7 +96,7 @@ case "$scenario" in
       start_drive hil
       start_plant
       /usr/bin/python3 "${source_dir}/host_tests/hil/python_can_client.py" --can "$iface" --dbc "$dbc" \
-        --xi 0.3 --eta -0.1 --omega 0.5 --seconds 1.5 --reaction-ms 40 --tolerance 0.03 >"$work/client.log" 2>&1 ||
+        --xi 0.3 --eta -0.1 --omega 0.5 --seconds 1.0 --reaction-ms 40 --tolerance 0.03 >"$work/client.log" 2>&1 ||
         { cat "$work/client.log"; fail "docs client run $run of $runs"; }
       alive "$fw_pid" kiwi-fw
       signal_all

@@ -494,6 +494,8 @@ double number_arg(const std::vector<std::string>& args, std::size_t& i, const ch
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Line by line even into a file or a pipe: scripts wait for its lines while it runs.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   std::string interface_name;
   std::string csv_path;
   std::string plot_path;
