@@ -111,10 +111,12 @@ check_lockstep_run() {  # check_lockstep_run EXPECTED [enabled]
   [ "$expected" = any ] || [ "$exchanges" = "$expected" ] || fail "$exchanges exchanges, expected $expected"
   grep -q 'hil sequence 0, tx dropped 0' "$work/fw.log" ||
     fail "the drive counted HIL sequence errors or dropped transmissions"
-  ticks=$(sed -n 's/^kiwi-fw: \([0-9]*\) ticks.*/\1/p' "$work/fw.log")
-  [ "$ticks" = "$exchanges" ] || fail "the drive ticked $ticks times for $exchanges exchanges"
+  # Once the plant has gone the drive ticks on without samples until it is
+  # stopped; those ticks are not exchanges.
+  ticks=$(sed -n 's/^kiwi-fw: lock-step ticks \([0-9]*\),.*/\1/p' "$work/fw.log")
+  [ "$ticks" = "$exchanges" ] || fail "the drive ticked $ticks times on samples for $exchanges exchanges"
   if [ "${2:-}" = enabled ]; then
-    grep -q "^kiwi-fw: $ticks ticks, 0 overruns, .*, state 4, faults 0x0000" "$work/fw.log" ||
+    grep -q "^kiwi-fw: [0-9]* ticks, 0 overruns, .*, state 4, faults 0x0000" "$work/fw.log" ||
       fail "the drive did not stay in operation enabled without faults"
   fi
 }

@@ -172,7 +172,7 @@ class Client:
         """Sends the twist at 50 Hz for drive_seconds of drive time; returns the EstimatedTwist seen."""
         seen = []
         first = self.counts.get("EstimatedTwist", 0)
-        wall_limit = time.monotonic() + 10.0 * drive_seconds + self.SILENT_DRIVE_S
+        wall_limit = time.monotonic() + 20.0 * drive_seconds + 2.0 * self.SILENT_DRIVE_S
         while (self.counts.get("EstimatedTwist", 0) - first) * telemetry_period_s < drive_seconds:
             if time.monotonic() > wall_limit:
                 return None
@@ -202,7 +202,10 @@ def main():
     for required in ("Heartbeat", "StateCommand", "TwistCommand", "EstimatedTwist"):
         if required not in dbc.messages:
             sys.exit(f"{args.dbc}: no message {required}")
-    bus = can.interface.Bus(channel=args.can, interface="socketcan")
+    # The kernel passes only the two frames this client reads: a client that a
+    # busy machine descheduled for seconds still has them queued.
+    listened = [{"can_id": dbc.messages[name].frame_id, "can_mask": 0x7FF} for name in ("Heartbeat", "EstimatedTwist")]
+    bus = can.interface.Bus(channel=args.can, interface="socketcan", can_filters=listened)
     client = Client(bus, dbc)
     try:
         if not client.wait_for_heartbeat():
