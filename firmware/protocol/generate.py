@@ -3,8 +3,9 @@
 
 protocol.json is the one source of truth. From it this script writes
   - the DBC file (kiwidrive.dbc, identifiers for one node id),
-  - the C++ codec header (kiwi/protocol/frames.hpp) and the parameter table
-    (kiwi/protocol/parameter_table.hpp), generated at build time,
+  - the C++ codec header (kiwi/protocol/frames.hpp: frames, enum names,
+    the telemetry slot table, the acceptance filters) and the parameter
+    table (kiwi/protocol/parameter_table.hpp), generated at build time,
   - the Markdown tables of docs/protocol.md (between GENERATED markers).
 With --check it compares the committed DBC and docs against the table and
 exits 1 with a diff when they drifted. Standard library only.
@@ -91,6 +92,10 @@ def load_table(path):
         period = message.get("period_parameter")
         if period is not None and period not in names:
             raise TableError(f"{message['name']}: unknown period parameter {period}")
+    receivers = {r for m in table["messages"] for r in m["receivers"]}
+    for node in table["acceptance_filters"]:
+        if node not in receivers:
+            raise TableError(f"acceptance_filters: {node} receives no message")
     for parameter in table["parameters"]:
         if not parameter["min"] <= parameter["default"] <= parameter["max"]:
             raise TableError(f"parameter {parameter['name']}: default outside [min, max]")
@@ -186,8 +191,10 @@ def kind_name(message):
 
 
 def cpp_frames(table):
-    out = [CPP_HEADER, "#pragma once", "", "#include <cstddef>", "#include <cstdint>", "#include <tuple>", "",
-           '#include "kiwi/hal/can.hpp"', '#include "kiwi/protocol/codec.hpp"', "",
+    out = [CPP_HEADER, "#pragma once", "", "#include <array>", "#include <cstddef>", "#include <cstdint>",
+           "#include <string_view>", "#include <tuple>", "",
+           '#include "kiwi/hal/can.hpp"', '#include "kiwi/protocol/codec.hpp"',
+           '#include "kiwi/protocol/parameter_table.hpp"', "",
            "namespace kiwi::protocol {", ""]
     node = table["node_id"]
     out.append(f"inline constexpr std::uint8_t kNodeIdMin = {node['min']};")
@@ -201,6 +208,7 @@ def cpp_frames(table):
             out.append(f"  {entry} = {key},")
         out.append("};")
         out.append("")
+        out += cpp_enum_names(name, entries)
     out.append("// Latched fault bits (Heartbeat.fault_bits).")
     out.append("namespace fault {")
     for bit in table["fault_bits"]:
@@ -210,6 +218,7 @@ def cpp_frames(table):
     out.append("inline constexpr const char* kFaultNames[kFaultBitCount] = {"
                + ", ".join(f'"{b["name"]}"' for b in table["fault_bits"]) + "};")
     out.append("")
+    slots = telemetry_slots(table)
     out.append("enum class MessageKind : std::uint8_t {")
     for message in table["messages"]:
         out.append(f"  {kind_name(message)},")
@@ -224,6 +233,9 @@ def cpp_frames(table):
         out.append(f'  static constexpr const char* kName = "{name}";')
         out.append(f"  static constexpr MessageKind kKind = MessageKind::{kind_name(message)};")
         out.append(f"  static constexpr std::size_t kSignalCount = {len(message['signals'])};")
+        if message.get("period_parameter"):
+            out.append(f"  static constexpr std::size_t kTelemetrySlot = {slots[message['period_parameter']]};")
+            out.append(f"  static constexpr ParameterIndex kPeriodParameter = ParameterIndex::{message['period_parameter']};")
         out.append("  static constexpr SignalSpec kSignals[kSignalCount] = {")
         for signal in message["signals"]:
             out.append(f"      {{\"{signal['name']}\", {signal['start_bit']}, {signal['length']}, "
@@ -263,9 +275,96 @@ def cpp_frames(table):
     out.append("")
     out.append("constexpr std::uint8_t node_id_of(std::uint16_t id) { return static_cast<std::uint8_t>(id & 0x00FU); }")
     out.append("")
+    out += cpp_telemetry(table, slots)
+    out += cpp_filters(table)
     out.append("}  // namespace kiwi::protocol")
     out.append("")
     return "\n".join(out)
+
+
+def telemetry_slots(table):
+    """One slot per period parameter, numbered in the order the table first uses it."""
+    slots = {}
+    for message in table["messages"]:
+        period = message.get("period_parameter")
+        if period is not None and period not in slots:
+            slots[period] = len(slots)
+    return slots
+
+
+def cpp_enum_names(name, entries):
+    ordered = sorted(entries.items(), key=lambda e: int(e[0]))
+    out = [f"// The name protocol.json gives each {name}; empty for a value it does not define.",
+           f"constexpr std::string_view name_of({name} value) {{", "  switch (value) {"]
+    for _, entry in ordered:
+        out.append(f"    case {name}::{entry}:")
+        out.append(f'      return "{entry}";')
+    out += ["  }", "  return {};", "}", ""]
+    out.append(f"constexpr bool parse(std::string_view text, {name}& value) {{")
+    for _, entry in ordered:
+        out.append(f'  if (text == "{entry}") {{')
+        out.append(f"    value = {name}::{entry};")
+        out.append("    return true;")
+        out.append("  }")
+    out += ["  return false;", "}", ""]
+    return out
+
+
+def cpp_telemetry(table, slots):
+    periodic = [m for m in table["messages"] if m.get("period_parameter")]
+    out = ["// The periodic frames: each slot has its own send schedule, timed by its",
+           "// period parameter; frames sharing a period parameter share a slot.",
+           "struct TelemetryFrame {",
+           "  MessageKind kind;",
+           "  ParameterIndex period;",
+           "  std::size_t slot;",
+           "};",
+           f"inline constexpr std::size_t kTelemetrySlotCount = {len(slots)};",
+           f"inline constexpr std::size_t kTelemetryFrameCount = {len(periodic)};",
+           "inline constexpr TelemetryFrame kTelemetryFrames[kTelemetryFrameCount] = {"]
+    for message in periodic:
+        period = message["period_parameter"]
+        out.append(f"    {{MessageKind::{kind_name(message)}, ParameterIndex::{period}, {slots[period]}}},")
+    out += ["};", ""]
+    return out
+
+
+BLOCK_MASK = 0x780  # a block: 8 message bases x 16 node ids
+NODE_MASK = 0x00F
+
+
+def cpp_filters(table):
+    """Acceptance filters per receiving node, by the policy protocol.json names for it."""
+    out = [f"// Identifier blocks: 8 message bases x 16 node ids, selected by kBlockMask.",
+           f"inline constexpr std::uint16_t kBlockMask = {BLOCK_MASK:#05x};", ""]
+    all_blocks = sorted({m["base_id"] & BLOCK_MASK for m in table["messages"]})
+    for node, spec in table["acceptance_filters"].items():
+        policy = spec["policy"]
+        received = [m for m in table["messages"] if node in m["receivers"]]
+        prefix = re.sub(r"(?<!^)(?=[A-Z])", "_", node).lower()
+        out.append(f"// {node}: {spec['comment']}")
+        if policy == "protocol_blocks":
+            out.append(f"inline constexpr std::size_t k{node}FilterCount = {len(all_blocks)};")
+            out.append(f"inline constexpr hal::CanFilter k{node}AcceptanceFilters[k{node}FilterCount] = {{"
+                       + ", ".join(f"{{{block:#05x}, {BLOCK_MASK:#05x}}}" for block in all_blocks) + "};")
+        elif policy in ("received_blocks_of_node", "received_ids_of_node"):
+            if policy == "received_blocks_of_node":
+                ids = sorted({m["base_id"] & BLOCK_MASK for m in received})
+                mask = BLOCK_MASK | NODE_MASK
+            else:
+                ids = [m["base_id"] for m in received]
+                mask = 0x7FF
+            out.append(f"inline constexpr std::size_t k{node}FilterCount = {len(ids)};")
+            out.append(f"constexpr std::array<hal::CanFilter, k{node}FilterCount> {prefix}_acceptance_filters("
+                       "std::uint8_t node_id) {")
+            entries = ", ".join(f"hal::CanFilter{{static_cast<std::uint16_t>({base:#05x} + node_id), {mask:#05x}}}"
+                                for base in ids)
+            out.append(f"  return {{{entries}}};")
+            out.append("}")
+        else:
+            raise TableError(f"acceptance_filters.{node}: unknown policy {policy!r}")
+        out.append("")
+    return out
 
 
 def milli(value):

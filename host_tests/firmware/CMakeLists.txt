@@ -2,7 +2,7 @@
 # fakes for every HAL interface in fakes/.
 kiwi_add_test_program(firmware_tests
   SOURCES test_codec.cpp test_state_machine.cpp test_parameters.cpp test_safety_monitor.cpp
-          test_motion_limits.cpp test_odometry.cpp test_application.cpp
+          test_motion_limits.cpp test_odometry.cpp test_application.cpp test_protocol_tables.cpp
   LIBRARIES kiwi_firmware_app
   LABELS firmware)
 target_include_directories(firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
@@ -19,7 +19,7 @@ if(TARGET kiwi_control_design)
   # makes this program 10x slower for no debugging benefit.
   set_source_files_properties(test_closed_loop.cpp test_fault_injection.cpp PROPERTIES COMPILE_OPTIONS "${KIWI_NUMERIC_OPT}")
 
-  # A simulated hour of driving (issue 7): prints the estimate errors and the
+  # A simulated hour of driving: prints the estimate errors and the
   # memory at the start and the end, fails on drift or growth (3.6 million
   # ticks of plant, firmware and controller).
   add_executable(firmware_endurance endurance_main.cpp)
