@@ -35,6 +35,7 @@ if(KIWI_SANITIZE)
 endif()
 
 include(cmake/KiwiWarnings.cmake)
+include(cmake/KiwiHostTools.cmake)
 
 # The host's numeric code that must run fast even in a Debug build (the gain
 # design's searches, the closed-loop simulations): -O2, or -O1 under the

@@ -27,8 +27,6 @@ endif()
 if(NOT KIWI_GAINS_STANDALONE)
   set(KIWI_GAIN_SETS "ethon_realistic_20khz=ethon-realistic.csv@20000" "ethon_realistic_1khz=ethon-realistic.csv@1000"
       CACHE STRING "Compiled-in gain sets, NAME=PARAMETER_FILE@RATE_HZ")
-  set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH
-      "Host build whose tools/kiwi-gains/kiwi-gains a cross build uses (built here if it is absent)")
   if(CMAKE_CROSSCOMPILING AND EXISTS ${KIWI_HOST_TOOLS_DIR}/tools/kiwi-gains/kiwi-gains)
     set(gains_tool ${KIWI_HOST_TOOLS_DIR}/tools/kiwi-gains/kiwi-gains)
     set(gains_tool_dependency ${gains_tool})

@@ -57,14 +57,12 @@ endif()
 # KIWI_HOST_TOOLS_DIR; scripts/test builds it first). Gains: the build's
 # generated set (kiwi_control_gains, ethon-realistic at 20 kHz).
 set(KIWI_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with the standard library (test scripts)")
-set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH "Host build with the tools and host references")
 # Whole-tick instruction counts allowed (worst, mean), deterministic under
-# -icount shift=0: the measured figures (README "On target") + 10 %, so a
-# regression fails ...closed-loop.instruction_ceiling. A change that costs
-# instructions on purpose updates these and the README's table. The issue's
-# 700 for the float tick is not met yet (see README).
-set(KIWI_TICK_CEILING_float 10250 2010)  # measured at b4a69d0: 9320 1827
-set(KIWI_TICK_CEILING_fixed 26850 17030)  # measured at b4a69d0: 24408 15479
+# -icount shift=0: the measured figures (docs/figures.md, "On target") + 10 %,
+# so a regression fails ...closed-loop.instruction_ceiling. A change that costs
+# instructions on purpose updates these and that table (scripts/figures).
+set(KIWI_TICK_CEILING_float 10250 2010)
+set(KIWI_TICK_CEILING_fixed 26850 17030)
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
   set(closed_loop ${image}-closed-loop)

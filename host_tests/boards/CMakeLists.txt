@@ -38,7 +38,7 @@ set_tests_properties(boards.readme_pin_map.nucleo-g474re PROPERTIES LABELS "unit
 
 # The emulated boards' closed-loop scenario on the host: the reference the
 # target runs are compared with (firmware/images/CMakeLists.txt looks for it in
-# KIWI_HOST_TOOLS_DIR, build/host by default). Gains: the build's generated set.
+# KIWI_HOST_TOOLS_DIR, cmake/KiwiHostTools.cmake). Gains: the build's generated set.
 if(TARGET kiwi_firmware_app AND TARGET kiwi_control_gains AND TARGET kiwi_model_params)
   add_executable(closed_loop_reference closed_loop_reference_main.cpp)
   target_include_directories(closed_loop_reference PRIVATE ${PROJECT_SOURCE_DIR}/firmware/images)

@@ -39,8 +39,10 @@
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/socket_can.hpp"
+#include "kiwi/model/constants.hpp"
 #include "kiwi/protocol/frames.hpp"
 
 #ifndef KIWI_CTL_PLOT_SCRIPT
@@ -51,17 +53,14 @@ namespace {
 
 using kiwi::protocol::DriveState;
 
-constexpr double kPi = 3.14159265358979323846;
 // How long a drive may stay silent before a commander gives up on it. The
 // drive answers state commands and parameter requests at once; this bounds
 // only the wait for a drive that is gone (or a machine that stalls).
 constexpr double kSilentDriveS = 5.0;
 
 const char* state_name(std::uint8_t state) {
-  static const char* const kNames[] = {
-      "not_ready_to_switch_on", "switch_on_disabled", "ready_to_switch_on",    "switched_on",
-      "operation_enabled",      "quick_stop_active",  "fault_reaction_active", "fault"};
-  return state < 8 ? kNames[state] : "unknown";
+  const std::string_view name = kiwi::protocol::name_of(static_cast<DriveState>(state));
+  return name.empty() ? "unknown" : name.data();  // the generated names are string literals
 }
 
 std::string fault_names(std::uint16_t bits) {
@@ -98,9 +97,8 @@ class Session {
  public:
   Session(kiwi::board::SocketCan& bus, std::uint8_t node_id, double rate_hz)
       : bus_(bus), node_id_(node_id), period_us_(static_cast<std::uint64_t>(1e6 / rate_hz)) {
-    const kiwi::hal::CanFilter drive_frames[] = {{static_cast<std::uint16_t>(0x100 + node_id), 0x70F},
-                                                 {static_cast<std::uint16_t>(0x780 + node_id), 0x78F}};
-    bus_.set_filters(drive_frames, 2);
+    const auto drive_frames = kiwi::protocol::host_acceptance_filters(node_id);
+    bus_.set_filters(drive_frames.data(), drive_frames.size());
     start_us_ = clock_.now_us();
   }
 
@@ -357,7 +355,7 @@ class Session {
 Twist square_twist(double t_s, double side_m, double speed_m_s, double omega_rad_s, double heading) {
   const double leg_s = side_m / speed_m_s;
   const int leg = static_cast<int>(t_s / leg_s) % 4;
-  const double direction = leg * kPi / 2.0;
+  const double direction = leg * kiwi::model::kPi / 2.0;
   const double vx = speed_m_s * std::cos(direction);
   const double vy = speed_m_s * std::sin(direction);
   Twist twist;
@@ -454,27 +452,26 @@ int fault_bit_of(const std::string& name) {
 }
 
 int state_of(const std::string& name) {
-  for (std::uint8_t state = 0; state < 8; ++state) {
-    if (name == state_name(state)) {
-      return state;
-    }
-  }
-  return -1;
+  DriveState state{};
+  return kiwi::protocol::parse(name, state) ? static_cast<int>(state) : -1;
 }
+
+constexpr const char* kUsage =
+    "usage: kiwi-ctl --can IFACE [--node-id N] [--csv FILE] [--plot FILE.png] [--truth FILE] "
+    "[--summary] [--live]\n"
+    "                [--rate-hz HZ] COMMAND [ARGS] ...\n";
+constexpr const char* kCommands =
+    "commands: enable | disable | fault-reset | estop | twist XI ETA OMEGA SECONDS |\n"
+    "          square SIDE SPEED OMEGA | silent SECONDS | monitor SECONDS | expect-state NAME |\n"
+    "          expect-fault NAME | expect-no-faults | expect-twist XI ETA OMEGA TOL | mark |\n"
+    "          expect-steady XI ETA OMEGA TOL | expect-bad-input COUNT |\n"
+    "          param-read I | param-write I VALUE | param-save\n";
 
 [[noreturn]] void usage(const std::string& problem) {
   if (!problem.empty()) {
     std::fprintf(stderr, "kiwi-ctl: %s\n", problem.c_str());
   }
-  std::fprintf(stderr,
-               "usage: kiwi-ctl --can IFACE [--node-id N] [--csv FILE] [--plot FILE.png] [--truth FILE] "
-               "[--summary] [--live]\n"
-               "                [--rate-hz HZ] COMMAND [ARGS] ...\n"
-               "commands: enable | disable | fault-reset | estop | twist XI ETA OMEGA SECONDS |\n"
-               "          square SIDE SPEED OMEGA | silent SECONDS | monitor SECONDS | expect-state NAME |\n"
-               "          expect-fault NAME | expect-no-faults | expect-twist XI ETA OMEGA TOL | mark |\n"
-               "          expect-steady XI ETA OMEGA TOL | expect-bad-input COUNT |\n"
-               "          param-read I | param-write I VALUE | param-save\n");
+  std::fprintf(stderr, "%s%s", kUsage, kCommands);
   std::exit(2);
 }
 
@@ -505,48 +502,33 @@ int main(int argc, char** argv) {
   unsigned node_id = kiwi::protocol::kDefaultNodeId;
   double rate_hz = 50.0;
   double telemetry_period_ms = 10.0;  // the drive's twist_period_ms parameter (default)
-  std::vector<std::string> commands;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        usage("missing value for " + arg);
-      }
-      return argv[++i];
-    };
-    if (arg == "--can") {
-      interface_name = value();
-    } else if (arg == "--node-id") {
-      node_id = static_cast<unsigned>(std::strtoul(value().c_str(), nullptr, 10));
-      if (node_id > kiwi::protocol::kNodeIdMax) {
-        usage("--node-id must be 0..15");
-      }
-    } else if (arg == "--csv") {
-      csv_path = value();
-    } else if (arg == "--plot") {
-      plot_path = value();
-    } else if (arg == "--truth") {
-      truth_path = value();
-    } else if (arg == "--rate-hz") {
-      rate_hz = std::strtod(value().c_str(), nullptr);
-      if (!(rate_hz >= 1.0 && rate_hz <= 1000.0)) {
-        usage("--rate-hz must be 1..1000");
-      }
-    } else if (arg == "--telemetry-period-ms") {
-      telemetry_period_ms = std::strtod(value().c_str(), nullptr);
-      if (!(telemetry_period_ms > 0.0)) {
-        usage("--telemetry-period-ms must be positive");
-      }
-    } else if (arg == "--summary") {
-      summary = true;
-    } else if (arg == "--live") {
-      live = true;
-    } else if (arg == "--help" || arg == "-h") {
-      usage("");
-    } else {
-      commands.push_back(arg);
-    }
+  // Options first, then the command sequence: the first argument that is not
+  // an option starts it, and the rest (negative numbers included) belong to it.
+  CLI::App app{"kiwi-ctl: the commander for a kiwidrive on a SocketCAN bus", "kiwi-ctl"};
+  app.footer(kCommands);
+  app.prefix_command();
+  app.add_option("--can", interface_name, "SocketCAN interface")->option_text("IFACE");
+  app.add_option("--node-id", node_id, "the drive's node id (0..15)")->option_text("N");
+  app.add_option("--csv", csv_path, "record every EstimatedTwist sample")->option_text("FILE");
+  app.add_option("--plot", plot_path, "draw the --csv recording")->option_text("FILE.png");
+  app.add_option("--truth", truth_path, "overlay kiwi-plant --csv's true path on the plot")
+      ->option_text("FILE");
+  app.add_flag("--summary", summary, "print tracking error, peak current and faults seen");
+  app.add_flag("--live", live, "print telemetry at the heartbeat rate");
+  app.add_option("--rate-hz", rate_hz, "command rate (1..1000)")->option_text("HZ");
+  app.add_option("--telemetry-period-ms", telemetry_period_ms, "the drive's twist_period_ms")
+      ->option_text("MS");
+  kiwi::tools::parse_or_exit(app, argc, argv, usage);
+  if (node_id > kiwi::protocol::kNodeIdMax) {
+    usage("--node-id must be 0..15");
   }
+  if (!(rate_hz >= 1.0 && rate_hz <= 1000.0)) {
+    usage("--rate-hz must be 1..1000");
+  }
+  if (!(telemetry_period_ms > 0.0)) {
+    usage("--telemetry-period-ms must be positive");
+  }
+  const std::vector<std::string> commands = app.remaining();
   if (interface_name.empty() || commands.empty()) {
     usage(interface_name.empty() ? "--can IFACE is required" : "no command");
   }

@@ -18,5 +18,6 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   add_subdirectory(${KIWI_ROOT}/control control)
 endif()
 
+find_package(CLI11 CONFIG REQUIRED)  # Debian libcli11-dev
 add_executable(kiwi-gains main.cpp)
-target_link_libraries(kiwi-gains PRIVATE kiwi_control_design kiwi_model_params kiwi_warnings)
+target_link_libraries(kiwi-gains PRIVATE kiwi_control_design kiwi_model_params kiwi_warnings CLI11::CLI11)

@@ -1,51 +1,36 @@
-// "--name value" and "--flag" arguments of the host tools (kiwi-gains,
-// kiwi-sim; kiwi-sim includes this from here). A missing value or an unknown
-// option goes to the tool's usage(), which exits.
+// The host tools' command-line convention over CLI11 (kiwi-gains, kiwi-sim,
+// kiwi-plant, kiwi-ctl, kiwi-model include this from here): --help prints the
+// help on stdout and exits 0; a usage error goes to the tool's usage(), which
+// prints the problem and the usage on stderr and exits 2.
 #pragma once
 
+#include <CLI/CLI.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <vector>
 
 namespace kiwi::tools {
 
-class CommandLine {
- public:
-  using Usage = void (*)(const std::string& why);  // prints and exits
+using Usage = void (*)(const std::string& why);  // prints and exits
 
-  CommandLine(int argc, char** argv, Usage usage) : args_(argv + 1, argv + argc), usage_(usage) {}
-
-  // Moves to the next argument; false after the last.
-  bool next() {
-    if (at_ >= args_.size()) {
-      return false;
-    }
-    option_ = args_[at_++];
-    return true;
+// An option given twice takes its last value, as the tools always did.
+inline void take_last_values(CLI::App& app) {
+  for (CLI::Option* option : app.get_options()) {
+    option->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   }
-  [[nodiscard]] const std::string& option() const { return option_; }
+}
 
-  // The argument after the option.
-  std::string value() {
-    if (at_ >= args_.size()) {
-      fail(option_ + " needs a value");
-    }
-    return args_[at_++];
+inline void parse_or_exit(CLI::App& app, int argc, char** argv, Usage usage) {
+  take_last_values(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::fputs(app.help().c_str(), stdout);
+    std::exit(0);
+  } catch (const CLI::ParseError& error) {
+    usage(error.what());
+    std::exit(2);  // usage() exits already
   }
-  double number() { return std::atof(value().c_str()); }
-
-  [[noreturn]] void unknown() { fail("unknown option " + option_); }
-
- private:
-  [[noreturn]] void fail(const std::string& why) {
-    usage_(why);
-    std::exit(2);  // usage() exits already; keeps this [[noreturn]] for any Usage
-  }
-
-  std::vector<std::string> args_;
-  std::size_t at_ = 0;
-  std::string option_;
-  Usage usage_;
-};
+}
 
 }  // namespace kiwi::tools

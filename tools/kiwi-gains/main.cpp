@@ -42,27 +42,16 @@ int main(int argc, char** argv) {
   std::string params_path, identifier = "generated", header_path, gain_path, octave_path;
   double rate_hz = 0.0;
   bool report = false;
-  kiwi::tools::CommandLine args(argc, argv, usage);
-  while (args.next()) {
-    const std::string& a = args.option();
-    if (a == "--params") {
-      params_path = args.value();
-    } else if (a == "--rate") {
-      rate_hz = args.number();
-    } else if (a == "--identifier") {
-      identifier = args.value();
-    } else if (a == "--header") {
-      header_path = args.value();
-    } else if (a == "--gain-file") {
-      gain_path = args.value();
-    } else if (a == "--octave-check") {
-      octave_path = args.value();
-    } else if (a == "--report") {
-      report = true;
-    } else {
-      args.unknown();
-    }
-  }
+  CLI::App app{"kiwi-gains: designs the drive's gain sets on the host", "kiwi-gains"};
+  app.add_option("--params", params_path, "parameter file (model/params/*.csv)")->option_text("FILE");
+  app.add_option("--rate", rate_hz, "control rate (100..200000)")->option_text("HZ");
+  app.add_option("--identifier", identifier, "C++ identifier of the generated gain set")->option_text("NAME");
+  app.add_option("--header", header_path, "C++ header the firmware compiles in")->option_text("OUT.hpp");
+  app.add_option("--gain-file", gain_path, "text gain set for run-time loading")->option_text("OUT.txt");
+  app.add_option("--octave-check", octave_path, "Octave script solving the same problems")
+      ->option_text("OUT.m");
+  app.add_flag("--report", report, "Riccati iterations, residuals, rise times, poles");
+  kiwi::tools::parse_or_exit(app, argc, argv, usage);
   if (params_path.empty() || !(rate_hz >= 100.0 && rate_hz <= 200000.0)) {
     usage("--params FILE and --rate HZ (100..200000) are required");
   }

@@ -17,7 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "json.hpp"
+#include "command_line.hpp"
+#include "eigen_json.hpp"
 #include "kiwi/model/analysis.hpp"
 #include "kiwi/model/discrete_drivetrain.hpp"
 #include "kiwi/model/drivetrain.hpp"
@@ -29,26 +30,42 @@
 namespace kiwi::tool {
 
 using namespace kiwi::model;
+using kiwi::tools::take_last_values;
 
 UsageError::UsageError(const std::string& what) : std::runtime_error(what) {}
 
 Options::Options(int argc, char** argv, int first, const std::set<std::string>& valued,
                  const std::set<std::string>& flags) {
-  for (int i = first; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg.rfind("--", 0) != 0) {
-      throw UsageError("unexpected argument '" + arg + "'");
+  // argv[first - 1] (the subcommand) stands in for the program name CLI11 skips.
+  CLI::App app{"", std::string("kiwi-model ") + argv[first - 1]};
+  std::map<std::string, std::string> values;
+  std::map<std::string, CLI::Option*> given;
+  for (const std::string& key : valued) {
+    given[key] = app.add_option("--" + key, values[key]);
+  }
+  if (valued.count("params") == 0) {
+    given["params"] = app.add_option("--params", values["params"], "parameter file")->option_text("FILE");
+  }
+  for (const std::string& key : flags) {
+    given[key] = app.add_flag("--" + key);
+  }
+  take_last_values(app);
+  try {
+    app.parse(argc - first + 1, argv + first - 1);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    std::exit(0);
+  } catch (const CLI::ParseError& error) {
+    throw UsageError(error.what());
+  }
+  for (const auto& [key, option] : given) {
+    if (option->count() == 0) {
+      continue;
     }
-    const std::string key = arg.substr(2);
     if (flags.count(key) != 0) {
       flags_.insert(key);
-    } else if (valued.count(key) != 0 || key == "params") {
-      if (i + 1 >= argc) {
-        throw UsageError("option --" + key + " needs a value");
-      }
-      values_[key] = argv[++i];
     } else {
-      throw UsageError("unknown option --" + key);
+      values_[key] = values[key];
     }
   }
 }
@@ -169,14 +186,10 @@ int cmd_matrices(int argc, char** argv) {
   const Eigen::Matrix3d t_robot = robot_twist_from_wheels_matrix<double>(p.geometry);
   const Eigen::Matrix3d mass = mass_matrix(p);
   if (options.has("json")) {
-    std::cout << JsonObject()
-                     .add("T_robot", json_matrix(t_robot))
-                     .add("M", json_matrix(mass))
-                     .add("A", json_matrix(plant.a))
-                     .add("B", json_matrix(plant.b))
-                     .add("C", json_matrix(plant.c))
-                     .add("D", json_matrix(plant.d))
-                     .str()
+    std::cout << Json{{"T_robot", json_matrix(t_robot)}, {"M", json_matrix(mass)},
+                      {"A", json_matrix(plant.a)},       {"B", json_matrix(plant.b)},
+                      {"C", json_matrix(plant.c)},       {"D", json_matrix(plant.d)}}
+                     .dump()
               << "\n";
     return 0;
   }
@@ -207,15 +220,14 @@ int cmd_c2d(int argc, char** argv) {
   }
   const auto d = discretize_drivetrain(p, ts, method, prewarp);
   if (options.has("json")) {
-    std::cout << JsonObject()
-                     .add("Ad", json_matrix(d.ad))
-                     .add("Bd", json_matrix(d.bd))
-                     .add("Cd", json_matrix(d.cd))
-                     .add("Dd", json_matrix(d.dd))
-                     .add("ts", json_number(ts))
-                     .add("method", json_string(method_name))
-                     .add("prewarp_rad_s", json_number(prewarp))
-                     .str()
+    std::cout << Json{{"Ad", json_matrix(d.ad)},
+                      {"Bd", json_matrix(d.bd)},
+                      {"Cd", json_matrix(d.cd)},
+                      {"Dd", json_matrix(d.dd)},
+                      {"ts", json_number(ts)},
+                      {"method", method_name},
+                      {"prewarp_rad_s", json_number(prewarp)}}
+                     .dump()
               << "\n";
     return 0;
   }
@@ -267,30 +279,23 @@ int cmd_analyze(int argc, char** argv) {
   const auto zeros = invariant_zeros(speed_subsystem);
 
   if (options.has("json")) {
-    std::cout << JsonObject()
-                     .add("controllable", json_bool(ctrb.controllable_dimension == n))
-                     .add("observable", JsonObject()
-                                            .add("full", json_bool(obsv_full == n))
-                                            .add("encoders", json_bool(obsv_enc == n))
-                                            .add("encoders_currents", json_bool(obsv_enc_cur == n))
-                                            .str())
-                     .add("controllable_dimension", std::to_string(ctrb.controllable_dimension))
-                     .add("observable_dimension", JsonObject()
-                                                      .add("full", std::to_string(obsv_full))
-                                                      .add("encoders", std::to_string(obsv_enc))
-                                                      .add("encoders_currents", std::to_string(obsv_enc_cur))
-                                                      .str())
-                     .add("pbh_margin", JsonObject()
-                                            .add("controllability", json_number(pbh_ctrb))
-                                            .add("observability_encoders", json_number(pbh_obsv_enc))
-                                            .str())
-                     .add("poles", json_complex_list(pole_list))
-                     .add("stability", json_string(stability_json(stab)))
-                     .add("integrators", std::to_string(integrator_count(plant.a)))
-                     .add("time_constants_s", json_vector(taus))
-                     .add("zeros_voltages_to_wheel_speeds", json_complex_list(zeros))
-                     .add("dc_gain", json_matrix(gain))
-                     .str()
+    std::cout << Json{{"controllable", ctrb.controllable_dimension == n},
+                      {"observable", Json{{"full", obsv_full == n},
+                                          {"encoders", obsv_enc == n},
+                                          {"encoders_currents", obsv_enc_cur == n}}},
+                      {"controllable_dimension", ctrb.controllable_dimension},
+                      {"observable_dimension",
+                       Json{
+                           {"full", obsv_full}, {"encoders", obsv_enc}, {"encoders_currents", obsv_enc_cur}}},
+                      {"pbh_margin", Json{{"controllability", json_number(pbh_ctrb)},
+                                          {"observability_encoders", json_number(pbh_obsv_enc)}}},
+                      {"poles", json_complex_list(pole_list)},
+                      {"stability", stability_json(stab)},
+                      {"integrators", integrator_count(plant.a)},
+                      {"time_constants_s", json_vector(taus)},
+                      {"zeros_voltages_to_wheel_speeds", json_complex_list(zeros)},
+                      {"dc_gain", json_matrix(gain)}}
+                     .dump()
               << "\n";
     return 0;
   }
@@ -336,7 +341,7 @@ int cmd_kinematics(int argc, char** argv) {
     const Eigen::Vector3d wheels =
         wheel_speeds_from_twist_matrix<double>(p.geometry) * Eigen::Vector3d(twist[0], twist[1], twist[2]);
     if (json) {
-      std::cout << JsonObject().add("wheel_speeds", json_matrix(wheels.transpose())).str().substr(0) << "\n";
+      std::cout << Json{{"wheel_speeds", json_matrix(wheels.transpose())}}.dump() << "\n";
     } else {
       std::cout << "wheel speeds [rad/s]: " << wheels.transpose() << "\n";
     }
@@ -346,7 +351,7 @@ int cmd_kinematics(int argc, char** argv) {
   const Eigen::Vector3d twist =
       robot_twist_from_wheels_matrix<double>(p.geometry) * Eigen::Vector3d(wheels[0], wheels[1], wheels[2]);
   if (json) {
-    std::cout << JsonObject().add("twist", json_matrix(twist.transpose())).str() << "\n";
+    std::cout << Json{{"twist", json_matrix(twist.transpose())}}.dump() << "\n";
   } else {
     std::cout << "body twist: xi_dot " << twist(0) << " m/s, eta_dot " << twist(1) << " m/s, omega "
               << twist(2) << " rad/s\n";
@@ -421,14 +426,13 @@ int cmd_response(int argc, char** argv, Excitation excitation) {
     run_gnuplot(plot + ".gp", script.str());
   }
   if (options.has("json")) {
-    JsonObject object;
-    object.add("input", std::to_string(input + 1)).add("time_s", json_vector(response.time_s));
+    Json object{{"input", input + 1}, {"time_s", json_vector(response.time_s)}};
     for (Eigen::Index j = 0; j < response.outputs.cols(); ++j) {
       const Eigen::VectorXd column = response.outputs.col(j);
-      object.add(names[static_cast<std::size_t>(j)],
-                 json_vector(std::vector<double>(column.data(), column.data() + column.size())));
+      object[names[static_cast<std::size_t>(j)]] =
+          json_vector(std::vector<double>(column.data(), column.data() + column.size()));
     }
-    std::cout << object.str() << "\n";
+    std::cout << object.dump() << "\n";
   } else if (csv_path.empty()) {
     std::cout << csv.str();
   } else {
@@ -493,13 +497,12 @@ int cmd_frequency(int argc, char** argv, bool nyquist) {
       re.push_back(v.real());
       im.push_back(v.imag());
     }
-    std::cout << JsonObject()
-                     .add("omega_rad_s", json_vector(response.omega_rad_s))
-                     .add("re", json_vector(re))
-                     .add("im", json_vector(im))
-                     .add("magnitude_db", json_vector(response.magnitude_db))
-                     .add("phase_deg", json_vector(response.phase_deg))
-                     .str()
+    std::cout << Json{{"omega_rad_s", json_vector(response.omega_rad_s)},
+                      {"re", json_vector(re)},
+                      {"im", json_vector(im)},
+                      {"magnitude_db", json_vector(response.magnitude_db)},
+                      {"phase_deg", json_vector(response.phase_deg)}}
+                     .dump()
               << "\n";
   } else if (csv_path.empty()) {
     std::cout << csv.str();
@@ -557,17 +560,17 @@ int cmd_tf(int argc, char** argv, bool zpk_form) {
   const auto plant = to_dynamic(continuous_state_space<double>(p));
   const auto pairs = selected_pairs(options, plant);
   const bool json = options.has("json");
-  std::string list = "[";
+  Json list = Json::array();
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const auto [output, input] = pairs[i];
     const std::string label =
         output_names()[static_cast<std::size_t>(output)] + " / u" + std::to_string(input + 1);
-    JsonObject object;
-    object.add("output", std::to_string(output + 1)).add("input", std::to_string(input + 1));
+    Json object{{"output", output + 1}, {"input", input + 1}};
     if (zpk_form) {
       const auto zpk = zero_pole_gain(plant, output, input);
-      object.add("zeros", json_complex_list(zpk.zeros)).add("poles", json_complex_list(zpk.poles));
-      object.add("gain", json_number(zpk.gain));
+      object["zeros"] = json_complex_list(zpk.zeros);
+      object["poles"] = json_complex_list(zpk.poles);
+      object["gain"] = json_number(zpk.gain);
       if (!json) {
         std::cout << label << ": gain " << zpk.gain << ", zeros";
         for (const auto& z : zpk.zeros) {
@@ -577,16 +580,17 @@ int cmd_tf(int argc, char** argv, bool zpk_form) {
       }
     } else {
       const auto tf = transfer_function(plant, output, input);
-      object.add("numerator", json_vector(tf.numerator)).add("denominator", json_vector(tf.denominator));
+      object["numerator"] = json_vector(tf.numerator);
+      object["denominator"] = json_vector(tf.denominator);
       if (!json) {
         std::cout << label << ":\n  num: " << format_polynomial(tf.numerator)
                   << "\n  den: " << format_polynomial(tf.denominator) << "\n";
       }
     }
-    list += (i == 0 ? "" : ",") + object.str();
+    list.push_back(object);
   }
   if (json) {
-    std::cout << list << "]\n";
+    std::cout << list.dump() << "\n";
   } else if (zpk_form) {
     std::cout << "poles (common to all pairs):";
     for (const auto& pole : poles(plant.a)) {

@@ -17,8 +17,8 @@ class UsageError : public std::runtime_error {
   explicit UsageError(const std::string& what);
 };
 
-// --key value options and --flag flags after the subcommand; --params is
-// accepted everywhere.
+// --key value options and --flag flags after the subcommand, parsed by CLI11;
+// --params is accepted everywhere.
 class Options {
  public:
   Options(int argc, char** argv, int first, const std::set<std::string>& valued,

@@ -17,6 +17,7 @@
 #include <cstring>
 #include <string>
 
+#include "command_line.hpp"
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/socket_can.hpp"
 #include "kiwi/protocol/frames.hpp"
@@ -82,32 +83,32 @@ int run_echo_drive(const char* interface_name, std::uint8_t node_id, std::uint64
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* interface_name = "vcan0";
+  std::string interface_name = "vcan0";
   std::uint64_t exchanges = 20000;
-  std::uint8_t node_id = 1;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--can") == 0) {
-      interface_name = argv[i + 1];
-    } else if (std::strcmp(argv[i], "--exchanges") == 0) {
-      exchanges = std::strtoull(argv[i + 1], nullptr, 10);
-    } else if (std::strcmp(argv[i], "--node-id") == 0) {
-      node_id = static_cast<std::uint8_t>(std::strtoul(argv[i + 1], nullptr, 10) & 0x0FU);
-    } else {
-      std::fprintf(stderr, "usage: kiwi-hil-link-bench [--can IFACE] [--exchanges N] [--node-id N]\n");
-      return 2;
-    }
-  }
+  unsigned node_id = 1;
+  CLI::App app{"kiwi-hil-link-bench: round trips of the lock-step link against an echo drive",
+               "kiwi-hil-link-bench"};
+  app.add_option("--can", interface_name, "SocketCAN interface")->option_text("IFACE");
+  app.add_option("--exchanges", exchanges, "round trips to time")->option_text("N");
+  app.add_option("--node-id", node_id, "node id (0..15)")->option_text("N")->check(CLI::Range(0U, 15U));
+  kiwi::tools::parse_or_exit(app, argc, argv, [](const std::string& why) {
+    std::fprintf(
+        stderr,
+        "kiwi-hil-link-bench: %s\nusage: kiwi-hil-link-bench [--can IFACE] [--exchanges N] [--node-id N]\n",
+        why.c_str());
+    std::exit(2);
+  });
   kiwi::board::SocketCan bus;
-  if (!bus.open(interface_name)) {
+  if (!bus.open(interface_name.c_str())) {
     std::fprintf(stderr, "kiwi-hil-link-bench: %s\n", bus.error());
     return 1;
   }
   const pid_t drive = ::fork();
   if (drive == 0) {
-    ::_exit(run_echo_drive(interface_name, node_id, exchanges));
+    ::_exit(run_echo_drive(interface_name.c_str(), static_cast<std::uint8_t>(node_id), exchanges));
   }
   kiwi::board::HostClock clock;
-  kiwi::hil::PlantLink link{bus, node_id, clock};
+  kiwi::hil::PlantLink link{bus, static_cast<std::uint8_t>(node_id), clock};
   link.reserve_round_trips(exchanges);
   ::usleep(200'000);  // let the drive process open its socket
   kiwi::hil::SensorSample sample;
@@ -128,8 +129,8 @@ int main(int argc, char** argv) {
   ::waitpid(drive, &status, 0);
   const auto& stats = link.statistics();
   const auto latency = kiwi::hil::summarize(link.round_trips_us());
-  std::printf("kiwi-hil-link-bench on %s: %llu exchanges in %.2f s = %.0f exchanges/s\n", interface_name,
-              static_cast<unsigned long long>(stats.exchanges), elapsed_s,
+  std::printf("kiwi-hil-link-bench on %s: %llu exchanges in %.2f s = %.0f exchanges/s\n",
+              interface_name.c_str(), static_cast<unsigned long long>(stats.exchanges), elapsed_s,
               static_cast<double>(stats.exchanges) / elapsed_s);
   std::printf("round trip (2 sensor frames out, 1 actuator frame back): median %u us, p99 %u us, max %u us\n",
               latency.median_us, latency.p99_us, latency.max_us);

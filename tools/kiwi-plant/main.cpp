@@ -31,6 +31,7 @@
 #include <memory>
 #include <string>
 
+#include "command_line.hpp"
 #include "drivetrain_plant.hpp"
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/host_tick.hpp"
@@ -63,9 +64,9 @@ struct Options {
   double pace = 1.0;  // at most this many times real time; 0: as fast as the drive answers
 };
 
-[[noreturn]] void usage(const char* problem) {
-  if (problem != nullptr) {
-    std::fprintf(stderr, "kiwi-plant: %s\n", problem);
+[[noreturn]] void usage(const std::string& problem) {
+  if (!problem.empty()) {
+    std::fprintf(stderr, "kiwi-plant: %s\n", problem.c_str());
   }
   std::fprintf(stderr,
                "usage: kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz HZ]\n"
@@ -74,72 +75,46 @@ struct Options {
   std::exit(2);
 }
 
-double number(const char* option, const char* text) {
-  char* end = nullptr;
-  errno = 0;
-  const double value = std::strtod(text, &end);
-  if (errno != 0 || end == text || *end != '\0' || !std::isfinite(value) || value < 0.0) {
-    std::fprintf(stderr, "kiwi-plant: %s wants a non-negative number, not '%s'\n", option, text);
-    std::exit(2);
-  }
-  return value;
-}
-
 Options parse(int argc, char** argv) {
   Options options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string option = argv[i];
-    if (option == "--help" || option == "-h") {
-      usage(nullptr);
-    }
-    if (option == "--ideal") {
-      options.ideal = true;
-      continue;
-    }
-    if (i + 1 >= argc) {
-      usage(("missing value for " + option).c_str());
-    }
-    const char* value = argv[++i];
-    if (option == "--can") {
-      options.interface_name = value;
-    } else if (option == "--params") {
-      options.params_path = value;
-    } else if (option == "--csv") {
-      options.csv_path = value;
-    } else if (option == "--node-id") {
-      options.node_id = static_cast<unsigned>(number(option.c_str(), value));
-      if (options.node_id > 15) {
-        usage("--node-id must be 0..15");
-      }
-    } else if (option == "--rate-hz") {
-      options.rate_hz = number(option.c_str(), value);
-      if (options.rate_hz < 10.0 || options.rate_hz > 20000.0) {
-        usage("--rate-hz must be 10..20000");
-      }
-    } else if (option == "--mode") {
-      if (std::strcmp(value, "lockstep") == 0) {
-        options.realtime = false;
-      } else if (std::strcmp(value, "realtime") == 0) {
-        options.realtime = true;
-      } else {
-        usage("--mode is lockstep or realtime");
-      }
-    } else if (option == "--duration-s") {
-      options.duration_s = number(option.c_str(), value);
-    } else if (option == "--wall-limit-s") {
-      options.wall_limit_s = number(option.c_str(), value);
-    } else if (option == "--retransmit-ms") {
-      options.retransmit_ms = static_cast<unsigned>(number(option.c_str(), value));
-      if (options.retransmit_ms == 0) {
-        usage("--retransmit-ms must be at least 1");
-      }
-    } else if (option == "--pace") {
-      options.pace = number(option.c_str(), value);
-    } else if (option == "--seed") {
-      options.seed = static_cast<unsigned>(number(option.c_str(), value));
-    } else {
-      usage(("unknown option " + option).c_str());
-    }
+  std::string mode = "lockstep";
+  CLI::App app{"kiwi-plant: the simulated drivetrain of a kiwidrive on a SocketCAN bus", "kiwi-plant"};
+  app.add_option("--can", options.interface_name, "SocketCAN interface")->option_text("IFACE");
+  app.add_option("--params", options.params_path, "parameter file (default: Ethon, paper)")
+      ->option_text("FILE");
+  app.add_option("--csv", options.csv_path, "record the true motion")->option_text("FILE");
+  app.add_option("--node-id", options.node_id, "the drive's node id (0..15)")->option_text("N");
+  app.add_option("--rate-hz", options.rate_hz, "sample rate (10..20000)")->option_text("HZ");
+  app.add_option("--mode", mode, "lock-step with the drive or real time")->option_text("lockstep|realtime");
+  app.add_option("--duration-s", options.duration_s, "simulated time to run")
+      ->option_text("S")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--wall-limit-s", options.wall_limit_s, "wall-clock time to run")
+      ->option_text("S")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--retransmit-ms", options.retransmit_ms, "lock-step retransmit timeout")->option_text("MS");
+  app.add_option("--pace", options.pace, "at most this many times real time; 0: as fast as the drive answers")
+      ->option_text("FACTOR")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", options.seed, "sensor noise seed")->option_text("N");
+  app.add_flag("--ideal", options.ideal,
+               "the linear model only (no friction, PWM steps, bus sag, sensor noise)");
+  kiwi::tools::parse_or_exit(app, argc, argv, usage);
+  if (options.node_id > 15) {
+    usage("--node-id must be 0..15");
+  }
+  if (options.rate_hz < 10.0 || options.rate_hz > 20000.0) {
+    usage("--rate-hz must be 10..20000");
+  }
+  if (mode == "lockstep") {
+    options.realtime = false;
+  } else if (mode == "realtime") {
+    options.realtime = true;
+  } else {
+    usage("--mode is lockstep or realtime");
+  }
+  if (options.retransmit_ms == 0) {
+    usage("--retransmit-ms must be at least 1");
   }
   return options;
 }

@@ -24,8 +24,8 @@ hal::BridgeMode bridge_mode_from_code(std::uint8_t code) {
 PlantLink::PlantLink(board::SocketCan& bus, std::uint8_t node_id, const hal::MonotonicClock& wall_clock)
     : bus_(bus), node_id_(node_id), wall_clock_(wall_clock) {
   // The plant listens to its drive's actuator frames only.
-  const hal::CanFilter actuator{static_cast<std::uint16_t>(protocol::HilActuator::kBaseId + node_id), 0x7FF};
-  bus_.set_filters(&actuator, 1);
+  const auto actuator = protocol::plant_acceptance_filters(node_id);
+  bus_.set_filters(actuator.data(), actuator.size());
 }
 
 void PlantLink::send_sample(const SensorSample& sample, std::uint8_t sequence) {

@@ -127,51 +127,33 @@ int main(int argc, char** argv) {
   double t_end = -1.0;
   bool json = false;
   bool no_current = false;
-  kiwi::tools::CommandLine args(argc, argv, usage);
-  while (args.next()) {
-    const std::string& a = args.option();
-    if (a == "--params") {
-      params_path = args.value();
-    } else if (a == "--controller") {
-      controller_name = args.value();
-    } else if (a == "--scenario") {
-      scenario_name = args.value();
-    } else if (a == "--twist") {
-      twist_spec = args.value();
-    } else if (a == "--t-end") {
-      t_end = args.number();
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--csv") {
-      csv_path = args.value();
-    } else if (a == "--plot") {
-      plot_path = args.value();
-    } else if (a == "--rate") {
-      rate_hz = args.number();
-    } else if (a == "--scalar") {
-      scalar_name = args.value();
-    } else if (a == "--saturation") {
-      saturation_name = args.value();
-    } else if (a == "--rotating-ff") {
-      rotating_ff = args.value();
-    } else if (a == "--shaping") {
-      shaping = args.value();
-    } else if (a == "--offset-calibration") {
-      offset_calibration = args.value();
-    } else if (a == "--no-current-sensing") {
-      no_current = true;
-    } else if (a == "--gains") {
-      gains_path = args.value();
-    } else if (a == "--effects") {
-      effects_spec = args.value();
-    } else if (a == "--list") {
-      for (const auto& name : kiwi::control::named_scenarios()) {
-        std::cout << name << "\n";
-      }
-      return 0;
-    } else {
-      args.unknown();
+  bool list = false;
+  CLI::App app{"kiwi-sim: closed-loop benchmark of the drive controllers on the plant simulator", "kiwi-sim"};
+  app.add_option("--params", params_path, "parameter file (model/params/*.csv)")->option_text("FILE");
+  app.add_option("--controller", controller_name, "mimo or pi")->option_text("mimo|pi");
+  app.add_option("--scenario", scenario_name, "named scenario (see --list)")->option_text("NAME");
+  app.add_option("--twist", twist_spec, "a constant twist command")->option_text("VXI,VETA,OMEGA");
+  app.add_option("--t-end", t_end, "duration of a --twist run")->option_text("T");
+  app.add_flag("--json", json, "metrics as JSON");
+  app.add_option("--csv", csv_path, "trace as CSV")->option_text("FILE");
+  app.add_option("--plot", plot_path, "both controllers side by side")->option_text("FILE.png");
+  app.add_option("--rate", rate_hz, "control rate (100..200000, default 20000)")->option_text("HZ");
+  app.add_option("--scalar", scalar_name, "double, float or fixed")->option_text("double|float|fixed");
+  app.add_option("--saturation", saturation_name, "direction or clip")->option_text("direction|clip");
+  app.add_option("--rotating-ff", rotating_ff, "rotating-frame feed-forward")->option_text("on|off");
+  app.add_option("--shaping", shaping, "reference shaping")->option_text("on|off");
+  app.add_option("--offset-calibration", offset_calibration, "learn the current-sense offset at rest first")
+      ->option_text("on|off");
+  app.add_flag("--no-current-sensing", no_current, "the board has no shunts");
+  app.add_option("--gains", gains_path, "gain file (kiwi-gains --gain-file)")->option_text("FILE");
+  app.add_option("--effects", effects_spec, "plant effects on or off")->option_text("+name,-name,...");
+  app.add_flag("--list", list, "print the scenario names");
+  kiwi::tools::parse_or_exit(app, argc, argv, usage);
+  if (list) {
+    for (const auto& name : kiwi::control::named_scenarios()) {
+      std::cout << name << "\n";
     }
+    return 0;
   }
   if (params_path.empty()) {
     usage("--params FILE is required");

@@ -1,4 +1,4 @@
-"""Issue 4's targets for one parameter file, as a Markdown table (docs/control.md).
+"""The control targets for one parameter file, as a Markdown table (docs/control.md).
 
     /usr/bin/python3 tools/kiwi-sim/targets.py KIWI_SIM PARAMS.csv [--long-run]
 
