@@ -57,7 +57,7 @@ TEST(ClosedLoop, RotatingFrameFeedforwardRemovesTheUnwantedDrift) {
   const auto without =
       run_closed_loop("rotating-frame", ControllerKind::mimo, kiwi::control::ScalarKind::double_precision,
                       [](Scenario& sc) { sc.rotating_frame_feedforward = false; });
-  // Issue 4's targets with the feedforward; without it the drift is several times larger.
+  // The rotating-frame targets with the feedforward; without it the drift is several times larger.
   CHECK(with.peak_unwanted <= 0.01);
   CHECK(with.direction_error_deg <= 5.0);
   CHECK(without.peak_unwanted > 3.0 * with.peak_unwanted);

@@ -1,4 +1,4 @@
-// A simulated hour of driving (issue 7, "Load and endurance"): the firmware
+// A simulated hour of driving: the firmware
 // application with DriveController<float> on the simulated drivetrain
 // (friction, current noise, rotating body frame), in-process at 1 kHz, a
 // repeating pattern of twists and stops. Prints the figures and fails

@@ -1,4 +1,4 @@
-// Fault injection (issue 7, "Faults"): while the simulated robot drives a
+// Fault injection: while the simulated robot drives a
 // twist in closed loop (DriveController<float> on PlantSimulator with
 // friction, current noise and the rotating body frame), one fault is injected
 // at the boundary the firmware sees: encoder counters, current sense, supply,
@@ -9,7 +9,7 @@
 //   - nothing else lost: only that bit latched, parameters and flash
 //     unchanged, odometry pose continuing (against the plant's true pose),
 //   - after fault reset (and the cause gone) the drive follows a twist again.
-// KIWI_FAULT_FIGURES=1 prints each measured detection time (README table).
+// KIWI_FAULT_FIGURES=1 prints each measured detection time (docs/faults.md).
 #include <Eigen/Dense>
 #include <cmath>
 #include <cstdint>

@@ -2,7 +2,7 @@
 // parameter read/write handler (firmware/app DriveApplication) on fake
 // hardware (host_tests/firmware/fakes) with a fake controller, fed arbitrary
 // sequences of raw frames, well-formed messages, state commands and ticks.
-// Properties (issue 7, "Bad input" and "Access"):
+// Properties (bad input and access):
 //  - every frame the drive accepts (counts as no bad input) is one the
 //    committed DBC describes, read here from kiwidrive.dbc itself: a message
 //    the Drive receives, for the drive's node id, with the DBC length and

@@ -9,6 +9,11 @@ add_test(NAME model_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TAR
          ${KIWI_MODEL_PARAMS_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(model_cli PROPERTIES LABELS "unit;model")
 
+# docs/figures.md's "paper" section is kiwi-model paper's output.
+add_test(NAME model_figures_paper COMMAND ${KIWI_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/figures --check
+                                          --host-build ${CMAKE_BINARY_DIR} paper)
+set_tests_properties(model_figures_paper PROPERTIES LABELS "unit;model;docs")
+
 # Cross-check against GNU Octave's control package (independent model build,
 # c2d, isctrb/isobsv, eig, expm, bode). The last test feeds the two sides
 # different parameter files and must fail: the checker can see a difference.

@@ -204,7 +204,7 @@ TEST(PaperChecks, TheFiveFactsOfSection31HoldForTheTableA1Parameters) {
   // 5. Cross effect of the order of 10 % (8 % measured).
   CHECK(checks.cross_effect_impulse_peak_ratio > 0.05 && checks.cross_effect_impulse_peak_ratio < 0.15);
   DOUBLES_EQUAL(0.082, checks.cross_effect_acceleration_ratio, 0.001);
-  // The remark: 24 V turns a wheel at only ~0.3 rad/s with these values.
+  // Table A1's consequence: 24 V turns a wheel at only ~0.3 rad/s with these values.
   DOUBLES_EQUAL(0.31, checks.wheel_speed_at_bus_voltage_rad_s, 0.01);
 }
 
