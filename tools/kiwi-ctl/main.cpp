@@ -642,7 +642,8 @@ int main(int argc, char** argv) {
       if (bit < 0) {
         usage("unknown fault " + name);
       }
-      ok = session.wait_for_fresh_heartbeat(kSilentDriveS) && (session.heartbeat().fault_bits & (1U << bit)) != 0;
+      ok = session.wait_for_fresh_heartbeat(kSilentDriveS) &&
+           (session.heartbeat().fault_bits & (1U << bit)) != 0;
       std::printf("kiwi-ctl: expect fault %s latched: %s (faults %s)\n", name.c_str(), ok ? "yes" : "NO",
                   fault_names(session.heartbeat().fault_bits).c_str());
     } else if (command == "expect-twist") {
@@ -689,7 +690,8 @@ int main(int argc, char** argv) {
           wanted.xi_m_s, wanted.eta_m_s, wanted.omega_rad_s, tolerance, worst, count, ok ? "yes" : "NO");
     } else if (command == "expect-bad-input") {
       const double at_least = number_arg(commands, i, "COUNT");
-      // Diagnostics come once a second of drive time, which in lock-step HIL may run slower than the wall clock.
+      // Diagnostics come once a second of drive time, which in lock-step HIL may run slower than the wall
+      // clock.
       session.wait_for_fresh_diagnostics(10.0 + kSilentDriveS);
       const auto& in = session.diagnostics_input();
       const auto& pr = session.diagnostics_protocol();
