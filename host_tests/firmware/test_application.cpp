@@ -922,7 +922,7 @@ TEST(ApplicationHil, LostSamplesEndInTheFaultStateAndARetransmitGetsTheBridgesOf
     h.app().on_tick();
   }
   LONGS_EQUAL(fault::hil_sensor_lost, h.app().faults());
-  // Found in HIL: the immediate reaction used to wait for a sample to complete.
+  // An immediate reaction completes without waiting for a sample that may never come.
   CHECK(h.app().state() == DriveState::fault);
   // The plant comes back and retransmits the sample it had no answer to: the
   // answer repeats its sequence but no longer the duties of before the fault.

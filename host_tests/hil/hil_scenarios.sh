@@ -9,8 +9,9 @@
 #                   (2) a silent commander stops the drive within the timeout
 #                       and latches command_timeout;
 #                   (4) the candump log of the run decodes against the DBC
-#   flood           (3) cangen floods the bus for 10 s while the drive holds
-#                       a twist: no crash, no change of motion, bad frames counted
+#   flood           (3) cangen floods the bus (to its capacity) for 10 s while
+#                       the drive holds a twist: no crash, no change of motion,
+#                       bad frames counted
 #   docs-client     (5) a client written from docs/protocol.md and the DBC
 #                       alone (python-can) follows the documented enable
 #                       sequence (no motion frame before the heartbeat shows
@@ -60,9 +61,12 @@ case "$scenario" in
     ctl_pid=$!
     pids+=("$ctl_pid")
     wait_for_line "$work/ctl-flood.log" '^kiwi-ctl: expect twist .*: yes$' "$ctl_pid" "the drive did not reach the twist"
-    # Random payloads and lengths on identifiers the drive must reject, at full rate:
-    # unknown ids, other nodes' command ids, wrong lengths and out-of-range values
-    # on this node's command ids. (Random ids over all 2048 would also hit valid
+    # Random payloads and lengths on identifiers the drive must reject: unknown
+    # ids, other nodes' command ids, wrong lengths and out-of-range values on
+    # this node's command ids. Eight floods of one frame each 2 ms (4000
+    # frames/s) beside the HIL exchange (3000 frames/s) and the telemetry fill
+    # what a 1 Mbit/s bus carries (docs/protocol.md, bus load); more is a bus
+    # no drive could hold a twist on, and on vcan it only starves the senders. (Random ids over all 2048 would also hit valid
     # commands of this node, e.g. a TwistCommand with a fitting alive counter:
     # CAN has no authentication, so those would rightly move the drive.)
     floods=(
@@ -74,7 +78,7 @@ case "$scenario" in
     flood_pids=()
     for flood in "${floods[@]}"; do
       # shellcheck disable=SC2086
-      timeout 10 cangen "$iface" -g 1 -i $flood &
+      timeout 10 cangen "$iface" -g 2 -i $flood &
       flood_pids+=("$!")
     done
     for pid in "${flood_pids[@]}"; do wait "$pid" || true; done

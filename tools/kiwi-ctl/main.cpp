@@ -106,10 +106,15 @@ class Session {
   void send(const Message& message) {
     kiwi::hal::CanFrame frame;
     kiwi::protocol::encode(message, node_id_, frame);
-    for (int attempt = 0; attempt < 50 && !bus_.send(frame); ++attempt) {
+    int attempt = 0;
+    for (; attempt < 50 && !bus_.send(frame); ++attempt) {
       ::usleep(1000);  // transmit queue full: wait for it, a commander may block
     }
+    if (attempt == 50) {
+      ++sends_dropped_;  // the bus stayed full for 50 ms: this frame is lost
+    }
   }
+  [[nodiscard]] std::uint64_t sends_dropped() const { return sends_dropped_; }
 
   void send_twist(const Twist& twist) {
     kiwi::protocol::TwistCommand command;
@@ -331,6 +336,7 @@ class Session {
   std::uint64_t next_command_us_ = 0;
   double telemetry_period_s_ = 0.01;
   bool have_heartbeat_ = false;
+  std::uint64_t sends_dropped_ = 0;
   std::uint64_t heartbeats_received_ = 0;
   std::uint64_t diagnostics_received_ = 0;
   bool live_ = false;
@@ -426,6 +432,8 @@ void print_summary(const Session& session) {
                 samples.back().x_m, samples.back().y_m, samples.back().heading_rad, cx, cy);
   }
   std::printf("peak motor current %.2f A\n", session.peak_current_a());
+  std::printf("frames not sent    %llu (transmit queue full for 50 ms)\n",
+              static_cast<unsigned long long>(session.sends_dropped()));
   std::printf("faults seen        %s\n", fault_names(session.faults_seen()).c_str());
   if (session.have_heartbeat()) {
     std::printf("final state        %s, bad input frames %u\n", state_name(session.heartbeat().state),
