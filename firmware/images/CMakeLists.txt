@@ -132,9 +132,10 @@ endif()
 if(KIWI_BOARD STREQUAL "nucleo-g474re" AND TARGET kiwi_firmware_app AND TARGET kiwi_control_gains)
   foreach(variant drive hil)
     set(drive_image kiwidrive-nucleo-g474re-${variant})
-    add_executable(${drive_image} main_nucleo_g474re_drive.cpp)
-    target_include_directories(${drive_image} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(${drive_image} PRIVATE kiwi_board kiwi_firmware_app kiwi_firmware_text kiwi_control_gains
+    add_executable(${drive_image} nucleo-g474re/main_drive.cpp)
+    # nucleo-g474re/configuration.hpp and the board's nucleo-g474re/board_config.hpp
+    target_include_directories(${drive_image} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/boards)
+    target_link_libraries(${drive_image} PRIVATE kiwi_board kiwi_board_hil kiwi_firmware_app kiwi_firmware_text kiwi_control_gains
                                                  kiwi_eigen kiwi_warnings)
     target_compile_options(${drive_image} PRIVATE ${KIWI_BOARD_APP_FLAGS})
     if(variant STREQUAL "hil")

@@ -2,16 +2,25 @@
 # fakes for every HAL interface in fakes/.
 kiwi_add_test_program(firmware_tests
   SOURCES test_codec.cpp test_state_machine.cpp test_parameters.cpp test_safety_monitor.cpp
-          test_motion_limits.cpp test_odometry.cpp test_application.cpp
-  LIBRARIES kiwi_firmware_app
+          test_motion_limits.cpp test_odometry.cpp test_drive_application.cpp test_drive_tick.cpp
+          test_motion_command.cpp test_stop_supervisor.cpp test_frame_dispatcher.cpp test_telemetry_scheduler.cpp
+          test_parameter_server.cpp test_hil_board.cpp
+  LIBRARIES kiwi_firmware_app kiwi_board_hil
   LABELS firmware)
 target_include_directories(firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
+
+# Every board's composition root (firmware/images/<board>/configuration.hpp).
+kiwi_add_test_program(firmware_composition_root_tests
+  SOURCES test_composition_roots.cpp
+  LIBRARIES kiwi_firmware_app
+  LABELS firmware)
+target_include_directories(firmware_composition_root_tests PRIVATE ${PROJECT_SOURCE_DIR}/firmware/images ${PROJECT_SOURCE_DIR}/boards)
 
 # The application with the real controllers on the simulated drivetrain.
 if(TARGET kiwi_control_design)
   kiwi_add_test_program(firmware_closed_loop_tests
     SOURCES test_closed_loop.cpp test_fault_injection.cpp
-    LIBRARIES kiwi_firmware_app kiwi_control_design
+    LIBRARIES kiwi_firmware_app kiwi_board_hil kiwi_control_design
     LABELS firmware)
   target_include_directories(firmware_closed_loop_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_closed_loop_tests PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
@@ -23,7 +32,7 @@ if(TARGET kiwi_control_design)
   # memory at the start and the end, fails on drift or growth (3.6 million
   # ticks of plant, firmware and controller).
   add_executable(firmware_endurance endurance_main.cpp)
-  target_link_libraries(firmware_endurance PRIVATE kiwi_firmware_app kiwi_control_design kiwi_warnings
+  target_link_libraries(firmware_endurance PRIVATE kiwi_firmware_app kiwi_board_hil kiwi_control_design kiwi_warnings
                                                    PkgConfig::CPPUTEST)
   target_include_directories(firmware_endurance PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_endurance PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
@@ -42,7 +51,7 @@ if(TARGET kiwi_control_design)
 
   # Figures, not a test: what a tick costs on this host (build it in host-release).
   add_executable(firmware_tick_benchmark tick_benchmark.cpp)
-  target_link_libraries(firmware_tick_benchmark PRIVATE kiwi_firmware_app kiwi_control_design kiwi_warnings)
+  target_link_libraries(firmware_tick_benchmark PRIVATE kiwi_firmware_app kiwi_board_hil kiwi_control_design kiwi_warnings)
   target_include_directories(firmware_tick_benchmark PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_tick_benchmark PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
 endif()

@@ -10,6 +10,7 @@
 
 #include "fake_controller.hpp"
 #include "fake_hal.hpp"
+#include "kiwi/board/hil_board.hpp"
 #include "kiwi/firmware/drive_application.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "kiwi/protocol/frames.hpp"
@@ -25,30 +26,69 @@ using firmware::ParameterIndex;
 using firmware::StateCommandCode;
 using firmware::Vector3f;
 
-inline firmware::AppConfig test_config(bool hil_mode = false) {
-  const auto parameters = model::ethon_paper_parameters();
-  firmware::AppConfig config;
-  config.geometry = parameters.geometry;
-  config.encoder_counts_per_wheel_rev = static_cast<float>(parameters.encoder_counts_per_wheel_rev());
-  config.tick_period_us = 1000;
-  config.cycles_per_us = 1;
-  config.hil_mode = hil_mode;
+// The test configuration's tick and the default parameters in its ticks.
+namespace ticks {
+inline constexpr float kTickS = 0.001F;
+inline constexpr int kTicksPerSecond = 1000;
+inline constexpr int kCommandTimeoutTicks = 100;        // command_timeout_ms default
+inline constexpr int kFirstCommandTimeoutTicks = 1000;  // first_command_timeout_ms default
+inline constexpr int kHeartbeatPeriodTicks = 100;       // heartbeat_period_ms default
+}  // namespace ticks
+
+// The paper's robot at 1 kHz on a cycle counter in µs. The fake board has no
+// motor behind its PWM, so the checks that compare the measured current with
+// the motor's electrical model (open circuit, current-sense offset) are off
+// here; the closed-loop tests (simulated_robot.hpp) run them against a plant.
+inline firmware::AppConfig test_config() {
+  firmware::AppConfig config = firmware::app_config_from(model::ethon_paper_parameters(), {1000, 1, 0});
+  config.motor_back_emf_v_per_rad_s = 0.0F;
+  config.motor_resistance_ohm = 0.0F;
   return config;
 }
+
+inline void check_outputs_off(fakes::FakeBoard& fake, hal::BridgeMode expected_mode) {
+  CHECK(fake.pwm.mode() == expected_mode);
+  DOUBLES_EQUAL(0.0, fake.pwm.duty()[0], 0.0);
+  DOUBLES_EQUAL(0.0, fake.pwm.duty()[1], 0.0);
+  DOUBLES_EQUAL(0.0, fake.pwm.duty()[2], 0.0);
+  CHECK_EQUAL(expected_mode == hal::BridgeMode::brake, fake.driver.enabled());
+}
+
+// Where the application's sensors and bridges are: the fake board's pins, or
+// a HIL board over the fake board's CAN bus.
+enum class Sensors { on_pins, over_hil_board };
 
 template <typename Controller = fakes::FakeController>
 class AppHarness {
  public:
-  explicit AppHarness(const firmware::AppConfig& config = test_config()) : config_(config) { restart(); }
+  explicit AppHarness(const firmware::AppConfig& config = test_config(), Sensors sensors = Sensors::on_pins)
+      : config_(config) {
+    if (sensors == Sensors::over_hil_board) {
+      hil_.emplace(fake.can);
+    }
+    restart();
+  }
 
   // A new application on the same hardware (flash keeps its contents).
   void restart() {
     app_.reset();
-    app_.emplace(fake.board(), controller, config_);
-    app_->begin();
+    if (hil_) {
+      // As a HIL image does: the board's own bridges stay off, unused.
+      fake.pwm.set_duties({});
+      fake.pwm.set_mode(hal::BridgeMode::coast);
+      fake.driver.set_enable(false);
+      board::HilBoard& hil = *hil_;
+      const hal::Board board{hil, hil, hil, hil, fake.clock, hil, fake.watchdog, fake.flash, hil, fake.console};
+      app_.emplace(board, controller, config_, &hil);
+      app_->start();  // the HIL board's tick: on_tick() runs the application's
+    } else {
+      app_.emplace(fake.board(), controller, config_);
+      app_->begin();
+    }
   }
 
   firmware::DriveApplication<Controller>& app() { return *app_; }
+  board::HilBoard& hil() { return *hil_; }
 
   template <typename Message>
   void deliver(const Message& message, std::uint8_t node_id = 1) {
@@ -172,8 +212,14 @@ class AppHarness {
 
  private:
   firmware::AppConfig config_;
+  std::optional<board::HilBoard> hil_;
   std::optional<firmware::DriveApplication<Controller>> app_;
   std::uint8_t alive_ = 0;
 };
+
+template <typename Controller>
+void check_outputs_off(AppHarness<Controller>& h, hal::BridgeMode expected_mode) {
+  check_outputs_off(h.fake, expected_mode);
+}
 
 }  // namespace kiwi::test

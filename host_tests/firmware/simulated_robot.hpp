@@ -50,12 +50,7 @@ inline Eigen::Vector3d back_emf_v_per_wheel_rad_s() {
 // The application's configuration for this robot, with the motor constants
 // its plausibility checks use.
 inline firmware::AppConfig robot_config() {
-  firmware::AppConfig config = test_config();
-  config.geometry = robot().geometry;
-  config.encoder_counts_per_wheel_rev = static_cast<float>(robot().encoder_counts_per_wheel_rev());
-  config.motor_back_emf_v_per_rad_s = static_cast<float>(back_emf_v_per_wheel_rad_s()(0));
-  config.motor_resistance_ohm = static_cast<float>(robot().motors[0].resistance_ohm);
-  return config;
+  return firmware::app_config_from(robot(), {1000, 1, 0});
 }
 
 struct Pose2d {

@@ -46,9 +46,7 @@ int main(int argc, char** argv) {
   kiwi::control::PlantSimulator<double> plant(parameters, 0.001);
 
   kiwi::fakes::FakeBoard fake;
-  kiwi::firmware::AppConfig config;
-  config.geometry = parameters.geometry;
-  config.encoder_counts_per_wheel_rev = static_cast<float>(parameters.encoder_counts_per_wheel_rev());
+  const kiwi::firmware::AppConfig config = kiwi::firmware::app_config_from(parameters, {1000, 1, 0});
   kiwi::firmware::DriveApplication<kiwi::control::DriveController<float>> app(fake.board(), controller,
                                                                               config);
   app.begin();

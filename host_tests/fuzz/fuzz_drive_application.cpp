@@ -33,6 +33,7 @@
 #include "fake_controller.hpp"
 #include "fake_hal.hpp"
 #include "fuzz_support.hpp"
+#include "kiwi/board/hil_board.hpp"
 #include "kiwi/firmware/drive_application.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "kiwi/protocol/frames.hpp"
@@ -142,15 +143,8 @@ void check_sent(const kiwi::hal::CanFrame& frame) {
 
 using Application = firmware::DriveApplication<kiwi::fakes::FakeController>;
 
-firmware::AppConfig config_for(bool hil_mode) {
-  const auto parameters = kiwi::model::ethon_paper_parameters();
-  firmware::AppConfig config;
-  config.geometry = parameters.geometry;
-  config.encoder_counts_per_wheel_rev = static_cast<float>(parameters.encoder_counts_per_wheel_rev());
-  config.tick_period_us = 1000;
-  config.cycles_per_us = 1;
-  config.hil_mode = hil_mode;
-  return config;
+firmware::AppConfig config_for() {
+  return firmware::app_config_from(kiwi::model::ethon_paper_parameters(), {1000, 1, 0});
 }
 
 bool power_stage_state(DriveState state) {
@@ -298,12 +292,23 @@ void check_outputs(const Application& app, kiwi::fakes::FakeBoard& fake, bool af
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   ByteReader input(data, size);
-  const bool hil_mode = (input.byte() & 1U) != 0U;
+  const bool over_hil_board = (input.byte() & 1U) != 0U;
   kiwi::fakes::FakeBoard fake;
   kiwi::fakes::FakeController controller;
-  const auto config = config_for(hil_mode);
-  Application app(fake.board(), controller, config);
+  const auto config = config_for();
+  // Sensors on the fake board's pins, or a HIL board over its CAN bus.
+  std::optional<kiwi::board::HilBoard> hil;
+  if (over_hil_board) {
+    hil.emplace(fake.can);
+  }
+  const kiwi::hal::Board board =
+      hil ? kiwi::hal::Board{*hil, *hil, *hil, *hil, fake.clock, *hil, fake.watchdog, fake.flash, *hil, fake.console}
+          : fake.board();
+  Application app(board, controller, config, hil ? &*hil : nullptr);
   app.begin();
+  if (hil) {
+    hil->start(config.tick_period_us, app);
+  }
   check_outputs(app, fake, true);
 
   while (!input.empty()) {
@@ -318,7 +323,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       for (int i = 0; i < ticks; ++i) {
         fake.encoders.advance(delta);
         fake.clock.advance_us(config.tick_period_us);
-        app.on_tick();
+        if (hil) {
+          hil->on_tick();
+        } else {
+          app.on_tick();
+        }
         app.poll_can();
       }
       const DriveState after = app.state();

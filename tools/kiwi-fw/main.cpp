@@ -43,6 +43,7 @@
 #include "drivetrain_plant.hpp"
 #include "host_power_stage.hpp"
 #include "kiwi/board/file_flash.hpp"
+#include "kiwi/board/hil_board.hpp"
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/host_lines.hpp"
 #include "kiwi/board/host_tick.hpp"
@@ -55,6 +56,7 @@
 #include "kiwi/firmware/drive_application.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "kiwi/model/parameter_file.hpp"
+#include "host/configuration.hpp"
 
 namespace {
 
@@ -176,30 +178,21 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   kiwi::board::HostWatchdog watchdog;
   kiwi::board::HostDriverLines driver_lines;
   kiwi::board::FdConsole console{2};
-  // Lock-step: simulated time stands still during a tick, so a tick cannot
-  // overrun; its wall-clock cost is measured here instead (tick_times_us).
-  kiwi::hal::MonotonicClock* clock = &tick_cost_clock;
-  kiwi::hal::TickSource* tick = &timer_tick;
-  if (hil) {
-    clock = &simulated_time;
-    tick = &simulated_time;
-  }
-  const kiwi::hal::Board board{power_stage, power_stage, power_stage, socket,       *clock,
-                               *tick,       watchdog,    flash,       driver_lines, console};
+  // --plant hil: the HIL board (boards/hil) over the socket, ticked by
+  // simulated time once per sample. Simulated time stands still during a
+  // tick, so a tick cannot overrun; its wall-clock cost is measured here
+  // instead (tick_times_us).
+  kiwi::board::HilBoard hil_board{socket, &simulated_time};
+  const kiwi::hal::Board board =
+      hil ? kiwi::hal::Board{hil_board, hil_board, hil_board, hil_board, simulated_time,
+                             hil_board, watchdog,  flash,     hil_board, console}
+          : kiwi::hal::Board{power_stage, power_stage, power_stage, socket,       tick_cost_clock,
+                             timer_tick,  watchdog,    flash,       driver_lines, console};
 
-  kiwi::firmware::AppConfig config;
-  config.geometry = parameters.geometry;
-  config.encoder_counts_per_wheel_rev = static_cast<float>(parameters.encoder_counts_per_wheel_rev());
-  config.tick_period_us = period_us;
-  config.cycles_per_us = hil ? 1 : 1000;  // SimulatedTime counts µs, HostThreadCpuClock ns
-  config.hil_mode = hil;
-  // Motor constants at the wheel for the open-circuit and current-sense checks.
-  config.motor_back_emf_v_per_rad_s =
-      static_cast<float>(parameters.motors[0].speed_constant_v_s_per_rad / parameters.gear_ratio);
-  config.motor_resistance_ohm = static_cast<float>(parameters.motors[0].resistance_ohm);
-  // Real time only: a lock-step drive waits for its plant as long as it takes.
-  config.watchdog_timeout_ms = hil ? 0 : 1000;
-  kiwi::firmware::DriveApplication<Controller> app{board, controller, config};
+  // SimulatedTime counts µs, HostThreadCpuClock ns (host/configuration.hpp).
+  const kiwi::firmware::AppConfig config = hil ? kiwi::images::host::hil_configuration(parameters, period_us)
+                                               : kiwi::images::host::simulated_plant_configuration(parameters, period_us);
+  kiwi::firmware::DriveApplication<Controller> app{board, controller, config, hil ? &hil_board : nullptr};
 
   kiwi::hil::DrivetrainPlant plant{parameters, 1.0 / options.rate_hz, kiwi::hil::realistic_effects(1)};
   auto copy_plant_sensors = [&] {
@@ -240,9 +233,9 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
     }
     if (hil) {
       app.poll_can();
-      while (app.hil_sample_pending()) {
+      while (hil_board.sample_pending()) {
         const std::uint64_t tick_start_ns = monotonic_ns();
-        simulated_time.advance();  // one control period: runs app.on_tick()
+        simulated_time.advance();  // one control period: the HIL board runs app.on_tick() and answers
         const std::uint64_t tick_ns = monotonic_ns() - tick_start_ns;
         if (tick_times_us.size() < tick_times_us.capacity()) {
           tick_times_us.push_back(static_cast<std::uint32_t>(tick_ns / 1000U));
@@ -262,7 +255,7 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
       }
       if (free_running) {
         const std::uint64_t due = (now_ns - free_run_start_ns) / period_ns;
-        for (; free_run_ticks < due && !app.hil_sample_pending(); ++free_run_ticks) {
+        for (; free_run_ticks < due && !hil_board.sample_pending(); ++free_run_ticks) {
           simulated_time.advance();  // app.on_tick() without a sample: counts towards hil_sensor_lost
           ++ticks_without_sample;
           app.poll_can();

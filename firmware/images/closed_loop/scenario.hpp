@@ -39,15 +39,14 @@ inline constexpr ScriptStep kScript[] = {
 };
 
 // The robot: model/params/ethon-realistic.csv, built in (the target has no
-// file system): Table A1 with realistic drive blocks. host_tests/boards checks
-// it equals the file.
+// file system). host_tests/boards checks it equals the file.
 inline model::Parameters scenario_parameters() {
-  model::Parameters p = model::ethon_paper_parameters();
-  for (auto& motor : p.motors) {
-    motor.resultant_inertia_kg_m2 = 3.9e-5;
-    motor.resultant_damping_nm_s_per_rad = 7.9e-5;
-  }
-  return p;
+  return model::ethon_realistic_parameters();
+}
+
+// The application's configuration for this run: every check on, as on a board.
+inline firmware::AppConfig configuration(std::uint32_t cycles_per_us) {
+  return firmware::app_config_from(scenario_parameters(), {kTickPeriodUs, cycles_per_us, 100});
 }
 
 // The plant's effects: everything deterministic (the noise generator is seeded),
@@ -118,12 +117,11 @@ concept CountsCore = requires(const C& c) {
 // and controller halves (three clock reads per step).
 template <typename Controller>
 class MeasuredController {
-  using Signature = firmware::StepSignature<decltype(&Controller::step)>;
   static_assert(SplitTick<Controller>, "the controller needs observe(in) and control()");
 
  public:
-  using Input = typename Signature::Input;
-  using Output = typename Signature::Output;
+  using Input = typename Controller::Input;
+  using Output = typename Controller::Output;
   static constexpr std::uint32_t kClockReadsPerStep = 3;
 
   MeasuredController(Controller& inner, const hal::MonotonicClock& clock, std::uint32_t read_cost)
@@ -210,12 +208,7 @@ RunResult run(Controller& controller, const hal::MonotonicClock& clock, std::uin
     nested_reads += Controller::kClockReadsPerStep;
   }
 
-  firmware::AppConfig config;
-  config.geometry = parameters.geometry;
-  config.encoder_counts_per_wheel_rev = static_cast<float>(parameters.encoder_counts_per_wheel_rev());
-  config.tick_period_us = kTickPeriodUs;
-  config.cycles_per_us = cycles_per_us;
-  config.watchdog_timeout_ms = 100;
+  const firmware::AppConfig config = configuration(cycles_per_us);
   const hal::Board board = simulated.board();
   firmware::DriveApplication<MeasuredController<Controller>> app(board, measured, config);
   app.begin();

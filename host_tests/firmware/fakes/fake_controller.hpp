@@ -30,6 +30,8 @@ struct FakeControlOutput {
 class FakeController {
  public:
   using Vector = Eigen::Matrix<float, 3, 1>;
+  using Input = FakeControlInput<float>;
+  using Output = FakeControlOutput<float>;
 
   void reset() { ++resets; }
   void set_twist_command(const Vector& twist) { last_twist = twist; }

@@ -6,19 +6,22 @@
 // poll, so the two never preempt each other (docs/firmware.md); the main loop
 // only sleeps. Gains: ethon-realistic at 20 kHz.
 //
-// HIL image (KIWI_G474_HIL): the same application takes its sensors from CAN
-// (HilSensor* frames) and sends its duties there (HilActuator), in lock-step
-// with kiwi-plant: the main loop polls CAN and runs one tick per complete
-// sensor sample, so the bridges stay in coast and no motor is needed. Gains:
+// HIL image (KIWI_G474_HIL): the same application on the HIL board
+// (boards/hil) over FDCAN1: sensors from HilSensor* frames, duties out as
+// HilActuator, in lock-step with kiwi-plant: the main loop polls CAN and runs
+// one tick per complete sensor sample, so the bridges stay in coast and no
+// motor is needed. Gains:
 // ethon-realistic at 1 kHz, kiwi-plant's default exchange rate.
 //
-// The gains are build-time designs for model/params/ethon-realistic.csv
-// (control/CMakeLists.txt) until a parameter file for the real robot exists.
+// The robot and each image's configuration: configuration.hpp.
 #include "board.hpp"
 #include "board_config.hpp"
-#include "closed_loop/scenario.hpp"
 #include "kiwi/control/drive_controller.hpp"
 #include "kiwi/firmware/drive_application.hpp"
+#ifdef KIWI_G474_HIL
+#include "kiwi/board/hil_board.hpp"
+#endif
+#include "nucleo-g474re/configuration.hpp"
 #ifdef KIWI_G474_HIL
 #include "kiwi/control/gains/ethon_realistic_1khz.hpp"
 #else
@@ -32,7 +35,7 @@ using Application = kiwi::firmware::DriveApplication<Controller>;
 
 #ifdef KIWI_G474_HIL
 namespace gains = kiwi::control::gains::ethon_realistic_1khz;
-constexpr std::uint32_t kTickPeriodUs = 1000;
+constexpr std::uint32_t kTickPeriodUs = kiwi::images::nucleo_g474re::kHilTickPeriodUs;
 #else
 namespace gains = kiwi::control::gains::ethon_realistic_20khz;
 constexpr std::uint32_t kTickPeriodUs = kiwi::board::g474::kPwmPeriodUs;
@@ -59,28 +62,27 @@ static_assert(gains::kControlPeriodS > kTickPeriodUs * 1e-6 - 1e-12 &&
 int main() {
   (void)kiwi::board::init();  // main never returns: the objects below live for ever
   const kiwi::hal::Board& board = kiwi::board::board();
-  const auto parameters = kiwi::closed_loop::scenario_parameters();
-
   Controller controller(gains::float_gains());
-  kiwi::firmware::AppConfig config;
-  config.geometry = parameters.geometry;
-  config.encoder_counts_per_wheel_rev = static_cast<float>(parameters.encoder_counts_per_wheel_rev());
-  config.tick_period_us = kTickPeriodUs;
-  config.cycles_per_us = kiwi::board::g474::kSysclkHz / 1'000'000U;
 #ifdef KIWI_G474_HIL
-  config.hil_mode = true;
-  config.watchdog_timeout_ms = 0;  // lock-step waits for the plant as long as it takes
-  Application app(board, controller, config);
-  app.begin();
+  // The HIL board over FDCAN1 in place of the peripherals; the board's own
+  // bridges stay off.
+  board.pwm.set_duties({});
+  board.pwm.set_mode(kiwi::hal::BridgeMode::coast);
+  board.driver.set_enable(false);
+  kiwi::board::HilBoard hil(board.can);
+  const kiwi::hal::Board over_can{hil, hil, hil, hil, board.clock, hil, board.watchdog, board.flash, hil, board.console};
+  const kiwi::firmware::AppConfig config = kiwi::images::nucleo_g474re::hil_configuration();
+  Application app(over_can, controller, config, &hil);
+  app.start();  // the HIL board's tick: runs when the loop below calls it
   for (;;) {
     app.poll_can();
-    while (app.hil_sample_pending()) {
-      app.on_tick();
+    while (hil.sample_pending()) {
+      hil.on_tick();
       app.poll_can();
     }
   }
 #else
-  config.watchdog_timeout_ms = 20;  // kicked every tick
+  const kiwi::firmware::AppConfig config = kiwi::images::nucleo_g474re::drive_configuration();
   Application app(board, controller, config);
   TickThenCan tick(app);
   app.begin();

@@ -1,0 +1,362 @@
+// The drive tick: one control period. Assembles the sensors (encoder
+// increments from wrapping counters, offset-corrected currents, bus voltage),
+// steps the controller (or passes voltages through in open loop), turns
+// voltages into duties, runs the safety checks on what the tick saw, learns
+// the current-sense offsets, writes the bridges and keeps the estimates,
+// odometry and tick timing. On a board whose sensors come over a link, a tick
+// without a new sample only counts towards the sensor-loss fault.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+#include "kiwi/control/current_offset.hpp"
+#include "kiwi/firmware/app_config.hpp"
+#include "kiwi/firmware/drive_controller_contract.hpp"
+#include "kiwi/firmware/motion_command.hpp"
+#include "kiwi/firmware/odometry.hpp"
+#include "kiwi/firmware/parameter_server.hpp"
+#include "kiwi/firmware/safety_monitor.hpp"
+#include "kiwi/firmware/state_machine.hpp"
+#include "kiwi/firmware/stop_supervisor.hpp"
+#include "kiwi/firmware/tick_report.hpp"
+#include "kiwi/hal/board.hpp"
+#include "kiwi/hal/sensor_link.hpp"
+#include "kiwi/model/kinematics.hpp"
+
+namespace kiwi::firmware {
+
+template <DriveControllerContract Controller>
+class DriveTick {
+  using Input = typename Controller::Input;
+  using Output = typename Controller::Output;
+  using Scalar = ControllerScalar<Controller>;
+
+ public:
+  struct Parts {
+    DriveStateMachine& state_machine;
+    StopSupervisor& stops;
+    MotionCommand& motion;
+    const ParameterServer& parameters;
+  };
+
+  DriveTick(const hal::Board& board, const hal::SensorLink* link, Controller& controller, const AppConfig& config,
+            const Parts& parts)
+      : board_(board),
+        link_(link),
+        controller_(controller),
+        config_(config),
+        state_machine_(parts.state_machine),
+        stops_(parts.stops),
+        motion_(parts.motion),
+        parameters_(parts.parameters),
+        twist_from_wheel_(model::robot_twist_from_wheels_matrix<float>(config.geometry)),
+        odometry_(config.geometry,
+                  config.encoder_counts_per_wheel_rev > 0.0F
+                      ? 6.283185307179586 / static_cast<double>(config.encoder_counts_per_wheel_rev)
+                      : 0.0,
+                  kOdometryBatchUs / (config.tick_period_us == 0 ? 1U : config.tick_period_us)),
+        tick_period_s_(static_cast<float>(config.tick_period_us) * 1e-6F),
+        rad_per_count_(config.encoder_counts_per_wheel_rev > 0.0F
+                           ? 6.28318530717958647692F / config.encoder_counts_per_wheel_rev
+                           : 0.0F) {}
+
+  // Outputs in a safe state; on pins, the first counts are the reference.
+  void begin() {
+    last_bridge_ = hal::BridgeMode::coast;
+    board_.pwm.set_duties({});
+    board_.pwm.set_mode(hal::BridgeMode::coast);
+    board_.driver.set_enable(false);
+    if (link_ == nullptr) {
+      previous_counts_ = board_.encoders.counts();
+      have_previous_counts_ = true;
+    }
+  }
+
+  void run() {
+    const std::uint32_t start_cycles = board_.clock.cycle_count();
+    ++tick_count_;
+    if (config_.watchdog_timeout_ms > 0) {
+      board_.watchdog.kick();
+    }
+    Sensors sensors;
+    if (read_sensors(sensors)) {
+      control(sensors);
+    }
+    finish(start_cycles);
+  }
+
+  // A fault reset: every trip timer starts again.
+  void restart_checks() {
+    safety_.reset();
+    ticks_without_sample_ = 0;
+  }
+  // A new enable: the sensor-loss timer starts again.
+  void restart_sensor_watch() { ticks_without_sample_ = 0; }
+
+  [[nodiscard]] std::uint64_t tick_count() const { return tick_count_; }
+  [[nodiscard]] TickReport& report() { return report_; }
+  [[nodiscard]] const TickReport& report() const { return report_; }
+  [[nodiscard]] Pose pose() const { return odometry_.pose(); }
+  [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const { return current_offset_; }
+
+ private:
+  struct Sensors {
+    std::array<std::uint16_t, 3> counts{};
+    Vector3f current_a = Vector3f::Zero();
+    bool currents_valid = false;
+    float bus_voltage_v = 0.0F;
+    bool driver_fault = false;
+  };
+
+  bool read_sensors(Sensors& sensors) {
+    if (link_ != nullptr && !link_->sample_ready()) {
+      // No new sample: nothing to control with. Only time moves on.
+      ++ticks_without_sample_;
+      if (state_machine_.power_stage_on() &&
+          ticks_without_sample_ >= parameters_.limits().command_timeout_ticks) {
+        stops_.raise(protocol::fault::hil_sensor_lost);
+      }
+      // Nothing is driven without samples: the reaction is complete (else it
+      // would wait for a sample that may never come), and a sample sent again
+      // gets the bridges off, not the duties of before the fault.
+      stops_.complete_immediate_reaction();
+      if (stops_.immediate()) {
+        board_.pwm.set_duties({});
+        board_.pwm.set_mode(hal::BridgeMode::coast);
+      }
+      return false;
+    }
+    ticks_without_sample_ = 0;
+    sensors.counts = board_.encoders.counts();
+    const hal::AnalogSample analog = board_.analog.latest();
+    sensors.current_a = Vector3f(analog.motor_current_a[0], analog.motor_current_a[1], analog.motor_current_a[2]);
+    sensors.currents_valid = analog.current_sensing_available;
+    sensors.bus_voltage_v = analog.bus_voltage_v;
+    sensors.driver_fault = board_.driver.fault_asserted();
+    return true;
+  }
+
+  void control(const Sensors& sensors) {
+    // Encoder increments from wrapping counters (int16 difference).
+    std::array<std::int16_t, 3> delta_counts{};
+    Vector3f increment_rad = Vector3f::Zero();
+    const bool have_counts_before = have_previous_counts_;
+    if (have_previous_counts_) {
+      for (std::size_t w = 0; w < 3; ++w) {
+        delta_counts[w] =
+            static_cast<std::int16_t>(static_cast<std::uint16_t>(sensors.counts[w] - previous_counts_[w]));
+        increment_rad(static_cast<Eigen::Index>(w)) = static_cast<float>(delta_counts[w]) * rad_per_count_;
+      }
+    }
+    previous_counts_ = sensors.counts;
+    have_previous_counts_ = true;
+    report_.bus_voltage_v = sensors.bus_voltage_v;
+    const DriveLimits& limits = parameters_.limits();
+
+    std::uint16_t tripped = 0;
+    if (!sensors.current_a.allFinite() || !std::isfinite(sensors.bus_voltage_v)) {
+      tripped |= protocol::fault::non_finite;
+    }
+    // Command timeout: only while following commands.
+    if (state_machine_.motion_allowed() && motion_.timed_out_after_tick(limits)) {
+      tripped |= protocol::fault::command_timeout;
+    }
+    stops_.raise(tripped);
+    tripped = 0;
+
+    // Offset-corrected currents for the observer and the telemetry; the
+    // safety checks below see the raw readings (an offset too large to learn
+    // away is the current-sense fault).
+    Vector3f current_a = sensors.current_a;
+    current_offset_.correct(current_a);
+
+    motion_.update_reference(state_machine_.power_stage_on(), stops_.ramping_down(), stops_.at_quick_stop_rate(),
+                             limits, static_cast<float>(config_.geometry.wheel_radius_m), tick_period_s_);
+    const Vector3f& reference = motion_.reference();
+
+    // Controller or open loop, while the power stage is on.
+    Vector3f voltage_v = Vector3f::Zero();
+    Vector3f speed_rad_s = increment_rad / tick_period_s_;
+    Vector3f estimated_current_a = Vector3f::Zero();
+    Vector3f innovation_rad = Vector3f::Zero();
+    bool stepped = false;
+    bool saturated = false;
+    const bool drive_motors = stops_.driving();
+    if (drive_motors && motion_.mode() == protocol::DriveMode::open_loop_voltage) {
+      voltage_v = reference;
+    } else if (drive_motors) {
+      const Vector3f twist =
+          motion_.mode() == protocol::DriveMode::wheel_speed ? Vector3f(twist_from_wheel_ * reference) : reference;
+      controller_.set_twist_command(twist.template cast<Scalar>());
+      Input input{};
+      input.wheel_angle_increment_rad = increment_rad.template cast<Scalar>();
+      input.motor_current_a = current_a.template cast<Scalar>();
+      input.currents_valid = sensors.currents_valid;
+      input.bus_voltage_v = static_cast<Scalar>(sensors.bus_voltage_v);
+      const Output output = controller_.step(input);
+      voltage_v = output.voltage_v.template cast<float>();
+      speed_rad_s = output.estimated_wheel_speed_rad_s.template cast<float>();
+      estimated_current_a = output.estimated_current_a.template cast<float>();
+      innovation_rad = output.angle_innovation_rad.template cast<float>();
+      saturated = output.voltage_saturated;
+      stepped = true;
+      if (!voltage_v.allFinite() || !speed_rad_s.allFinite() || !estimated_current_a.allFinite() ||
+          !innovation_rad.allFinite()) {
+        tripped |= protocol::fault::non_finite;
+      }
+    }
+
+    // Duties from the measured bus voltage.
+    std::array<float, 3> duty{};
+    Vector3f applied_v = Vector3f::Zero();
+    if (drive_motors && sensors.bus_voltage_v > kMinimumBusVoltageV && voltage_v.allFinite()) {
+      for (int w = 0; w < 3; ++w) {
+        float d = voltage_v(w) / sensors.bus_voltage_v;
+        if (d > 1.0F || d < -1.0F) {
+          d = d > 1.0F ? 1.0F : -1.0F;
+          saturated = true;
+        }
+        duty[static_cast<std::size_t>(w)] = d;
+        applied_v(w) = d * sensors.bus_voltage_v;
+      }
+    }
+
+    const SafetySample sample =
+        safety_sample(sensors, have_counts_before, increment_rad, speed_rad_s, estimated_current_a, innovation_rad,
+                      applied_v, stepped, drive_motors);
+    tripped |= safety_.check(sample, limits.safety);
+    stops_.raise(tripped);
+    learn_current_offsets(sample, sensors);
+
+    // A fault that must stop the motors now also stops them in this tick.
+    const bool still_driving = stops_.driving();
+    if (!still_driving) {
+      duty = {};
+      applied_v.setZero();
+    }
+    write_outputs(duty, still_driving ? hal::BridgeMode::drive : stops_.resting_bridge_mode());
+
+    // Telemetry values and odometry.
+    report_.applied_voltage_v = applied_v;
+    report_.voltage_saturated = saturated && still_driving;
+    if (speed_rad_s.allFinite()) {
+      report_.wheel_speed_rad_s = speed_rad_s;
+      report_.twist_estimate = twist_from_wheel_ * speed_rad_s;
+    }
+    report_.motor_current_a = sensors.currents_valid ? current_a : estimated_current_a;
+    odometry_.add(delta_counts);
+
+    const bool at_rest = motion_.reference().isZero(0.0F) && speed_rad_s.allFinite() &&
+                         speed_rad_s.cwiseAbs().maxCoeff() < limits.standstill_speed;
+    stops_.complete(at_rest, limits.stop_limit_ticks);
+  }
+
+  // What this tick saw, for the safety checks. The current this tick measured
+  // flowed during the previous period, under the bridge mode and voltages
+  // written last tick and the period's mean speed (the encoder increment).
+  SafetySample safety_sample(const Sensors& sensors, bool encoders_valid, const Vector3f& increment_rad,
+                             const Vector3f& speed_rad_s, const Vector3f& estimated_current_a,
+                             const Vector3f& innovation_rad, const Vector3f& applied_v, bool stepped,
+                             bool drive_motors) const {
+    SafetySample sample;
+    const Vector3f current_for_checks = sensors.currents_valid ? sensors.current_a : estimated_current_a;
+    for (int w = 0; w < 3; ++w) {
+      const auto i = static_cast<std::size_t>(w);
+      sample.motor_current_a[i] = current_for_checks(w);
+      sample.motor_voltage_v[i] = applied_v(w);
+      sample.wheel_speed_rad_s[i] = speed_rad_s(w);
+      sample.angle_innovation_rad[i] = innovation_rad(w);
+    }
+    sample.innovation_valid = stepped;
+    sample.bus_voltage_v = sensors.bus_voltage_v;
+    sample.power_stage_on = drive_motors;
+    sample.tick_overran = last_tick_overran_;
+    sample.driver_fault = sensors.driver_fault;
+    sample.currents_measured = sensors.currents_valid;
+    sample.winding_valid =
+        last_bridge_ == hal::BridgeMode::drive && have_motor_constants() && sensors.current_a.allFinite();
+    sample.encoders_valid = encoders_valid;
+    const float standstill_speed = parameters_.limits().standstill_speed;
+    for (int w = 0; w < 3; ++w) {
+      const auto i = static_cast<std::size_t>(w);
+      const float encoder_speed_rad_s = increment_rad(w) / tick_period_s_;
+      const float back_emf_v = config_.motor_back_emf_v_per_rad_s * encoder_speed_rad_s;
+      sample.encoder_speed_rad_s[i] = encoder_speed_rad_s;
+      sample.winding_voltage_v[i] = report_.applied_voltage_v(w) - back_emf_v;
+      sample.winding_drop_v[i] = config_.motor_resistance_ohm * sensors.current_a(w);
+      // Without motor constants only a wheel at rest is known to be currentless.
+      const bool diodes_block = have_motor_constants() ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
+                                                       : std::fabs(encoder_speed_rad_s) < standstill_speed;
+      sample.currentless[i] = last_bridge_ == hal::BridgeMode::coast && diodes_block;
+    }
+    return sample;
+  }
+
+  void learn_current_offsets(const SafetySample& sample, const Sensors& sensors) {
+    for (std::size_t w = 0; w < 3; ++w) {
+      const float reading_a = sensors.current_a(static_cast<Eigen::Index>(w));
+      if (sample.currents_measured && sample.currentless[w] && std::isfinite(reading_a)) {
+        current_offset_.add_currentless_sample(w, reading_a);
+      } else {
+        current_offset_.restart_block(w);
+      }
+    }
+  }
+
+  void write_outputs(const std::array<float, 3>& duty, hal::BridgeMode bridge) {
+    last_bridge_ = bridge;
+    board_.pwm.set_duties(duty);
+    if (board_.pwm.mode() != bridge) {
+      board_.pwm.set_mode(bridge);
+    }
+    board_.driver.set_enable(bridge != hal::BridgeMode::coast);
+  }
+
+  void finish(std::uint32_t start_cycles) {
+    const std::uint32_t cycles = board_.clock.cycle_count() - start_cycles;
+    report_.last_tick_time_us = static_cast<float>(cycles) / static_cast<float>(config_.cycles_per_us);
+    if (report_.last_tick_time_us > report_.max_tick_time_us) {
+      report_.max_tick_time_us = report_.last_tick_time_us;
+    }
+    last_tick_overran_ = cycles > config_.tick_period_us * config_.cycles_per_us;
+    if (last_tick_overran_) {
+      ++report_.overrun_count;
+    }
+  }
+
+  [[nodiscard]] bool have_motor_constants() const {
+    return config_.motor_back_emf_v_per_rad_s > 0.0F && config_.motor_resistance_ohm > 0.0F;
+  }
+
+  static constexpr float kMinimumBusVoltageV = 0.5F;
+  static constexpr std::uint32_t kOdometryBatchUs = 10000;
+
+  hal::Board board_;
+  const hal::SensorLink* link_;
+  Controller& controller_;
+  const AppConfig& config_;
+  DriveStateMachine& state_machine_;
+  StopSupervisor& stops_;
+  MotionCommand& motion_;
+  const ParameterServer& parameters_;
+  SafetyMonitor safety_;
+  control::CurrentOffsetEstimator<float> current_offset_;
+  Eigen::Matrix3f twist_from_wheel_;
+  Odometry odometry_;
+  float tick_period_s_;
+  float rad_per_count_;
+
+  std::array<std::uint16_t, 3> previous_counts_{};
+  bool have_previous_counts_ = false;
+  hal::BridgeMode last_bridge_ = hal::BridgeMode::coast;  // what the bridges did in the last period
+  bool last_tick_overran_ = false;
+  std::uint32_t ticks_without_sample_ = 0;
+  std::uint64_t tick_count_ = 0;
+  TickReport report_;
+};
+
+}  // namespace kiwi::firmware

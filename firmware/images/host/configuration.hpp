@@ -1,0 +1,24 @@
+// Host composition root (kiwi-fw, the drive application as a Linux process):
+// the application configuration for each plant it runs against.
+#pragma once
+
+#include <cstdint>
+
+#include "kiwi/firmware/app_config.hpp"
+#include "kiwi/model/parameters.hpp"
+
+namespace kiwi::images::host {
+
+// --plant sim: a real-time timerfd tick; the tick cost is thread CPU time in ns.
+inline firmware::AppConfig simulated_plant_configuration(const model::Parameters& robot,
+                                                         std::uint32_t tick_period_us) {
+  return firmware::app_config_from(robot, {tick_period_us, 1000, 1000});
+}
+
+// --plant hil: simulated time in µs, one tick per sensor sample; a lock-step
+// drive waits for its plant as long as it takes, so no watchdog.
+inline firmware::AppConfig hil_configuration(const model::Parameters& robot, std::uint32_t tick_period_us) {
+  return firmware::app_config_from(robot, {tick_period_us, 1, 0});
+}
+
+}  // namespace kiwi::images::host

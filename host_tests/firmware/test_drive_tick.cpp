@@ -1,0 +1,231 @@
+// The drive tick: sensors to controller to duties, the safety checks on what a tick saw, tick timing.
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "app_test_support.hpp"
+#include "eigen_checks.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "app_test_support.hpp"
+#include "eigen_checks.hpp"
+
+using kiwi::fakes::FakeController;
+using kiwi::fakes::FakeGainSetController;
+using kiwi::hal::BridgeMode;
+using kiwi::test::AppHarness;
+using kiwi::test::DriveState;
+using kiwi::test::ParameterIndex;
+using kiwi::test::StateCommandCode;
+using kiwi::test::Vector3f;
+namespace protocol = kiwi::protocol;
+namespace fault = kiwi::protocol::fault;
+using Operation = kiwi::protocol::ParameterOperation;
+using Status = kiwi::protocol::ParameterStatus;
+using kiwi::test::check_outputs_off;
+using namespace kiwi::test::ticks;
+
+TEST_GROUP(DriveTick) {
+  AppHarness<> h;
+
+  void reach_full_speed() {
+    h.enable();
+    h.hold_twist(1.0F, 0.0F, 0.0F, 600);
+    DOUBLES_EQUAL(1.0, h.controller.last_twist(0), 1e-6);
+  }
+};
+
+TEST(DriveTick, NothingMovesBeforeEnable) {
+  h.twist(0.5F, 0.0F, 0.0F);
+  h.tick(10);
+  LONGS_EQUAL(0, h.controller.steps);
+  LONGS_EQUAL(1, h.app().bad_input().wrong_state);
+  check_outputs_off(h, BridgeMode::coast);
+}
+
+TEST(DriveTick, ControllerSeesEncoderIncrementsCurrentsAndBusVoltage) {
+  h.enable();
+  h.fake.encoders.advance({100, -50, 0});
+  h.fake.analog.sample().motor_current_a = {1.0F, -2.0F, 0.5F};
+  h.fake.analog.sample().bus_voltage_v = 23.0F;
+  h.tick();
+  const float rad_per_count =
+      6.2831853F / static_cast<float>(kiwi::test::test_config().encoder_counts_per_wheel_rev);
+  CHECK_MATRIX_NEAR(Vector3f(100 * rad_per_count, -50 * rad_per_count, 0.0F),
+                    h.controller.last_input.wheel_angle_increment_rad, 1e-6);
+  CHECK_MATRIX_NEAR(Vector3f(1.0F, -2.0F, 0.5F), h.controller.last_input.motor_current_a, 0.0);
+  CHECK_TRUE(h.controller.last_input.currents_valid);
+  DOUBLES_EQUAL(23.0, h.controller.last_input.bus_voltage_v, 0.0);
+}
+
+TEST(DriveTick, DutiesAreTheControllerVoltagesOverTheBusVoltage) {
+  h.controller.voltage_offset_v = Vector3f(12.0F, -6.0F, 0.0F);
+  h.enable();
+  h.tick();
+  DOUBLES_EQUAL(0.5, h.fake.pwm.duty()[0], 1e-6);
+  DOUBLES_EQUAL(-0.25, h.fake.pwm.duty()[1], 1e-6);
+  CHECK_MATRIX_NEAR(Vector3f(12.0F, -6.0F, 0.0F), h.app().applied_voltage_v(), 1e-5);
+}
+
+TEST(DriveTick, DutiesSaturateAtOneAndReportIt) {
+  h.controller.voltage_offset_v = Vector3f(48.0F, 0.0F, 0.0F);
+  h.enable();
+  h.tick();
+  DOUBLES_EQUAL(1.0, h.fake.pwm.duty()[0], 0.0);
+  h.tick(100);
+  protocol::Heartbeat heartbeat;
+  CHECK_TRUE(h.last_sent(heartbeat));
+  CHECK_TRUE(heartbeat.voltage_saturated);
+}
+
+TEST(DriveTick, EncoderCountersWrapWithoutAJump) {
+  h.fake.encoders.counts_ref() = {65530, 10, 0};
+  h.restart();
+  h.enable();
+  h.fake.encoders.counts_ref() = {4, 65534, 0};  // +10 and -12 across the wrap
+  h.tick();
+  const float rad_per_count =
+      6.2831853F / static_cast<float>(kiwi::test::test_config().encoder_counts_per_wheel_rev);
+  DOUBLES_EQUAL(10 * rad_per_count, h.controller.last_input.wheel_angle_increment_rad(0), 1e-6);
+  DOUBLES_EQUAL(-12 * rad_per_count, h.controller.last_input.wheel_angle_increment_rad(1), 1e-6);
+}
+
+TEST(DriveTick, OpenLoopVoltageModeBypassesTheController) {
+  h.enable(protocol::DriveMode::open_loop_voltage);
+  h.voltages(Vector3f(6.0F, 0.0F, -12.0F));
+  h.tick();
+  LONGS_EQUAL(0, h.controller.steps);
+  DOUBLES_EQUAL(0.25, h.fake.pwm.duty()[0], 1e-6);
+  DOUBLES_EQUAL(-0.5, h.fake.pwm.duty()[2], 1e-6);
+}
+
+TEST(DriveTick, WheelSpeedModeDrivesTheTwistOfThoseWheelSpeeds) {
+  const auto geometry = kiwi::test::test_config().geometry;
+  const Vector3f twist(0.2F, -0.1F, 0.3F);
+  const Vector3f wheels = kiwi::model::wheel_speeds_from_twist_matrix<float>(geometry) * twist;
+  h.enable(protocol::DriveMode::wheel_speed);
+  for (int i = 0; i < 40; ++i) {
+    h.wheel_speeds(wheels);
+    h.tick(20);
+  }
+  CHECK_MATRIX_NEAR(twist, h.controller.last_twist, 1e-3);
+}
+
+TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
+  h.fake.clock.set_cycles_per_read(400);  // two reads a tick: 400 us
+  h.tick(100);
+  DOUBLES_EQUAL(400.0, h.app().last_tick_time_us(), 0.0);
+  LONGS_EQUAL(0, h.app().overrun_count());
+  protocol::BusTiming timing;
+  CHECK_TRUE(h.last_sent(timing));
+  DOUBLES_EQUAL(400.0, timing.tick_time_us, 0.05);
+  DOUBLES_EQUAL(400.0, timing.tick_time_max_us, 0.05);
+  DOUBLES_EQUAL(24.0, timing.bus_voltage_v, 0.005);
+  h.fake.clock.set_cycles_per_read(1200);
+  h.tick(2);
+  LONGS_EQUAL(2, h.app().overrun_count());
+  LONGS_EQUAL(0, h.app().faults());
+}
+
+TEST(DriveTick, BusOverVoltageInAnyState) {
+  h.fake.analog.sample().bus_voltage_v = 31.0F;
+  h.tick(10);
+  LONGS_EQUAL(fault::bus_over_voltage, h.app().faults());
+  h.tick(1);
+  CHECK(h.app().state() == DriveState::fault);
+}
+
+TEST(DriveTick, BusUnderVoltageWhileEnabled) {
+  h.fake.analog.sample().bus_voltage_v = 8.0F;
+  h.tick(100);  // disabled: no fault
+  LONGS_EQUAL(0, h.app().faults());
+  h.enable();
+  h.tick(9);
+  LONGS_EQUAL(0, h.app().faults());
+  h.tick(1);
+  LONGS_EQUAL(fault::bus_under_voltage, h.app().faults());
+}
+
+TEST(DriveTick, ConsecutiveTickOverruns) {
+  h.enable();
+  h.fake.clock.set_cycles_per_read(1200);  // 1200 us a tick
+  h.hold_twist(0.1F, 0.0F, 0.0F, 3);
+  LONGS_EQUAL(0, h.app().faults());  // the third overrun is seen by the next tick
+  h.tick(1);
+  LONGS_EQUAL(fault::tick_overrun, h.app().faults());
+}
+
+TEST(DriveTick, EncoderFaultFromTheObserverInnovation) {
+  h.enable();
+  h.controller.innovation_rad = Vector3f(0.0F, 0.6F, 0.0F);
+  h.hold_twist(0.1F, 0.0F, 0.0F, 19);
+  LONGS_EQUAL(0, h.app().faults());
+  h.tick(1);
+  LONGS_EQUAL(fault::encoder_fault, h.app().faults());
+}
+
+TEST(DriveTick, GateDriverFaultLine) {
+  h.enable();
+  h.fake.driver.assert_fault(true);
+  h.tick(1);
+  LONGS_EQUAL(fault::driver_fault, h.app().faults());
+  check_outputs_off(h, BridgeMode::coast);
+}
+
+TEST(DriveTick, NonFiniteControllerOutputNeverReachesThePwm) {
+  h.enable();
+  h.controller.voltage_offset_v = Vector3f(6.0F, 6.0F, 6.0F);
+  h.tick(1);
+  DOUBLES_EQUAL(0.25, h.fake.pwm.duty()[0], 1e-6);
+  h.controller.produce_nan = true;
+  h.tick(1);
+  LONGS_EQUAL(fault::non_finite, h.app().faults());
+  check_outputs_off(h, BridgeMode::coast);
+}
+
+TEST(DriveTick, NonFiniteSensorReading) {
+  h.enable();
+  h.fake.analog.sample().bus_voltage_v = std::numeric_limits<float>::quiet_NaN();
+  h.tick(1);
+  LONGS_EQUAL(fault::non_finite, h.app().faults());
+  check_outputs_off(h, BridgeMode::coast);
+}
+
+TEST(DriveTick, OverCurrentCoastsAtOnce) {
+  reach_full_speed();
+  h.fake.analog.sample().motor_current_a = {0.0F, 15.5F, 0.0F};
+  h.hold_twist(1.0F, 0.0F, 0.0F, 4);
+  LONGS_EQUAL(0, h.app().faults());
+  h.tick(1);
+  LONGS_EQUAL(fault::over_current, h.app().faults());
+  check_outputs_off(h, BridgeMode::coast);
+  h.tick(1);
+  CHECK(h.app().state() == DriveState::fault);
+}
+
+TEST(DriveTick, OverCurrentUsesTheEstimateWithoutShunts) {
+  h.fake.analog.sample().current_sensing_available = false;
+  h.fake.analog.sample().motor_current_a = {50.0F, 50.0F, 50.0F};  // meaningless without shunts
+  h.enable();
+  h.hold_twist(0.1F, 0.0F, 0.0F, 20);
+  LONGS_EQUAL(0, h.app().faults());
+  CHECK_FALSE(h.controller.last_input.currents_valid);
+  h.controller.estimated_current_a = Vector3f(0.0F, 0.0F, -16.0F);
+  h.hold_twist(0.1F, 0.0F, 0.0F, 5);
+  LONGS_EQUAL(fault::over_current, h.app().faults());
+}
+
+TEST(DriveTick, StalledWheel) {
+  h.parameter(Operation::write, ParameterIndex::command_timeout_ms, 5000 * 1000);
+  h.controller.voltage_offset_v = Vector3f(8.0F, 0.0F, 0.0F);  // the encoders do not move
+  h.enable();
+  h.tick(499);
+  LONGS_EQUAL(0, h.app().faults());
+  h.tick(1);
+  LONGS_EQUAL(fault::stalled_wheel, h.app().faults());
+  check_outputs_off(h, BridgeMode::coast);
+}
