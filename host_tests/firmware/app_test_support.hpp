@@ -33,6 +33,10 @@ inline constexpr int kTicksPerSecond = 1000;
 inline constexpr int kCommandTimeoutTicks = 100;        // command_timeout_ms default
 inline constexpr int kFirstCommandTimeoutTicks = 1000;  // first_command_timeout_ms default
 inline constexpr int kHeartbeatPeriodTicks = 100;       // heartbeat_period_ms default
+// 1 m/s to rest at the default limits: 4 m/s^2 quick stop, 2 m/s^2 ramp.
+inline constexpr int kQuickStopFromFullSpeedTicks = 250;
+inline constexpr int kRampFromFullSpeedTicks = 500;
+inline constexpr int kSettleTicks = 10;  // from a zero reference to the estimates at rest
 }  // namespace ticks
 
 // The paper's robot at 1 kHz on a cycle counter in µs. The fake board has no

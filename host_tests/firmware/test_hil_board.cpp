@@ -120,6 +120,7 @@ TEST(HilBoard, ACompleteSampleIsOneTickAnsweredWithItsSequenceAndDuties) {
   LONGS_EQUAL(static_cast<int>(protocol::BridgeModeCode::drive), actuator.bridge_mode);
   LONGS_EQUAL(0, board.counters().sequence_errors);
   LONGS_EQUAL(2, board.counters().received_frames);
+  LONGS_EQUAL(1, board.counters().sent_frames);
 }
 
 TEST(HilBoard, ATickWithoutASampleRunsTheDriveButAnswersNothing) {
@@ -292,7 +293,7 @@ TEST(HilBoardWithTheApplication, MissingSamplesWhileEnabledLatchAFault) {
   h.parameter(Operation::write, ParameterIndex::command_timeout_ms, 1000000);
   h.enable();
   exchange();
-  for (int i = 0; i < 999; ++i) {
+  for (int i = 0; i < kTicksPerSecond - 1; ++i) {
     h.hil().on_tick();
   }
   LONGS_EQUAL(0, h.app().faults());
@@ -309,7 +310,7 @@ TEST(HilBoardWithTheApplication, LostSamplesEndInTheFaultStateAndARetransmitGets
   exchange();
   const auto driven = exchange();
   LONGS_EQUAL(static_cast<int>(protocol::BridgeModeCode::drive), driven.bridge_mode);
-  for (int i = 0; i < 100; ++i) {  // command_timeout_ms of ticks without a sample (the plant is gone)
+  for (int i = 0; i < kCommandTimeoutTicks; ++i) {  // ticks without a sample (the plant is gone)
     h.hil().on_tick();
   }
   LONGS_EQUAL(fault::hil_sensor_lost, h.app().faults());

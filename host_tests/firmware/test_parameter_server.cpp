@@ -110,7 +110,7 @@ TEST(ParameterServer, TelemetryRatesAreParameters) {
   h.parameter(Operation::write, ParameterIndex::wheel_speed_period_ms, 0);
   h.parameter(Operation::write, ParameterIndex::pose_period_ms, 100000);
   h.fake.can.sent().clear();
-  h.tick(1000);
+  h.tick(kTicksPerSecond);
   LONGS_EQUAL(0, h.count_sent<protocol::WheelSpeeds>());
   LONGS_EQUAL(10, h.count_sent<protocol::OdometryPose>());
 }

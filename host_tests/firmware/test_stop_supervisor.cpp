@@ -48,7 +48,7 @@ TEST(StopSupervisor, QuickStopRampsDownThenDisablesVoltage) {
   DOUBLES_EQUAL(1.0 - 4.0 * kTickS, h.controller.last_twist(0), 1e-5);  // 4 m/s^2 quick-stop deceleration
   h.twist(1.0F, 0.0F, 0.0F);                                            // ignored now
   LONGS_EQUAL(1, h.app().bad_input().wrong_state);
-  h.tick(249);
+  h.tick(kQuickStopFromFullSpeedTicks - 1);
   DOUBLES_EQUAL(0.0, h.controller.last_twist(0), 1e-5);
   h.tick(2);
   CHECK(h.app().state() == DriveState::switch_on_disabled);
@@ -78,17 +78,17 @@ TEST(StopSupervisor, AFaultDuringAControlledStopCoastsAtOnce) {
 
 TEST(StopSupervisor, CommandTimeoutDeceleratesAtTheLimitThenHolds) {
   reach_full_speed();
-  // The last command came at tick 580 of hold_twist; 100 ms default timeout.
-  h.tick(80);
+  // The last command came 20 ticks before the end of hold_twist.
+  h.tick(kCommandTimeoutTicks - 20);
   CHECK(h.app().state() == DriveState::operation_enabled);
   h.tick(1);
   CHECK(h.app().state() == DriveState::fault_reaction_active);
   LONGS_EQUAL(fault::command_timeout, h.app().faults());
   DOUBLES_EQUAL(1.0 - 2.0 * kTickS, h.controller.last_twist(0), 1e-5);  // 2 m/s^2 configured limit
   CHECK(h.fake.pwm.mode() == BridgeMode::drive);                        // still driving the ramp
-  h.tick(250);
+  h.tick(kRampFromFullSpeedTicks / 2);
   DOUBLES_EQUAL(0.5 - 2.0 * kTickS, h.controller.last_twist(0), 1e-4);
-  h.tick(260);
+  h.tick(kRampFromFullSpeedTicks / 2 + kSettleTicks);
   CHECK(h.app().state() == DriveState::fault);
   check_outputs_off(h, BridgeMode::brake);  // hold
 }
@@ -108,7 +108,7 @@ TEST(StopSupervisor, EmergencyStopRampsAtTheQuickStopLimitThenHolds) {
   h.tick(1);
   LONGS_EQUAL(fault::emergency_stop, h.app().faults());
   DOUBLES_EQUAL(1.0 - 4.0 * kTickS, h.controller.last_twist(0), 1e-5);
-  h.tick(260);
+  h.tick(kQuickStopFromFullSpeedTicks + kSettleTicks);
   CHECK(h.app().state() == DriveState::fault);
   check_outputs_off(h, BridgeMode::brake);
 }

@@ -34,7 +34,7 @@ TEST_GROUP(TelemetryScheduler) {
 };
 
 TEST(TelemetryScheduler, HeartbeatAtTenHertzWithStateFaultsAndAliveCounter) {
-  h.tick(1000);
+  h.tick(kTicksPerSecond);
   LONGS_EQUAL(10, h.count_sent<protocol::Heartbeat>());
   protocol::Heartbeat heartbeat;
   CHECK_TRUE(h.last_sent(heartbeat));
@@ -45,7 +45,7 @@ TEST(TelemetryScheduler, HeartbeatAtTenHertzWithStateFaultsAndAliveCounter) {
 }
 
 TEST(TelemetryScheduler, TelemetryAtTheDefaultRates) {
-  h.tick(1000);
+  h.tick(kTicksPerSecond);
   LONGS_EQUAL(100, h.count_sent<protocol::WheelSpeeds>());
   LONGS_EQUAL(100, h.count_sent<protocol::MotorCurrents>());
   LONGS_EQUAL(100, h.count_sent<protocol::MotorVoltages>());
@@ -73,7 +73,7 @@ TEST(TelemetryScheduler, EstimatesAndOdometryAreReported) {
                                           Vector3f(0.5F, 0.0F, 0.0F) * kTickS * counts_per_rad;
   Eigen::Vector3f carry = Eigen::Vector3f::Zero();
   h.enable();
-  for (int i = 0; i < 1000; ++i) {
+  for (int i = 0; i < kTicksPerSecond; ++i) {
     if (i % 20 == 0) {
       h.twist(0.5F, 0.0F, 0.0F);
     }

@@ -27,6 +27,7 @@
 // --flash: the two parameter pages (created erased if missing); the node id
 //   and every other drive parameter live there (set them over CAN, kiwi-ctl).
 // Runs until SIGINT/SIGTERM and then prints a summary.
+#include <CLI/CLI.hpp>
 #include <poll.h>
 #include <signal.h>
 #include <time.h>
@@ -96,44 +97,47 @@ struct Options {
 
 Options parse(int argc, char** argv) {
   Options options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string option = argv[i];
-    if (option == "--help" || option == "-h") {
-      usage("");
+  CLI::App cli{"the drive application as a Linux process", "kiwi-fw"};
+  cli.set_help_flag();  // usage() is the help
+  bool help = false;
+  cli.add_flag("-h,--help", help);
+  cli.add_option("--can", options.interface_name);
+  cli.add_option("--plant", options.plant);
+  cli.add_option("--params", options.params_path);
+  cli.add_option("--controller", options.controller);
+  cli.add_option("--gains", options.gains_path);
+  cli.add_option("--write-gains", options.write_gains_path);
+  cli.add_option("--flash", options.flash_path);
+  std::string sample_timeout_text;
+  std::string rate_text;
+  CLI::Option* sample_timeout = cli.add_option("--sample-timeout-ms", sample_timeout_text);
+  CLI::Option* rate = cli.add_option("--rate-hz", rate_text);
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ExtrasError&) {
+    const std::vector<std::string> extras = cli.remaining();
+    usage("unknown option " + (extras.empty() ? std::string() : extras.front()));
+  } catch (const CLI::ArgumentMismatch&) {
+    usage(std::string("missing value for ") + argv[argc - 1]);
+  } catch (const CLI::ParseError& error) {
+    usage(error.what());
+  }
+  if (help) {
+    usage("");
+  }
+  if (sample_timeout->count() > 0) {
+    char* end = nullptr;
+    options.sample_timeout_ms = std::strtol(sample_timeout_text.c_str(), &end, 10);
+    if (end == sample_timeout_text.c_str() || *end != '\0' || options.sample_timeout_ms < 0 ||
+        options.sample_timeout_ms > 60000) {
+      usage("--sample-timeout-ms must be a whole number in 0..60000");
     }
-    if (i + 1 >= argc) {
-      usage("missing value for " + option);
-    }
-    const std::string value = argv[++i];
-    if (option == "--can") {
-      options.interface_name = value;
-    } else if (option == "--plant") {
-      options.plant = value;
-    } else if (option == "--params") {
-      options.params_path = value;
-    } else if (option == "--controller") {
-      options.controller = value;
-    } else if (option == "--gains") {
-      options.gains_path = value;
-    } else if (option == "--write-gains") {
-      options.write_gains_path = value;
-    } else if (option == "--flash") {
-      options.flash_path = value;
-    } else if (option == "--sample-timeout-ms") {
-      char* end = nullptr;
-      options.sample_timeout_ms = std::strtol(value.c_str(), &end, 10);
-      if (end == value.c_str() || *end != '\0' || options.sample_timeout_ms < 0 ||
-          options.sample_timeout_ms > 60000) {
-        usage("--sample-timeout-ms must be a whole number in 0..60000");
-      }
-    } else if (option == "--rate-hz") {
-      char* end = nullptr;
-      options.rate_hz = std::strtod(value.c_str(), &end);
-      if (end == value.c_str() || *end != '\0' || !(options.rate_hz >= 100.0 && options.rate_hz <= 20000.0)) {
-        usage("--rate-hz must be a number in 100..20000");
-      }
-    } else {
-      usage("unknown option " + option);
+  }
+  if (rate->count() > 0) {
+    char* end = nullptr;
+    options.rate_hz = std::strtod(rate_text.c_str(), &end);
+    if (end == rate_text.c_str() || *end != '\0' || !(options.rate_hz >= 100.0 && options.rate_hz <= 20000.0)) {
+      usage("--rate-hz must be a number in 100..20000");
     }
   }
   if (!options.write_gains_path.empty()) {

@@ -11,6 +11,7 @@ namespace kiwi::hal {
 struct SensorLinkCounters {
   std::uint16_t sequence_errors = 0;  // samples lost, repeated, reordered or split
   std::uint16_t received_frames = 0;  // frames the link took off the bus
+  std::uint16_t sent_frames = 0;      // answers sent
   std::uint16_t dropped_frames = 0;   // answers the bus could not queue
 };
 

@@ -197,7 +197,9 @@ class HilBoard final : public hal::QuadratureEncoders,
     actuator.sequence = answered_sequence_;
     hal::CanFrame frame;
     protocol::encode(actuator, node_id_, frame);
-    if (!bus_.send(frame)) {
+    if (bus_.send(frame)) {
+      count(counters_.sent_frames);
+    } else {
       count(counters_.dropped_frames);
     }
   }

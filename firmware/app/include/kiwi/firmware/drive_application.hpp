@@ -190,6 +190,7 @@ class DriveApplication final : public hal::TickHandler {
     bad_input_.tx_dropped =
         static_cast<std::uint16_t>(bad_input_.tx_dropped + (now.dropped_frames - link_seen_.dropped_frames));
     dispatcher_.add_received(static_cast<std::uint16_t>(now.received_frames - link_seen_.received_frames));
+    sender_.add_sent(static_cast<std::uint16_t>(now.sent_frames - link_seen_.sent_frames));
     link_seen_ = now;
   }
 

@@ -38,6 +38,8 @@ class FrameSender {
   void address(std::uint8_t node_id) { node_id_ = node_id; }
   [[nodiscard]] std::uint8_t node_id() const { return node_id_; }
   [[nodiscard]] std::uint16_t sent_frames() const { return sent_frames_; }
+  // Frames a sensor link sent on the drive's behalf.
+  void add_sent(std::uint16_t frames) { sent_frames_ = static_cast<std::uint16_t>(sent_frames_ + frames); }
 
   template <typename Message>
   void send(const Message& message) {
