@@ -61,9 +61,10 @@ set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH "Host build 
 # Whole-tick instruction counts allowed (worst, mean), deterministic under
 # -icount shift=0: the measured figures (README "On target") + 10 %, so a
 # regression fails ...closed-loop.instruction_ceiling. A change that costs
-# instructions on purpose updates these and the README's table. The issue's
+# instructions on purpose updates these and the README's table. Measured with
+# every safety check on (the motor constants from the composition root). The
 # 700 for the float tick is not met yet (see README).
-set(KIWI_TICK_CEILING_float 10250 2010)  # measured at b4a69d0: 9320 1827
+set(KIWI_TICK_CEILING_float 10542 2280)  # measured: worst 9583, mean 2072
 set(KIWI_TICK_CEILING_fixed 26850 17030)  # measured at b4a69d0: 24408 15479
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
