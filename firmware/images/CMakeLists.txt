@@ -65,7 +65,7 @@ set(KIWI_HOST_TOOLS_DIR ${PROJECT_SOURCE_DIR}/build/host CACHE PATH "Host build 
 # every safety check on (the motor constants from the composition root). The
 # 700 for the float tick is not met yet (see README).
 set(KIWI_TICK_CEILING_float 10542 2280)  # measured: worst 9583, mean 2072
-set(KIWI_TICK_CEILING_fixed 26850 17030)  # measured at b4a69d0: 24408 15479
+set(KIWI_TICK_CEILING_fixed 26850 17030)  # measured: worst 25728, mean 16760
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
   set(closed_loop ${image}-closed-loop)
