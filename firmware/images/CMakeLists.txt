@@ -59,10 +59,11 @@ endif()
 set(KIWI_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with the standard library (test scripts)")
 # Whole-tick instruction counts allowed (worst, mean), deterministic under
 # -icount shift=0: the measured figures (docs/figures.md, "On target") + 10 %,
-# so a regression fails ...closed-loop.instruction_ceiling. A change that costs
-# instructions on purpose updates these and that table (scripts/figures).
-set(KIWI_TICK_CEILING_float 10250 2010)
-set(KIWI_TICK_CEILING_fixed 26850 17030)
+# so a regression fails ...closed-loop.instruction_ceiling, measured with every
+# safety check on (the motor constants from the composition root). A change
+# that costs instructions on purpose updates these and that table (scripts/figures).
+set(KIWI_TICK_CEILING_float 10542 2280)  # measured: worst 9583, mean 2072
+set(KIWI_TICK_CEILING_fixed 26850 17030)  # measured: worst 25728, mean 16760
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
   set(closed_loop ${image}-closed-loop)
@@ -130,9 +131,10 @@ endif()
 if(KIWI_BOARD STREQUAL "nucleo-g474re" AND TARGET kiwi_firmware_app AND TARGET kiwi_control_gains)
   foreach(variant drive hil)
     set(drive_image kiwidrive-nucleo-g474re-${variant})
-    add_executable(${drive_image} main_nucleo_g474re_drive.cpp)
-    target_include_directories(${drive_image} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(${drive_image} PRIVATE kiwi_board kiwi_firmware_app kiwi_firmware_text kiwi_control_gains
+    add_executable(${drive_image} nucleo-g474re/main_drive.cpp)
+    # nucleo-g474re/configuration.hpp and the board's nucleo-g474re/board_config.hpp
+    target_include_directories(${drive_image} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/boards)
+    target_link_libraries(${drive_image} PRIVATE kiwi_board kiwi_board_hil kiwi_firmware_app kiwi_firmware_text kiwi_control_gains
                                                  kiwi_eigen kiwi_warnings)
     target_compile_options(${drive_image} PRIVATE ${KIWI_BOARD_APP_FLAGS})
     if(variant STREQUAL "hil")
