@@ -60,3 +60,6 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_subdirectory(host_tests)
   endif()
 endif()
+
+# After every target: firmware links runtime control code only (architecture tests).
+include(cmake/KiwiArchitecture.cmake)

@@ -1,20 +1,15 @@
-# Observer and control laws: pure C++, no HAL, no OS.
-add_library(kiwi_control_core INTERFACE)
-target_include_directories(kiwi_control_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(kiwi_control_core INTERFACE kiwi_model_core)
-
-# Host-side design (Riccati solver, LQR/Kalman, gain files); never on target.
+# Observer and control laws, pure C++ (no HAL, no OS), split by where they run:
+#   runtime/  kiwi_control_runtime: the only control code firmware links
+#   design/   kiwi_control_design: Riccati, LQR/Kalman, Q formats, gain files (host)
+#   sim/      kiwi_control_sim: the simulated drivetrain and its H-bridges (host
+#             and the emulated targets); kiwi_control_scenarios: the closed-loop
+#             scenarios of kiwi-sim and the tests (host)
+# cmake/KiwiArchitecture.cmake checks that no firmware target links more than runtime.
+add_subdirectory(runtime)
 if(NOT CMAKE_CROSSCOMPILING)
-  add_library(kiwi_control_design STATIC src/design.cpp src/riccati.cpp src/fixed_design.cpp src/gain_file.cpp)
-  target_link_libraries(kiwi_control_design PUBLIC kiwi_control_core kiwi_model_params PRIVATE kiwi_warnings)
-  # The closed-loop scenarios of kiwi-sim and the tests: apart, so kiwi-fw and
-  # kiwi-gains (every build's first programs) do not wait for it.
-  if(NOT KIWI_GAINS_STANDALONE)
-    add_library(kiwi_control_sim STATIC src/scenario.cpp)
-    target_link_libraries(kiwi_control_sim PUBLIC kiwi_control_design PRIVATE kiwi_warnings)
-    target_compile_options(kiwi_control_sim PRIVATE $<$<CONFIG:Debug>:${KIWI_NUMERIC_OPT}>)
-  endif()
+  add_subdirectory(design)
 endif()
+add_subdirectory(sim)
 
 # Gain sets compiled into the firmware, designed at build time by kiwi-gains
 # from the parameter files and regenerated when a file changes:
@@ -70,13 +65,6 @@ if(NOT KIWI_GAINS_STANDALONE)
   add_custom_target(kiwi_control_gains_generate DEPENDS ${gains_headers})
   add_library(kiwi_control_gains INTERFACE)
   target_include_directories(kiwi_control_gains INTERFACE ${gains_dir})
-  target_link_libraries(kiwi_control_gains INTERFACE kiwi_control_core)
+  target_link_libraries(kiwi_control_gains INTERFACE kiwi_control_runtime)
   add_dependencies(kiwi_control_gains kiwi_control_gains_generate)
-endif()
-
-# The closed-loop tests and kiwi-sim run the design and the simulator for
-# tens of thousands of ticks; unoptimised Eigen is ~500× slower, so the host
-# design library is optimised in every configuration.
-if(TARGET kiwi_control_design)
-  target_compile_options(kiwi_control_design PRIVATE $<$<CONFIG:Debug>:${KIWI_NUMERIC_OPT}>)
 endif()

@@ -7,4 +7,4 @@ add_library(kiwi_firmware_app STATIC
   src/safety_monitor.cpp
   src/state_machine.cpp)
 target_include_directories(kiwi_firmware_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(kiwi_firmware_app PUBLIC kiwi_protocol kiwi_hal kiwi_model_core kiwi_control_core PRIVATE kiwi_warnings)
+target_link_libraries(kiwi_firmware_app PUBLIC kiwi_protocol kiwi_hal kiwi_model_core kiwi_control_runtime PRIVATE kiwi_warnings)

@@ -70,13 +70,15 @@ if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET
   set(closed_loop ${image}-closed-loop)
   add_executable(${closed_loop} main_closed_loop.cpp)
   target_include_directories(${closed_loop} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${closed_loop} PRIVATE kiwi_board kiwi_firmware_app kiwi_firmware_text kiwi_control_gains kiwi_eigen
+  target_link_libraries(${closed_loop} PRIVATE kiwi_board kiwi_firmware_app kiwi_firmware_text kiwi_control_gains kiwi_control_sim kiwi_eigen
                                                kiwi_warnings)
   target_compile_options(${closed_loop} PRIVATE ${KIWI_BOARD_APP_FLAGS})
   if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")
     target_compile_definitions(${closed_loop} PRIVATE KIWI_CLOSED_LOOP_FIXED)
   endif()
   kiwi_firmware_image(${closed_loop})
+  # Its plant runs beside the application: the one image that may link kiwi_control_sim.
+  set_target_properties(${closed_loop} PROPERTIES KIWI_SIMULATED_PLANT ON)
 
   set(reference ${KIWI_HOST_TOOLS_DIR}/host_tests/boards/closed_loop_reference)
   if(KIWI_BOARD_CLOSED_LOOP STREQUAL "fixed")

@@ -42,7 +42,7 @@ set_tests_properties(boards.readme_pin_map.nucleo-g474re PROPERTIES LABELS "unit
 if(TARGET kiwi_firmware_app AND TARGET kiwi_control_gains AND TARGET kiwi_model_params)
   add_executable(closed_loop_reference closed_loop_reference_main.cpp)
   target_include_directories(closed_loop_reference PRIVATE ${PROJECT_SOURCE_DIR}/firmware/images)
-  target_link_libraries(closed_loop_reference PRIVATE kiwi_firmware_app kiwi_firmware_text kiwi_control_gains kiwi_model_params
+  target_link_libraries(closed_loop_reference PRIVATE kiwi_firmware_app kiwi_firmware_text kiwi_control_gains kiwi_control_sim kiwi_model_params
                                                       kiwi_eigen kiwi_warnings)
   # Round like the soft-float Cortex-M3: no fused multiply-adds, no SIMD
   # reordering. Optimised even in Debug: 48 000 ticks of unoptimised Eigen take minutes.

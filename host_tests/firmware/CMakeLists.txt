@@ -11,7 +11,7 @@ target_include_directories(firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fa
 if(TARGET kiwi_control_design)
   kiwi_add_test_program(firmware_closed_loop_tests
     SOURCES test_closed_loop.cpp test_fault_injection.cpp
-    LIBRARIES kiwi_firmware_app kiwi_control_design
+    LIBRARIES kiwi_firmware_app kiwi_control_design kiwi_control_sim
     LABELS firmware)
   target_include_directories(firmware_closed_loop_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_closed_loop_tests PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
@@ -23,7 +23,7 @@ if(TARGET kiwi_control_design)
   # memory at the start and the end, fails on drift or growth (3.6 million
   # ticks of plant, firmware and controller).
   add_executable(firmware_endurance endurance_main.cpp)
-  target_link_libraries(firmware_endurance PRIVATE kiwi_firmware_app kiwi_control_design kiwi_warnings
+  target_link_libraries(firmware_endurance PRIVATE kiwi_firmware_app kiwi_control_design kiwi_control_sim kiwi_warnings
                                                    PkgConfig::CPPUTEST)
   target_include_directories(firmware_endurance PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_endurance PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
@@ -42,7 +42,7 @@ if(TARGET kiwi_control_design)
 
   # Figures, not a test: what a tick costs on this host (build it in host-release).
   add_executable(firmware_tick_benchmark tick_benchmark.cpp)
-  target_link_libraries(firmware_tick_benchmark PRIVATE kiwi_firmware_app kiwi_control_design kiwi_warnings)
+  target_link_libraries(firmware_tick_benchmark PRIVATE kiwi_firmware_app kiwi_control_design kiwi_control_sim kiwi_warnings)
   target_include_directories(firmware_tick_benchmark PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_tick_benchmark PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
 endif()

@@ -18,6 +18,7 @@
 #include "app_test_support.hpp"
 #include "kiwi/control/design.hpp"
 #include "kiwi/control/drive_controller.hpp"
+#include "kiwi/control/h_bridge.hpp"
 #include "kiwi/control/per_wheel_pi.hpp"
 #include "kiwi/control/plant_simulator.hpp"
 #include "kiwi/model/kinematics.hpp"
@@ -81,7 +82,7 @@ class SimulatedRobot {
   };
 
   explicit SimulatedRobot(const control::PlantEffects& effects = {})
-      : plant(robot(), kTickS, effects), h(robot_config()), back_emf_(back_emf_v_per_wheel_rad_s()) {
+      : plant(robot(), kTickS, effects), h(robot_config()) {
     sync_sensors();
   }
 
@@ -182,34 +183,21 @@ class SimulatedRobot {
     }
   }
 
-  // The voltages the bridges put across each motor for the next period.
+  // The bridges for the next period, with what the injection breaks.
   void actuate() {
     const auto& duty = h.fake.pwm.duty();
-    const double nominal_v = plant.bus_voltage_v();
+    const hal::BridgeMode mode = h.fake.pwm.mode();
     // A sagging supply scales what every duty yields (the plant applies duty x its bus voltage).
-    const double supply_scale = inject.supply_v > 0.0 ? inject.supply_v / nominal_v : 1.0;
+    const double supply_scale = inject.supply_v > 0.0 ? inject.supply_v / plant.bus_voltage_v() : 1.0;
     Eigen::Vector3d duty_eff = Eigen::Vector3d::Zero();
-    for (int w = 0; w < 3; ++w) {
-      const auto i = static_cast<std::size_t>(w);
-      const double back_emf_duty = back_emf_(w) * plant.wheel_speed_rad_s()(w) / nominal_v;
-      switch (h.fake.pwm.mode()) {
-        case hal::BridgeMode::drive:
-          duty_eff(w) = static_cast<double>(duty[i]) * supply_scale;
-          break;
-        case hal::BridgeMode::brake:
-          duty_eff(w) = 0.0;  // both low sides on: the motor is shorted
-          break;
-        case hal::BridgeMode::coast:
-          // Open bridges: the current decays to zero within the electrical time
-          // constant (freewheel diodes), i.e. the bridge sits at the back-EMF.
-          duty_eff(w) = back_emf_duty;
-          break;
+    std::array<bool, 3> open{};
+    for (std::size_t w = 0; w < 3; ++w) {
+      if (mode == hal::BridgeMode::drive) {
+        duty_eff(static_cast<Eigen::Index>(w)) = static_cast<double>(duty[w]) * supply_scale;
       }
-      if (inject.motor_open[i]) {
-        duty_eff(w) = back_emf_duty;  // an open lead: no current whatever the bridge does
-      }
+      open[w] = mode == hal::BridgeMode::coast || inject.motor_open[w];  // an open lead: no current path
     }
-    plant.set_duties(duty_eff);
+    control::set_bridges(plant, duty_eff, open);
   }
 
   void integrate_true_pose(const Eigen::Vector3d& twist_before) {
@@ -244,7 +232,6 @@ class SimulatedRobot {
         static_cast<float>(inject.supply_v > 0.0 ? inject.supply_v : plant.bus_voltage_v());
   }
 
-  Eigen::Vector3d back_emf_;
   Pose2d true_pose_;
   long ticks_ = 0;
   std::size_t scanned_frames_ = 0;

@@ -1,7 +1,7 @@
 # kiwi-fw: the drive application as a Linux process on SocketCAN, with the
 # plant in-process (sim) or on the bus (hil, lock-step with kiwi-plant).
 # Needs the gain design (kiwi_control_design) and the plant (tools/kiwi-plant).
-if(NOT TARGET kiwi_control_design OR NOT EXISTS ${PROJECT_SOURCE_DIR}/control/include/kiwi/control/plant_simulator.hpp)
+if(NOT TARGET kiwi_control_design OR NOT EXISTS ${PROJECT_SOURCE_DIR}/control/sim/include/kiwi/control/plant_simulator.hpp)
   message(STATUS "kiwi-fw: the control library's design or plant simulator is missing, kiwi-fw not built")
   return()
 endif()

@@ -9,12 +9,12 @@ add_executable(kiwi-hil-link-bench link_bench.cpp)
 target_link_libraries(kiwi-hil-link-bench PRIVATE kiwi_plant_link kiwi_warnings)
 
 # The simulated drivetrain is the control library's PlantSimulator.
-if(NOT EXISTS ${PROJECT_SOURCE_DIR}/control/include/kiwi/control/plant_simulator.hpp)
-  message(STATUS "kiwi-plant: control/include/kiwi/control/plant_simulator.hpp missing, kiwi-plant not built")
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/control/sim/include/kiwi/control/plant_simulator.hpp)
+  message(STATUS "kiwi-plant: control/sim/include/kiwi/control/plant_simulator.hpp missing, kiwi-plant not built")
   return()
 endif()
 add_library(kiwi_plant_model STATIC drivetrain_plant.cpp)
-target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_core kiwi_model_core PRIVATE kiwi_warnings)
+target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_sim kiwi_model_core PRIVATE kiwi_warnings)
 
 add_executable(kiwi-plant main.cpp)
 target_link_libraries(kiwi-plant PRIVATE kiwi_plant_model kiwi_model_params kiwi_warnings)

@@ -20,26 +20,17 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed) {
 DrivetrainPlant::DrivetrainPlant(const model::Parameters& parameters, double period_s,
                                  const control::PlantEffects& effects)
     : simulator_(parameters, period_s, effects), period_s_(period_s) {
-  for (int i = 0; i < 3; ++i) {
-    const auto& motor = parameters.motors[static_cast<std::size_t>(i)];
-    back_emf_v_per_rad_s_(i) = motor.speed_constant_v_s_per_rad / parameters.gear_ratio;
-  }
   simulator_.reset();
 }
 
 void DrivetrainPlant::step(const ActuatorCommand& command) {
   const Eigen::Vector3d twist_before = body_twist();
-  switch (command.mode) {
-    case hal::BridgeMode::drive:
-      simulator_.set_duties(Eigen::Vector3d(command.duty[0], command.duty[1], command.duty[2]));
-      break;
-    case hal::BridgeMode::brake:
-      simulator_.set_duties(Eigen::Vector3d::Zero());
-      break;
-    case hal::BridgeMode::coast:
-      simulator_.set_voltages(back_emf_v_per_rad_s_.cwiseProduct(simulator_.wheel_speed_rad_s()));
-      break;
-  }
+  const bool drive = command.mode == hal::BridgeMode::drive;
+  const bool open = command.mode == hal::BridgeMode::coast;
+  control::set_bridges(
+      simulator_,
+      drive ? Eigen::Vector3d(command.duty[0], command.duty[1], command.duty[2]) : Eigen::Vector3d::Zero(),
+      {open, open, open});
   simulator_.advance();
   peak_current_a_ = std::fmax(peak_current_a_, simulator_.current_a().cwiseAbs().maxCoeff());
   // Pose: trapezoidal twist, rotated at the mid-period heading.

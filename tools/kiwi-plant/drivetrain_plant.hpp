@@ -4,16 +4,15 @@
 // rotating-frame load) driven by H-bridge commands, plus the true pose in the
 // global frame, which the simulator itself does not track.
 //
-// Bridge modes: drive applies the duties; brake shorts the motors (0 V);
-// coast opens the bridges: the freewheel diodes drive the current to zero
-// within the electrical time constant, modelled as the bridge voltage that
-// equals the back-EMF (no current, no torque; the wheels roll on).
+// Bridge modes: drive applies the duties, brake shorts the motors, coast opens
+// the bridges (the control library's bridge model, kiwi/control/h_bridge.hpp).
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
 
+#include "kiwi/control/h_bridge.hpp"
 #include "kiwi/control/plant_simulator.hpp"
 #include "kiwi/model/parameters.hpp"
 #include "plant_link.hpp"
@@ -50,7 +49,6 @@ class DrivetrainPlant {
  private:
   control::PlantSimulator<double> simulator_;
   double period_s_;
-  Eigen::Vector3d back_emf_v_per_rad_s_;
   Pose pose_;
   std::uint64_t steps_ = 0;
   double peak_current_a_ = 0.0;

@@ -1,5 +1,5 @@
 add_executable(kiwi-sim main.cpp)
-target_link_libraries(kiwi-sim PRIVATE kiwi_control_sim kiwi_model_params kiwi_warnings)
+target_link_libraries(kiwi-sim PRIVATE kiwi_control_scenarios kiwi_model_params kiwi_warnings)
 target_compile_definitions(kiwi-sim PRIVATE KIWI_SIM_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot.py")
 # The command-line helper shared with kiwi-gains.
 target_include_directories(kiwi-sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../kiwi-gains)

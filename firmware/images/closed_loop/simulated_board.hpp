@@ -1,6 +1,6 @@
 // A board whose motors, encoders, current sensors and CAN peer are simulated:
 // every HAL interface the drive application uses, backed by the plant
-// simulator (control/plant_simulator.hpp) and fixed-size buffers. The same
+// simulator and its H-bridges (kiwi/control/h_bridge.hpp) and fixed-size buffers. The same
 // header runs on the emulated Cortex-M targets and on the host, so the two
 // produce the same trajectory. The console comes from the real board; the
 // application's clock is simulated time (one tick period per plant period, as
@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "kiwi/control/h_bridge.hpp"
 #include "kiwi/control/plant_simulator.hpp"
 #include "kiwi/hal/board.hpp"
 
@@ -86,11 +87,14 @@ class SimulatedBoard final : public hal::PwmOutput,
     return hal::Board{*this, *this, *this, *this, clock_, *this, *this, *this, *this, console_};
   }
 
-  // One PWM period of the plant with the duties the last tick wrote. Coast is
-  // simulated as zero duty (the model has no open-circuit state).
+  // One PWM period of the plant with the bridges as the last tick left them:
+  // open in coast or with the gate driver disabled.
   void advance_plant() {
-    const bool driving = mode_ == hal::BridgeMode::drive && enabled_;
-    plant_.set_duties(driving ? Plant::Vector(duty_[0], duty_[1], duty_[2]) : Plant::Vector::Zero());
+    const bool open = mode_ == hal::BridgeMode::coast || !enabled_;
+    control::set_bridges(
+        plant_,
+        mode_ == hal::BridgeMode::drive ? Plant::Vector(duty_[0], duty_[1], duty_[2]) : Plant::Vector::Zero(),
+        {open, open, open});
     plant_.advance();
     clock_.advance();
   }

@@ -1,5 +1,5 @@
-// A controller with the shape of the control contract (reset,
-// set_twist_command, step) whose outputs a test sets: voltages proportional to
+// A controller with the control contract (kiwi::control::DriveControllerContract)
+// whose outputs a test sets: voltages proportional to
 // the commanded twist's wheel speeds, speed estimates from the increments, and
 // innovation or non-finite values on request. It records every call.
 #pragma once
@@ -30,6 +30,8 @@ struct FakeControlOutput {
 class FakeController {
  public:
   using Vector = Eigen::Matrix<float, 3, 1>;
+  using Input = FakeControlInput<float>;
+  using Output = FakeControlOutput<float>;
 
   void reset() { ++resets; }
   void set_twist_command(const Vector& twist) { last_twist = twist; }

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -10,7 +11,6 @@ namespace kiwi::control {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kUnlimited = 1e6;  // a shaping limit above this means "no shaping"
 
 std::int8_t bits_for_range(double bound) {
@@ -136,25 +136,12 @@ Matrices matrices(const DriveGains<double>& g) {
 
 }  // namespace
 
-namespace {
-
-// 2^bits, exact; multiplying by it is what std::ldexp does, without the libm
-// call (the simulator converts every signal of every tick).
-double power_of_two(int bits) {
-  if (bits > 62 || bits < -62) {
-    return std::ldexp(1.0, bits);
-  }
-  const auto magnitude = static_cast<double>(std::uint64_t{1} << (bits < 0 ? -bits : bits));
-  return bits < 0 ? 1.0 / magnitude : magnitude;
-}
-
-}  // namespace
-
+// The run-time conversions (fixed_point_adapter.hpp), in double.
 std::int32_t to_fixed(double value, int bits) {
-  return fixed::saturate_to_int32(std::llround(value * power_of_two(bits)));
+  return fixed::to_q(value, bits);
 }
 double from_fixed(std::int32_t raw, int bits) {
-  return static_cast<double>(raw) * power_of_two(-bits);
+  return fixed::from_q<double>(raw, bits);
 }
 
 FixedFormat choose_fixed_format(const DriveGains<double>& g, const model::Parameters& p) {
@@ -216,7 +203,8 @@ FixedGains make_fixed_gains(const DriveGains<double>& g, const model::Parameters
   out.weighted_from_rad_s = quantise_scalar(g.pitch_radius_m, f.twist_bits, f.twist_bits);
   out.force_from_twist_product =
       quantise_scalar(g.body_mass_kg / g.pitch_radius_m, f.twist_bits, f.force_bits);
-  out.radians_per_count = quantise_scalar(2.0 * kPi / p.encoder_counts_per_wheel_rev(), 0, f.angle_bits);
+  out.radians_per_count =
+      quantise_scalar(2.0 * std::numbers::pi / p.encoder_counts_per_wheel_rev(), 0, f.angle_bits);
   out.integrator_limit = to_fixed(g.integrator_limit_rad, f.integrator_bits);
   out.wheel_speed_limit = to_fixed(g.wheel_speed_limit_rad_s, f.speed_bits);
   out.shaping = g.twist_accel_limit < kUnlimited && g.twist_jerk_limit < kUnlimited;
@@ -244,35 +232,22 @@ double worst_quantisation_error(const DriveGains<double>& g, const FixedGains& q
 FixedControlInput to_fixed_input(const FixedFormat& f, const Eigen::Vector3d& angle_increment_rad,
                                  const Eigen::Vector3d& current_a, bool currents_valid,
                                  double bus_voltage_v) {
-  FixedControlInput in;
-  for (int k = 0; k < 3; ++k) {
-    in.wheel_angle_increment[static_cast<std::size_t>(k)] = to_fixed(angle_increment_rad(k), f.angle_bits);
-    in.motor_current[static_cast<std::size_t>(k)] = to_fixed(current_a(k), f.current_bits);
-  }
-  in.currents_valid = currents_valid;
-  in.bus_voltage = to_fixed(bus_voltage_v, f.voltage_bits);
-  return in;
+  return to_fixed_input(f,
+                        ControlInput<double>{angle_increment_rad, current_a, currents_valid, bus_voltage_v});
 }
 
 FixedVector to_fixed_twist(const FixedFormat& f, const Eigen::Vector3d& twist) {
-  return {to_fixed(twist(0), f.twist_bits), to_fixed(twist(1), f.twist_bits),
-          to_fixed(twist(2), f.twist_bits)};
+  return fixed::to_q(twist, f.twist_bits);
 }
-
-namespace {
-Eigen::Vector3d from_fixed_vector(const FixedVector& v, int bits) {
-  return {from_fixed(v[0], bits), from_fixed(v[1], bits), from_fixed(v[2], bits)};
-}
-}  // namespace
 
 Eigen::Vector3d voltage_from_fixed(const FixedFormat& f, const FixedControlOutput& out) {
-  return from_fixed_vector(out.voltage, f.voltage_bits);
+  return fixed::from_q<double>(out.voltage, f.voltage_bits);
 }
 Eigen::Vector3d speed_from_fixed(const FixedFormat& f, const FixedControlOutput& out) {
-  return from_fixed_vector(out.estimated_wheel_speed, f.speed_bits);
+  return fixed::from_q<double>(out.estimated_wheel_speed, f.speed_bits);
 }
 Eigen::Vector3d current_from_fixed(const FixedFormat& f, const FixedControlOutput& out) {
-  return from_fixed_vector(out.estimated_current, f.current_bits);
+  return fixed::from_q<double>(out.estimated_current, f.current_bits);
 }
 
 }  // namespace kiwi::control

@@ -1,11 +1,13 @@
 // Host side of the fixed-point controller: choosing the Q formats from the
-// parameter set, quantising the double-precision gains, and converting the
-// simulator's signals (double) to and from the integer formats.
+// parameter set and quantising the double-precision gains. The signal
+// conversions below are the run-time ones (fixed_point_adapter.hpp) on Eigen
+// vectors, for the tests that drive the integer controller directly.
 #pragma once
 
 #include <Eigen/Core>
 
 #include "kiwi/control/drive_gains.hpp"
+#include "kiwi/control/fixed_point_adapter.hpp"
 #include "kiwi/control/fixed_point_controller.hpp"
 #include "kiwi/model/parameters.hpp"
 

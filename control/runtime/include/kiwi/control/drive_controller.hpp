@@ -1,13 +1,15 @@
 // The run-time drive controllers, all with the same three member functions
-// (reset, set_twist_command, step) so the firmware application can be a
-// template over any of them:
+// (reset, set_twist_command, step: DriveControllerContract in
+// controller_contract.hpp) so the firmware application can be a template over
+// any of them:
 //   DriveController<Scalar>      steady-state Kalman observer + cross-coupled LQR
 //                                with integral action (double on the host, float
 //                                on Cortex-M4F);
 //   PerWheelPiController<Scalar> the baseline, three independent cascaded PI loops
 //                                (per_wheel_pi.hpp);
 //   FixedPointDriveController    the DriveController in Q-format integers for
-//                                FPU-less MCUs (fixed_point_controller.hpp).
+//                                FPU-less MCUs (fixed_point_controller.hpp),
+//                                behind FixedPointAdapter (fixed_point_adapter.hpp).
 // No heap, no exceptions, no virtual calls; all state is fixed-size.
 //
 // Why the observer never sees an absolute wheel angle: at top speed a float

@@ -1,5 +1,5 @@
 // The numbers the run-time controllers need, designed on the host in double
-// (control/src/design.cpp) and cast to the scalar the target runs.
+// (control/design/src/design.cpp) and cast to the scalar the target runs.
 //
 // Every field is listed once in visit_fields(); packing into a flat array (the
 // compiled-in gain sets), the gain-file reader/writer and the casts all walk

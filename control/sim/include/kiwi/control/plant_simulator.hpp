@@ -10,12 +10,14 @@
 //   spread           per-motor R and k_t factors (k_e follows k_t: same constant in SI)
 //   disturbance      an external torque per wheel, set by the caller
 // Header-only, fixed-size, no heap: the boards also run it on the target.
+// What the H-bridges put across the motors: h_bridge.hpp.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 
 #include "kiwi/model/drivetrain.hpp"
 #include "kiwi/model/kinematics.hpp"
@@ -72,8 +74,7 @@ class PlantSimulator {
     }
     gear_ratio_ = static_cast<Scalar>(p.gear_ratio);
     mass_ = static_cast<Scalar>(p.body.mass_kg);
-    counts_per_wheel_rad_ =
-        static_cast<Scalar>(p.encoder_counts_per_wheel_rev() / (2.0 * 3.14159265358979323846));
+    counts_per_wheel_rad_ = static_cast<Scalar>(p.encoder_counts_per_wheel_rev() / (2.0 * std::numbers::pi));
     nominal_bus_v_ = static_cast<Scalar>(p.electronics.bus_voltage_v);
     current_noise_a_ = static_cast<Scalar>(p.electronics.current_noise_a);
     // RK4 is accurate to ~1e-5 per step at h ≤ τ/6.
@@ -185,6 +186,7 @@ class PlantSimulator {
     return angle_rad_;
   }  // for plots; not exact after hours
   [[nodiscard]] Vector body_twist() const { return t_robot_ * speed_; }
+  [[nodiscard]] const Vector& back_emf_v_per_rad_s() const { return back_emf_; }  // per wheel rad/s
   [[nodiscard]] int substeps() const { return substeps_; }
   [[nodiscard]] const PlantEffects& effects() const { return effects_; }
 

@@ -8,18 +8,18 @@
 #include <cmath>
 #include <cstdint>
 #include <ctime>
+#include <numbers>
 #include <sstream>
 
 #include "kiwi/control/current_offset.hpp"
 #include "kiwi/control/fixed_point_design.hpp"
+#include "kiwi/control/h_bridge.hpp"
 #include "kiwi/model/kinematics.hpp"
 #pragma GCC diagnostic pop
 
 namespace kiwi::control {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 PlantEffects measured_hardware() {
   PlantEffects e;
@@ -31,46 +31,28 @@ PlantEffects measured_hardware() {
 
 double weighted_angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double cosine = a.dot(b) / (a.norm() * b.norm());
-  return std::acos(std::fmax(-1.0, std::fmin(1.0, cosine))) * 180.0 / kPi;
+  return std::acos(std::fmax(-1.0, std::fmin(1.0, cosine))) * 180.0 / std::numbers::pi;
 }
 
-// Adapters so one loop drives every controller type.
+// One loop drives every controller: each sees the signals in its own scalar
+// (the fixed-point one through its run-time adapter, in double).
+using FixedPointController = FixedPointAdapter<double>;
+
 template <typename C>
-typename C::Input make_input(const C&, const Eigen::Vector3d& increment, const Eigen::Vector3d& current,
-                             bool valid, double bus) {
+typename C::Input make_input(const Eigen::Vector3d& increment, const Eigen::Vector3d& current, bool valid,
+                             double bus) {
   using S = typename C::Vector::Scalar;
   return {increment.cast<S>(), current.cast<S>(), valid, static_cast<S>(bus)};
-}
-FixedControlInput make_input(const FixedPointDriveController& c, const Eigen::Vector3d& increment,
-                             const Eigen::Vector3d& current, bool valid, double bus) {
-  return to_fixed_input(c.gains().format, increment, current, valid, bus);
-}
-template <typename C>
-void command(C& c, const Eigen::Vector3d& twist) {
-  c.set_twist_command(twist.cast<typename C::Vector::Scalar>());
-}
-void command(FixedPointDriveController& c, const Eigen::Vector3d& twist) {
-  c.set_twist_command(to_fixed_twist(c.gains().format, twist));
 }
 template <typename C>
 Eigen::Vector3d reference_twist(const C& c) {
   return c.reference().twist().template cast<double>();
 }
-Eigen::Vector3d reference_twist(const FixedPointDriveController& c) {
-  const auto& w = c.weighted_twist_reference();
-  const int bits = c.gains().format.twist_bits;
-  const double l = from_fixed(c.gains().weighted_from_rad_s.apply(1 << bits), bits);
+Eigen::Vector3d reference_twist(const FixedPointController& c) {
+  const auto& w = c.core().weighted_twist_reference();
+  const int bits = c.format().twist_bits;
+  const double l = from_fixed(c.core().gains().weighted_from_rad_s.apply(1 << bits), bits);
   return {from_fixed(w[0], bits), from_fixed(w[1], bits), from_fixed(w[2], bits) / l};
-}
-template <typename C, typename Out>
-void read_output(const C&, const Out& out, Eigen::Vector3d& voltage, Eigen::Vector3d& speed) {
-  voltage = out.voltage_v.template cast<double>();
-  speed = out.estimated_wheel_speed_rad_s.template cast<double>();
-}
-void read_output(const FixedPointDriveController& c, const FixedControlOutput& out, Eigen::Vector3d& voltage,
-                 Eigen::Vector3d& speed) {
-  voltage = voltage_from_fixed(c.gains().format, out);
-  speed = speed_from_fixed(c.gains().format, out);
 }
 template <typename C>
 Eigen::Vector3d integrator_of(const C& c) {
@@ -80,10 +62,8 @@ Eigen::Vector3d integrator_of(const C& c) {
     return Eigen::Vector3d::Zero();
   }
 }
-Eigen::Vector3d integrator_of(const FixedPointDriveController& c) {
-  const auto& z = c.integrator();
-  const int bits = c.gains().format.integrator_bits;
-  return {from_fixed(z[0], bits), from_fixed(z[1], bits), from_fixed(z[2], bits)};
+Eigen::Vector3d integrator_of(const FixedPointController& c) {
+  return fixed::from_q<double>(c.core().integrator(), c.format().integrator_bits);
 }
 
 template <typename Controller>
@@ -93,8 +73,8 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
   PlantSimulator<double> plant(p, ts, sc.effects);
   CurrentOffsetEstimator<double> current_offset;
   if (sc.calibrate_current_offset && sc.currents_valid) {
-    // At rest with no voltage applied no current flows: the readings are offset and noise.
-    plant.set_voltages(Eigen::Vector3d::Zero());
+    // At rest with the bridges open no current flows: the readings are offset and noise.
+    set_bridges(plant, Eigen::Vector3d(Eigen::Vector3d::Zero()), {true, true, true});
     for (std::uint32_t k = 0; k < CurrentOffsetEstimator<double>::kSamplesPerEstimate; ++k) {
       plant.advance();
       for (std::size_t w = 0; w < 3; ++w) {
@@ -104,7 +84,7 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
     plant.take_angle_increment_rad();
   }
   controller.reset();
-  command(controller, sc.twist);
+  controller.set_twist_command(sc.twist.cast<typename Controller::Vector::Scalar>());
 
   const double l = p.geometry.pitch_radius_m;
   const Eigen::Vector3d weight(1.0, 1.0, l);
@@ -129,7 +109,7 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
   double standstill_peak = 0.0;
   Eigen::Vector3d standstill_low = Eigen::Vector3d::Zero();
   Eigen::Vector3d standstill_high = Eigen::Vector3d::Zero();
-  const double counts_per_rad = p.encoder_counts_per_wheel_rev() / (2.0 * kPi);
+  const double counts_per_rad = p.encoder_counts_per_wheel_rev() / (2.0 * std::numbers::pi);
 
   const auto start = std::chrono::steady_clock::now();
   const std::clock_t cpu_start = std::clock();
@@ -142,11 +122,10 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
     const Eigen::Vector3d increment = plant.take_angle_increment_rad();
     Eigen::Vector3d current_a = plant.measured_currents_a();
     current_offset.correct(current_a);
-    const auto in = make_input(controller, increment, current_a, sc.currents_valid, plant.bus_voltage_v());
+    const auto in = make_input<Controller>(increment, current_a, sc.currents_valid, plant.bus_voltage_v());
     const auto out = controller.step(in);
-    Eigen::Vector3d voltage;
-    Eigen::Vector3d speed_estimate;
-    read_output(controller, out, voltage, speed_estimate);
+    const Eigen::Vector3d voltage = out.voltage_v.template cast<double>();
+    const Eigen::Vector3d speed_estimate = out.estimated_wheel_speed_rad_s.template cast<double>();
     // Speed estimate error against the true speed at the same instant.
     const Eigen::Vector3d estimate_error = speed_estimate - plant.wheel_speed_rad_s();
     const double start_at = sc.estimate_after_settling ? (settled_at < 0.0 ? 1e300 : settled_at + 1.0) : 0.5;
@@ -161,7 +140,7 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
       est_end_sq += estimate_error.squaredNorm() / 3.0;
       ++est_end_n;
     }
-    plant.set_voltages(voltage);
+    set_bridges(plant, Eigen::Vector3d(voltage / plant.bus_voltage_v()), {false, false, false});
     plant.advance();
 
     const Eigen::Vector3d twist = plant.body_twist();
@@ -348,9 +327,8 @@ Metrics run_scenario(const model::Parameters& p, const ControllerGains<double>& 
       return run_loop(c, p, scenario, options);
     }
     case ScalarKind::fixed_point: {
-      const FixedGains fixed = make_fixed_gains(g.mimo, p);
-      FixedPointDriveController c(fixed);
-      configure(c);
+      FixedPointController c(make_fixed_gains(g.mimo, p));
+      configure(c.core());
       return run_loop(c, p, scenario, options);
     }
     case ScalarKind::double_precision:

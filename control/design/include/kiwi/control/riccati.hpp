@@ -11,7 +11,7 @@
 // its relative residual; callers reject a solution whose residual is too large.
 //
 // The solver works on dynamic-size matrices in its own translation unit
-// (control/src/riccati.cpp): the decompositions it needs are compiled once
+// (control/design/src/riccati.cpp): the decompositions it needs are compiled once
 // instead of once per problem size, which took minutes of build time per
 // including file. The fixed-size wrappers below only copy.
 #pragma once

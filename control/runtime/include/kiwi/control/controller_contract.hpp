@@ -1,0 +1,45 @@
+// The contract between the drive application and its controller, named. Every
+// tick the application hands over the sensors in SI units (Input) and applies
+// what comes back (Output); between ticks it resets the controller and sets
+// the twist command. DriveController, PerWheelPiController, FixedPointAdapter
+// and the firmware tests' fake provide it.
+#pragma once
+
+#include <Eigen/Core>
+#include <concepts>
+#include <type_traits>
+#include <utility>
+
+namespace kiwi::control {
+
+// The scalar of a controller's signals (float on the boards) and its 3-vector.
+template <typename Controller>
+using ControllerScalar =
+    std::remove_cvref_t<decltype(std::declval<typename Controller::Input&>().bus_voltage_v)>;
+template <typename Controller>
+using ControllerVector = Eigen::Matrix<ControllerScalar<Controller>, 3, 1>;
+
+template <typename C>
+concept DriveControllerContract = requires {
+  typename C::Input;
+  typename C::Output;
+}
+&&std::floating_point<ControllerScalar<C>>&& requires(C& controller, const typename C::Input& in,
+                                                      const typename C::Output& out,
+                                                      const ControllerVector<C>& twist) {
+  controller.reset();
+  controller.set_twist_command(twist);  // ξ̇, η̇ m/s, ω rad/s
+  { controller.step(in) } -> std::same_as<typename C::Output>;
+  // Input: since the last tick, per wheel.
+  { in.wheel_angle_increment_rad } -> std::convertible_to<ControllerVector<C>>;
+  { in.motor_current_a } -> std::convertible_to<ControllerVector<C>>;
+  { in.currents_valid } -> std::convertible_to<bool>;
+  // Output: what the bridges apply, and the observer's estimates.
+  { out.voltage_v } -> std::convertible_to<ControllerVector<C>>;
+  { out.estimated_wheel_speed_rad_s } -> std::convertible_to<ControllerVector<C>>;
+  { out.estimated_current_a } -> std::convertible_to<ControllerVector<C>>;
+  { out.angle_innovation_rad } -> std::convertible_to<ControllerVector<C>>;
+  { out.voltage_saturated } -> std::convertible_to<bool>;
+};
+
+}  // namespace kiwi::control

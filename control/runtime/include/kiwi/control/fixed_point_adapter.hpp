@@ -1,0 +1,108 @@
+// The fixed-point controller behind the floating-point interface of the other
+// controllers (ControlInput/ControlOutput in SI units): inputs into the
+// controller's Q formats, outputs back. The one float<->Q boundary: the
+// Cortex-M3 image runs it in float, the host's scenarios in double.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+
+#include "kiwi/control/drive_controller.hpp"
+#include "kiwi/control/fixed_point_controller.hpp"
+
+namespace kiwi::control {
+
+namespace fixed {
+
+// Scaling by a power of two is exact and commutes with rounding, so these give
+// exact arithmetic rounded once (to nearest, ties away), on every platform,
+// and need no double on a float target (soft-float double on the M3 costs far
+// more). Out of range saturates; NaN gives 0.
+template <std::floating_point Scalar>
+std::int32_t to_q(Scalar value, int fraction_bits) {
+  const Scalar scaled = std::ldexp(value, fraction_bits);
+  // 2^31 - 0.5 and -2^31 - 0.5 rounded to Scalar: the values whose nearest integer leaves int32.
+  if (!(scaled < static_cast<Scalar>(2147483647.5))) {
+    return scaled > Scalar(0) ? INT32_MAX : 0;
+  }
+  if (scaled <= static_cast<Scalar>(-2147483648.5)) {
+    return INT32_MIN;
+  }
+  return static_cast<std::int32_t>(std::lround(scaled));
+}
+
+template <std::floating_point Scalar>
+Scalar from_q(std::int32_t raw, int fraction_bits) {
+  return std::ldexp(static_cast<Scalar>(raw), -fraction_bits);
+}
+
+template <std::floating_point Scalar>
+FixedVector to_q(const Eigen::Matrix<Scalar, 3, 1>& value, int fraction_bits) {
+  return {to_q(value(0), fraction_bits), to_q(value(1), fraction_bits), to_q(value(2), fraction_bits)};
+}
+
+template <std::floating_point Scalar>
+Eigen::Matrix<Scalar, 3, 1> from_q(const FixedVector& raw, int fraction_bits) {
+  return {from_q<Scalar>(raw[0], fraction_bits), from_q<Scalar>(raw[1], fraction_bits),
+          from_q<Scalar>(raw[2], fraction_bits)};
+}
+
+}  // namespace fixed
+
+template <std::floating_point Scalar>
+FixedControlInput to_fixed_input(const FixedFormat& f, const ControlInput<Scalar>& in) {
+  FixedControlInput out;
+  out.wheel_angle_increment = fixed::to_q(in.wheel_angle_increment_rad, f.angle_bits);
+  out.motor_current = fixed::to_q(in.motor_current_a, f.current_bits);
+  out.currents_valid = in.currents_valid;
+  out.bus_voltage = fixed::to_q(in.bus_voltage_v, f.voltage_bits);
+  return out;
+}
+
+template <std::floating_point Scalar>
+ControlOutput<Scalar> from_fixed_output(const FixedFormat& f, const FixedControlOutput& in) {
+  ControlOutput<Scalar> out;
+  out.voltage_v = fixed::from_q<Scalar>(in.voltage, f.voltage_bits);
+  out.estimated_wheel_speed_rad_s = fixed::from_q<Scalar>(in.estimated_wheel_speed, f.speed_bits);
+  out.estimated_current_a = fixed::from_q<Scalar>(in.estimated_current, f.current_bits);
+  out.angle_innovation_rad = fixed::from_q<Scalar>(in.angle_innovation, f.angle_bits);
+  out.voltage_saturated = in.voltage_saturated;
+  return out;
+}
+
+// The adapter. Core is the integer controller, or a wrapper of it with the
+// same members (the emulated M3 image counts the instructions of its halves).
+template <std::floating_point Scalar, typename Core = FixedPointDriveController>
+class FixedPointAdapter {
+ public:
+  using Vector = Eigen::Matrix<Scalar, 3, 1>;
+  using Input = ControlInput<Scalar>;
+  using Output = ControlOutput<Scalar>;
+
+  explicit FixedPointAdapter(const FixedGains& gains) : core_(gains), format_(gains.format) {}
+
+  void reset() { core_.reset(); }
+  void set_twist_command(const Vector& twist) {
+    core_.set_twist_command(fixed::to_q(twist, format_.twist_bits));
+  }
+
+  Output step(const Input& in) {
+    observe(in);
+    return control();
+  }
+  // The two halves of the tick, as in the controller.
+  void observe(const Input& in) { core_.observe(to_fixed_input(format_, in)); }
+  Output control() { return from_fixed_output<Scalar>(format_, core_.control()); }
+
+  [[nodiscard]] Core& core() { return core_; }
+  [[nodiscard]] const Core& core() const { return core_; }
+  [[nodiscard]] const FixedFormat& format() const { return format_; }
+
+ private:
+  Core core_;
+  FixedFormat format_;
+};
+
+}  // namespace kiwi::control
