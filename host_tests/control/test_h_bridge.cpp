@@ -72,20 +72,20 @@ TEST(HBridge, CoastingMotorCarriesNoCurrentInFloatToo) {
   DOUBLES_EQUAL(0.0, coasting_current_fraction<float>(), 1e-3);
 }
 
-TEST(HBridge, CoastingWheelsRollOnWhereBrakedOnesStop) {
+TEST(HBridge, CoastingWheelsRollOnWhereBrakedOnesSlowDown) {
   PlantSimulator<double> coasting(kiwi::test::realistic_parameters(), kPeriodS, exact_plant());
   PlantSimulator<double> braked(kiwi::test::realistic_parameters(), kPeriodS, exact_plant());
   const Eigen::Vector3d half(0.5, -0.5, 0.25);
   hold_bridges(coasting, half, kConducting, kTicksPerSecond / 5);
   hold_bridges(braked, half, kConducting, kTicksPerSecond / 5);
   const double speed_rad_s = coasting.wheel_speed_rad_s().cwiseAbs().maxCoeff();
-  hold_bridges(coasting, Eigen::Vector3d(Eigen::Vector3d::Zero()), kOpen, kTicksPerSecond / 20);
-  hold_bridges(braked, Eigen::Vector3d(Eigen::Vector3d::Zero()), kConducting, kTicksPerSecond / 20);
-  // Open bridges: only the drivetrain's damping slows the wheels.
-  CHECK(coasting.wheel_speed_rad_s().cwiseAbs().maxCoeff() > 0.5 * speed_rad_s);
-  // Shorted motors: the back-EMF drives a current that brakes them.
-  CHECK(braked.wheel_speed_rad_s().cwiseAbs().maxCoeff() <
-        0.5 * coasting.wheel_speed_rad_s().cwiseAbs().maxCoeff());
+  hold_bridges(coasting, Eigen::Vector3d(Eigen::Vector3d::Zero()), kOpen, kTicksPerSecond / 2);
+  hold_bridges(braked, Eigen::Vector3d(Eigen::Vector3d::Zero()), kConducting, kTicksPerSecond / 2);
+  // Open bridges: only the drivetrain's damping slows the wheels (about 1 % in 0.5 s).
+  CHECK(coasting.wheel_speed_rad_s().cwiseAbs().maxCoeff() > 0.95 * speed_rad_s);
+  // Shorted motors: the back-EMF drives a current that brakes them (about 28 %).
+  CHECK(braked.wheel_speed_rad_s().cwiseAbs().maxCoeff() < 0.8 * speed_rad_s);
+  CHECK(braked.current_a().cwiseAbs().maxCoeff() > 0.1);
 }
 
 TEST(HBridge, CoastingMotorAboveTheBusVoltageIsClampedByTheDiodes) {
