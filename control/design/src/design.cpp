@@ -2,11 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
 #include "kiwi/control/drive_controller.hpp"
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/discrete_drivetrain.hpp"
 #include "kiwi/model/drivetrain.hpp"
 #include "kiwi/model/kinematics.hpp"
@@ -111,8 +111,8 @@ double accel_limit(const model::Parameters& p, double fraction) {
   double worst_current_per_accel = 0.0;
   for (int k = 0; k < 360; ++k) {  // directions over the unit sphere of the weighted norm
     for (int j = 0; j < 36; ++j) {
-      const double az = 2.0 * std::numbers::pi * k / 360.0;
-      const double el = std::numbers::pi * (j - 18) / 36.0;
+      const double az = 2.0 * model::kPi * k / 360.0;
+      const double el = model::kPi * (j - 18) / 36.0;
       const Eigen::Vector3d twist_accel(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
                                         std::sin(el) / p.geometry.pitch_radius_m);
       const Eigen::Vector3d current = (inertia * (j_inv * twist_accel)).cwiseQuotient(kt);
@@ -134,7 +134,7 @@ LqrProblem make_lqr_problem(const model::Parameters& p, double ts_s, double inte
   problem.a.block<3, 3>(6, 0) = -ts_s * Eigen::Matrix3d::Identity();
   problem.a.block<3, 3>(6, 6).setIdentity();
   problem.b.topRows<6>() = plant.bd.block<6, 3>(3, 0);
-  const double bandwidth_rad_s = 2.0 * std::numbers::pi * options.speed_bandwidth_hz;
+  const double bandwidth_rad_s = 2.0 * model::kPi * options.speed_bandwidth_hz;
   const Eigen::Matrix3d weight = momentum_weight(p);
   const double current_limit = p.electronics.current_limit_a;
   const double bus = p.electronics.bus_voltage_v;
@@ -166,7 +166,7 @@ KalmanProblem<P> kalman_problem(const model::Parameters& p, double ts_s, const D
   torque_input.middleRows<3>(3) = ts_s * to_accel;
   problem.q = options.voltage_noise_v * options.voltage_noise_v * plant.bd * plant.bd.transpose() +
               options.torque_noise_nm * options.torque_noise_nm * torque_input * torque_input.transpose();
-  const double rad_per_count = 2.0 * std::numbers::pi / p.encoder_counts_per_wheel_rev();
+  const double rad_per_count = 2.0 * model::kPi / p.encoder_counts_per_wheel_rev();
   problem.r.setZero();
   problem.r.template topLeftCorner<3, 3>() =
       rad_per_count * rad_per_count / 12.0 * Eigen::Matrix3d::Identity();
@@ -206,9 +206,8 @@ ControllerGains<double> design_controller_gains(const model::Parameters& p, doub
   // --- PI baseline.
   auto& pi = g.pi;
   pi.ts_s = ts_s;
-  const double current_bw =
-      2.0 * std::numbers::pi * std::min(options.current_bandwidth_hz, 1.0 / (25.0 * ts_s));
-  const double speed_bw = 2.0 * std::numbers::pi * options.speed_bandwidth_hz;
+  const double current_bw = 2.0 * model::kPi * std::min(options.current_bandwidth_hz, 1.0 / (25.0 * ts_s));
+  const double speed_bw = 2.0 * model::kPi * options.speed_bandwidth_hz;
   for (int w = 0; w < 3; ++w) {
     pi.current_kp_v_per_a(w) = inductance(w) * current_bw;  // zero cancels the electrical pole
     pi.current_ki_v_per_a_s(w) = resistance(w) * current_bw;

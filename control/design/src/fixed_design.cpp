@@ -1,10 +1,10 @@
 #include <cmath>
 #include <cstdint>
-#include <numbers>
 #include <stdexcept>
 #include <string>
 
 #include "kiwi/control/fixed_point_design.hpp"
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/kinematics.hpp"
 
 namespace kiwi::control {
@@ -204,7 +204,7 @@ FixedGains make_fixed_gains(const DriveGains<double>& g, const model::Parameters
   out.force_from_twist_product =
       quantise_scalar(g.body_mass_kg / g.pitch_radius_m, f.twist_bits, f.force_bits);
   out.radians_per_count =
-      quantise_scalar(2.0 * std::numbers::pi / p.encoder_counts_per_wheel_rev(), 0, f.angle_bits);
+      quantise_scalar(2.0 * model::kPi / p.encoder_counts_per_wheel_rev(), 0, f.angle_bits);
   out.integrator_limit = to_fixed(g.integrator_limit_rad, f.integrator_bits);
   out.wheel_speed_limit = to_fixed(g.wheel_speed_limit_rad_s, f.speed_bits);
   out.shaping = g.twist_accel_limit < kUnlimited && g.twist_jerk_limit < kUnlimited;

@@ -8,12 +8,12 @@
 #include <cmath>
 #include <cstdint>
 #include <ctime>
-#include <numbers>
 #include <sstream>
 
 #include "kiwi/control/current_offset.hpp"
 #include "kiwi/control/fixed_point_design.hpp"
 #include "kiwi/control/h_bridge.hpp"
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/kinematics.hpp"
 #pragma GCC diagnostic pop
 
@@ -31,7 +31,7 @@ PlantEffects measured_hardware() {
 
 double weighted_angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double cosine = a.dot(b) / (a.norm() * b.norm());
-  return std::acos(std::fmax(-1.0, std::fmin(1.0, cosine))) * 180.0 / std::numbers::pi;
+  return std::acos(std::fmax(-1.0, std::fmin(1.0, cosine))) * 180.0 / model::kPi;
 }
 
 // One loop drives every controller: each sees the signals in its own scalar
@@ -109,7 +109,7 @@ Metrics run_loop(Controller& controller, const model::Parameters& p, const Scena
   double standstill_peak = 0.0;
   Eigen::Vector3d standstill_low = Eigen::Vector3d::Zero();
   Eigen::Vector3d standstill_high = Eigen::Vector3d::Zero();
-  const double counts_per_rad = p.encoder_counts_per_wheel_rev() / (2.0 * std::numbers::pi);
+  const double counts_per_rad = p.encoder_counts_per_wheel_rev() / (2.0 * model::kPi);
 
   const auto start = std::chrono::steady_clock::now();
   const std::clock_t cpu_start = std::clock();

@@ -17,8 +17,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <numbers>
 
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/drivetrain.hpp"
 #include "kiwi/model/kinematics.hpp"
 #include "kiwi/model/parameters.hpp"
@@ -74,7 +74,7 @@ class PlantSimulator {
     }
     gear_ratio_ = static_cast<Scalar>(p.gear_ratio);
     mass_ = static_cast<Scalar>(p.body.mass_kg);
-    counts_per_wheel_rad_ = static_cast<Scalar>(p.encoder_counts_per_wheel_rev() / (2.0 * std::numbers::pi));
+    counts_per_wheel_rad_ = static_cast<Scalar>(p.encoder_counts_per_wheel_rev() / (2.0 * model::kPi));
     nominal_bus_v_ = static_cast<Scalar>(p.electronics.bus_voltage_v);
     current_noise_a_ = static_cast<Scalar>(p.electronics.current_noise_a);
     // RK4 is accurate to ~1e-5 per step at h ≤ τ/6.
