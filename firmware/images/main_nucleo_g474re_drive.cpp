@@ -16,9 +16,9 @@
 // (control/CMakeLists.txt) until a parameter file for the real robot exists.
 #include "board.hpp"
 #include "board_config.hpp"
-#include "closed_loop/scenario.hpp"
 #include "kiwi/control/drive_controller.hpp"
 #include "kiwi/firmware/drive_application.hpp"
+#include "kiwi/model/builtin_parameters.hpp"
 #ifdef KIWI_G474_HIL
 #include "kiwi/control/gains/ethon_realistic_1khz.hpp"
 #else
@@ -59,7 +59,7 @@ static_assert(gains::kControlPeriodS > kTickPeriodUs * 1e-6 - 1e-12 &&
 int main() {
   (void)kiwi::board::init();  // main never returns: the objects below live for ever
   const kiwi::hal::Board& board = kiwi::board::board();
-  const auto parameters = kiwi::closed_loop::scenario_parameters();
+  const auto parameters = kiwi::model::ethon_realistic_parameters();
 
   Controller controller(gains::float_gains());
   kiwi::firmware::AppConfig config;

@@ -21,4 +21,15 @@ inline Parameters ethon_paper_parameters() {
   return p;
 }
 
+// model/params/ethon-realistic.csv: Table A1 with realistic drive blocks (with
+// the printed inertia and damping the robot barely moves at 24 V).
+inline Parameters ethon_realistic_parameters() {
+  Parameters p = ethon_paper_parameters();
+  for (auto& motor : p.motors) {
+    motor.resultant_inertia_kg_m2 = 3.9e-5;
+    motor.resultant_damping_nm_s_per_rad = 7.9e-5;
+  }
+  return p;
+}
+
 }  // namespace kiwi::model
