@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/drivetrain.hpp"
 
 namespace kiwi::model {
@@ -14,7 +15,6 @@ namespace kiwi::model {
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
-constexpr double kPi = 3.14159265358979323846;
 
 double frobenius(const Eigen::MatrixXd& m) {
   return m.size() == 0 ? 0.0 : m.norm();

@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/kinematics.hpp"
 
 namespace kiwi::model {
@@ -24,8 +25,6 @@ ParameterError::ParameterError(const std::string& file, std::size_t line, const 
       reason_(reason) {}
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // si = value * multiply / divide, kept as two factors so that the degree and
 // rpm conversions round exactly like builtin_parameters.hpp.

@@ -2,13 +2,13 @@
 // must equal its CSV twin in model/params/ (checked by host_tests/model).
 #pragma once
 
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/parameters.hpp"
 
 namespace kiwi::model {
 
 // Table A1 of Raj & Czmerk (2017), MOGI Ethon (model/params/ethon-paper.csv).
 inline Parameters ethon_paper_parameters() {
-  constexpr double kPi = 3.14159265358979323846;
   constexpr double kRpmToRadPerS = 2.0 * kPi / 60.0;
   Parameters p;
   p.geometry = Geometry{0.294, 60.0 * kPi / 180.0, 0.051};

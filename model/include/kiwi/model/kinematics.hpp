@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstddef>
 
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/parameters.hpp"
 
 namespace kiwi::model {
@@ -29,7 +30,6 @@ using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 
 // Direction of wheel i's shaft n_i in F4, measured from ξ (paper layout).
 inline double paper_shaft_angle_rad(std::size_t wheel, double half_angle_rad) {
-  constexpr double kPi = 3.14159265358979323846;
   switch (wheel) {
     case 0:
       return half_angle_rad;
@@ -92,7 +92,6 @@ inline WheelLayout<3> paper_layout(const Geometry& geometry) {
 // N wheels equally spaced, wheel 1 at `first_angle_rad`.
 template <std::size_t N>
 WheelLayout<N> symmetric_layout(double pitch_radius_m, double wheel_radius_m, double first_angle_rad) {
-  constexpr double kPi = 3.14159265358979323846;
   WheelLayout<N> layout;
   for (std::size_t i = 0; i < N; ++i) {
     layout.shaft_angle_rad[i] = first_angle_rad + 2.0 * kPi * static_cast<double>(i) / static_cast<double>(N);

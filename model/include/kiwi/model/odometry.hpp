@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstddef>
 
+#include "kiwi/model/constants.hpp"
 #include "kiwi/model/kinematics.hpp"
 
 namespace kiwi::model {
@@ -31,7 +32,7 @@ struct Pose {
 // Wraps an angle to (−π, π].
 template <typename Scalar>
 Scalar wrap_angle(Scalar angle_rad) {
-  const Scalar pi = Scalar(3.14159265358979323846);
+  const Scalar pi = Scalar(kPi);
   const Scalar two_pi = Scalar(2) * pi;
   Scalar wrapped = std::fmod(angle_rad + pi, two_pi);
   if (wrapped <= Scalar(0)) {
