@@ -1,5 +1,5 @@
-// A controller with the shape of the control contract (reset,
-// set_twist_command, step) whose outputs a test sets: voltages proportional to
+// A controller with the control contract (kiwi::control::DriveControllerContract)
+// whose outputs a test sets: voltages proportional to
 // the commanded twist's wheel speeds, speed estimates from the increments, and
 // innovation or non-finite values on request. It records every call.
 #pragma once
