@@ -55,6 +55,7 @@ add_subdirectory(firmware)
 
 option(KIWI_HOST_TESTS "Build the host tests (needs CppUTest); off in the demo preset" ON)
 if(NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(ident)  # host-only identification library; the firmware never links it
   add_subdirectory(tools)
   if(KIWI_HOST_TESTS)
     add_subdirectory(host_tests)

@@ -13,7 +13,7 @@ if(NOT EXISTS ${PROJECT_SOURCE_DIR}/control/include/kiwi/control/plant_simulator
   message(STATUS "kiwi-plant: control/include/kiwi/control/plant_simulator.hpp missing, kiwi-plant not built")
   return()
 endif()
-add_library(kiwi_plant_model STATIC drivetrain_plant.cpp)
+add_library(kiwi_plant_model STATIC drivetrain_plant.cpp misbehaviour.cpp)
 target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_core kiwi_model_core PRIVATE kiwi_warnings)
 
 add_executable(kiwi-plant main.cpp)

@@ -18,8 +18,8 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed) {
 }
 
 DrivetrainPlant::DrivetrainPlant(const model::Parameters& parameters, double period_s,
-                                 const control::PlantEffects& effects)
-    : simulator_(parameters, period_s, effects), period_s_(period_s) {
+                                 const control::PlantEffects& effects, const WiringFaults& faults)
+    : simulator_(parameters, period_s, effects), faults_(faults), period_s_(period_s) {
   for (int i = 0; i < 3; ++i) {
     const auto& motor = parameters.motors[static_cast<std::size_t>(i)];
     back_emf_v_per_rad_s_(i) = motor.speed_constant_v_s_per_rad / parameters.gear_ratio;
@@ -31,7 +31,11 @@ void DrivetrainPlant::step(const ActuatorCommand& command) {
   const Eigen::Vector3d twist_before = body_twist();
   switch (command.mode) {
     case hal::BridgeMode::drive:
-      simulator_.set_duties(Eigen::Vector3d(command.duty[0], command.duty[1], command.duty[2]));
+      if (faults_.any()) {
+        drive_through_faults(command);
+      } else {
+        simulator_.set_duties(Eigen::Vector3d(command.duty[0], command.duty[1], command.duty[2]));
+      }
       break;
     case hal::BridgeMode::brake:
       simulator_.set_duties(Eigen::Vector3d::Zero());
@@ -53,12 +57,33 @@ void DrivetrainPlant::step(const ActuatorCommand& command) {
   ++steps_;
 }
 
+void DrivetrainPlant::drive_through_faults(const ActuatorCommand& command) {
+  // An open lead leaves its motor coasting: bridge voltage = back-EMF, no current.
+  Eigen::Vector3d voltage_v = back_emf_v_per_rad_s_.cwiseProduct(simulator_.wheel_speed_rad_s());
+  for (std::size_t c = 0; c < 3; ++c) {
+    if (!faults_.open_lead[c]) {
+      const double polarity = faults_.motor_reversed[c] ? -1.0 : 1.0;
+      voltage_v(static_cast<Eigen::Index>(faults_.motor_of_channel[c])) =
+          polarity * static_cast<double>(command.duty[c]) * simulator_.bus_voltage_v();
+    }
+  }
+  simulator_.set_voltages(voltage_v);
+}
+
 SensorSample DrivetrainPlant::sample() const {
   SensorSample sample;
   sample.encoder_counts = simulator_.encoder_counts();
   const Eigen::Vector3d& current = simulator_.measured_currents_a();
-  for (int i = 0; i < 3; ++i) {
-    sample.motor_current_a[static_cast<std::size_t>(i)] = static_cast<float>(current(i));
+  for (std::size_t c = 0; c < 3; ++c) {
+    // The current sense sits in the channel's bridge: it sees its motor's current, reversed with the leads.
+    const double polarity = faults_.motor_reversed[c] ? -1.0 : 1.0;
+    sample.motor_current_a[c] =
+        static_cast<float>(polarity * current(static_cast<Eigen::Index>(faults_.motor_of_channel[c])));
+    if (faults_.dead_encoder[c]) {
+      sample.encoder_counts[c] = 0;
+    } else if (faults_.encoder_reversed[c]) {
+      sample.encoder_counts[c] = static_cast<std::uint16_t>(-sample.encoder_counts[c]);
+    }
   }
   sample.bus_voltage_v = static_cast<float>(simulator_.bus_voltage_v());
   sample.currents_valid = true;

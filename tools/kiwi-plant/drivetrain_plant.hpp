@@ -17,6 +17,7 @@
 #include "kiwi/control/plant_simulator.hpp"
 #include "kiwi/model/parameters.hpp"
 #include "plant_link.hpp"
+#include "wiring_faults.hpp"
 
 namespace kiwi::hil {
 
@@ -32,10 +33,12 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed);
 
 class DrivetrainPlant {
  public:
-  DrivetrainPlant(const model::Parameters& parameters, double period_s, const control::PlantEffects& effects);
+  DrivetrainPlant(const model::Parameters& parameters, double period_s, const control::PlantEffects& effects,
+                  const WiringFaults& faults = {});
 
-  // One period with the bridges as commanded (held over the period).
+  // One period with the bridges as commanded (held over the period), per channel.
   void step(const ActuatorCommand& command);
+  // What the drive's inputs read, per channel (through the wiring faults).
   [[nodiscard]] SensorSample sample() const;
 
   [[nodiscard]] double time_s() const { return static_cast<double>(steps_) * period_s_; }
@@ -48,7 +51,10 @@ class DrivetrainPlant {
   [[nodiscard]] double peak_current_a() const { return peak_current_a_; }
 
  private:
+  void drive_through_faults(const ActuatorCommand& command);
+
   control::PlantSimulator<double> simulator_;
+  WiringFaults faults_;
   double period_s_;
   Eigen::Vector3d back_emf_v_per_rad_s_;
   Pose pose_;

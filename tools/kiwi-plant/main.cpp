@@ -3,6 +3,7 @@
 //   kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz 1000]
 //              [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms 1000]
 //              [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]
+//              [misbehaviour options: wiring faults, asymmetric wheels; misbehaviour.hpp]
 //
 // lockstep (default): one exchange per control period, simulated time advances
 //   one period per exchange (docs/hil.md). Stalls cost wall time only.
@@ -29,6 +30,7 @@
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "drivetrain_plant.hpp"
@@ -37,6 +39,7 @@
 #include "kiwi/board/socket_can.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "kiwi/model/parameter_file.hpp"
+#include "misbehaviour.hpp"
 #include "plant_link.hpp"
 
 namespace {
@@ -61,6 +64,7 @@ struct Options {
   unsigned seed = 1;
   bool ideal = false;
   double pace = 1.0;  // at most this many times real time; 0: as fast as the drive answers
+  kiwi::hil::Misbehaviour misbehaviour;
 };
 
 [[noreturn]] void usage(const char* problem) {
@@ -70,7 +74,9 @@ struct Options {
   std::fprintf(stderr,
                "usage: kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz HZ]\n"
                "                  [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms MS]\n"
-               "                  [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]\n");
+               "                  [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]\n"
+               "%s",
+               kiwi::hil::kMisbehaviourUsage);
   std::exit(2);
 }
 
@@ -100,6 +106,13 @@ Options parse(int argc, char** argv) {
       usage(("missing value for " + option).c_str());
     }
     const char* value = argv[++i];
+    try {
+      if (kiwi::hil::parse_misbehaviour_option(option, value, options.misbehaviour)) {
+        continue;
+      }
+    } catch (const std::invalid_argument& error) {
+      usage(error.what());
+    }
     if (option == "--can") {
       options.interface_name = value;
     } else if (option == "--params") {
@@ -196,6 +209,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  parameters = kiwi::hil::apply_overrides(parameters, options.misbehaviour.overrides);
   struct sigaction action {};
   action.sa_handler = on_signal;
   ::sigaction(SIGINT, &action, nullptr);
@@ -214,7 +228,7 @@ int main(int argc, char** argv) {
   link.reserve_round_trips(steps_wanted > 0 ? steps_wanted : 600'000);
   const kiwi::control::PlantEffects effects =
       options.ideal ? kiwi::control::PlantEffects{} : kiwi::hil::realistic_effects(options.seed);
-  kiwi::hil::DrivetrainPlant plant{parameters, period_s, effects};
+  kiwi::hil::DrivetrainPlant plant{parameters, period_s, effects, options.misbehaviour.faults};
   TruthRecorder truth{options.csv_path};
   const std::uint64_t record_every =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(options.rate_hz / 100.0));
@@ -229,6 +243,9 @@ int main(int argc, char** argv) {
               options.ideal ? "ideal" : "realistic",
               options.duration_s > 0 ? (std::to_string(options.duration_s) + " s simulated").c_str()
                                      : "until stopped");
+  if (const std::string misbehaviour = kiwi::hil::describe(options.misbehaviour); !misbehaviour.empty()) {
+    std::printf("kiwi-plant: misbehaving: %s\n", misbehaviour.c_str());
+  }
   std::fflush(stdout);
 
   kiwi::hil::ActuatorCommand command;  // coast until the drive says otherwise

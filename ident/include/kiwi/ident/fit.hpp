@@ -1,0 +1,52 @@
+// The estimator. Least squares on the discretised equations, one regression
+// per step of the procedure, each on its own phase of the capture:
+//   electrical (wheels lifted, PWM-rate samples), per motor, exact ZOH
+//   discretisation with the speed constant over a tick:
+//     i[k+1] = a i[k] + b u[k] + c ω̄[k] + d,  a = e^(-RT/L), b = (1-a)/R,
+//     c = -b k_e/n1, d = (1-a)·offset
+//   blocks (wheels lifted, so M = 0), per wheel, Gaussian-filtered signals:
+//     k_t i = Θ_Σ ω̇ + B_Σ ω + n1 c_w sign(ω)
+//   floor, all wheels stacked, Θ_Σ, B_Σ, c_w known:
+//     k_t i − Θ_Σ ω̇ − B_Σ ω − n1 c_w sign(ω) = n1 [Tᵀ diag(m, m, J_z) T ω̇ + Tᵀ m (ω×v)]
+// Refuses (Refusal, with a reason the user can act on) rather than return a
+// doubtful estimate.
+#pragma once
+
+#include <stdexcept>
+
+#include "kiwi/ident/capture.hpp"
+#include "kiwi/ident/identification.hpp"
+#include "kiwi/model/parameters.hpp"
+
+namespace kiwi::ident {
+
+class Refusal : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct FitSettings {
+  double max_condition_number = 1e4;    // of the column-normalised regressor
+  double min_voltage_std_v = 0.3;       // below: excitation too small
+  double saturation_fraction = 0.01;    // samples at ≥ 98 % of the bus voltage
+  double min_current_std_a = 0.1;       // below: no current response (open lead)
+  double min_speed_rad_s = 2.0;         // friction rows: wheel faster than this, one sign
+  double electrical_speed_sigma_s = 1e-3;
+  double blocks_sigma_s = 4e-3;  // lifted wheels: fast (15 ms), large accelerations
+  // On the floor accelerations are small against the encoder's quantisation:
+  // a narrower filter's noisy ω̇ biases the inertias low (errors in variables).
+  double floor_sigma_s = 12e-3;
+  double min_turning_fraction = 0.15;   // of samples with the wheel turning; below: stalled
+  double slip_residual_ratio = 5.0;     // one wheel's torque residual against the others'
+  double min_fit_percent = 90.0;        // held-out NRMSE fit, every output
+};
+
+// Identifies everything from a capture with electrical, blocks and floor
+// phases. `base` gives what is not identified: geometry, gear ratio, encoder
+// counts, electronics. Throws Refusal.
+Identification identify(const Capture& capture, const model::Parameters& base, const FitSettings& settings);
+
+// Current-sense offsets from a phase's quiet lead-in; throws Refusal without one.
+std::array<double, 3> quiet_offsets(const std::vector<CaptureSample>& samples, const char* phase);
+
+}  // namespace kiwi::ident

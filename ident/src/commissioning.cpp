@@ -1,0 +1,346 @@
+#include "kiwi/ident/commissioning.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "kiwi/ident/fit.hpp"
+#include "kiwi/ident/model_simulator.hpp"
+
+namespace kiwi::ident {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string number(double value, int precision = 3) {
+  std::ostringstream out;
+  out.precision(precision);
+  out << value;
+  return out.str();
+}
+
+struct Span {
+  std::size_t positive_begin = 0, negative_begin = 0, end = 0;
+};
+
+// Each channel's span: from its first non-zero voltage to the next channel's.
+std::array<Span, 3> find_spans(const std::vector<CaptureSample>& samples) {
+  std::array<std::size_t, 3> first{};
+  std::array<std::size_t, 3> negative{};
+  for (std::size_t c = 0; c < 3; ++c) {
+    first[c] = samples.size();
+    negative[c] = samples.size();
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      if (samples[k].voltage_v[c] > 0.0 && first[c] == samples.size()) {
+        first[c] = k;
+      }
+      if (samples[k].voltage_v[c] < 0.0 && first[c] != samples.size()) {
+        negative[c] = k;
+        break;
+      }
+    }
+    if (first[c] == samples.size() || negative[c] == samples.size()) {
+      throw Refusal("commissioning phase: channel " + std::to_string(c + 1) +
+                    " has no +U then -U pulse: record the pulse schedule of commissioning_voltages");
+    }
+  }
+  std::array<Span, 3> spans;
+  for (std::size_t c = 0; c < 3; ++c) {
+    spans[c].positive_begin = first[c];
+    spans[c].negative_begin = negative[c];
+    spans[c].end = samples.size();
+    for (std::size_t d = 0; d < 3; ++d) {
+      if (first[d] > first[c]) {
+        spans[c].end = std::min(spans[c].end, first[d]);
+      }
+    }
+  }
+  return spans;
+}
+
+// Response of encoder j to channel c: counts in the + half minus the − half, halved.
+std::array<std::array<double, 3>, 3> responses(const std::vector<std::array<double, 3>>& increments,
+                                               const std::array<Span, 3>& spans) {
+  std::array<std::array<double, 3>, 3> e{};
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      double plus = 0.0;
+      double minus = 0.0;
+      for (std::size_t k = spans[c].positive_begin; k < spans[c].negative_begin; ++k) {
+        plus += increments[k][j];
+      }
+      for (std::size_t k = spans[c].negative_begin; k < spans[c].end; ++k) {
+        minus += increments[k][j];
+      }
+      e[j][c] = 0.5 * (plus - minus);
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
+bool CommissioningReport::has(WiringFault fault, std::size_t channel) const {
+  return std::any_of(findings.begin(), findings.end(),
+                     [&](const WiringFinding& f) { return f.fault == fault && f.channel == channel; });
+}
+
+std::vector<std::array<double, 3>> commissioning_voltages(const CommissioningSettings& settings) {
+  const auto pulse = static_cast<std::size_t>(std::lround(settings.pulse_s / settings.period_s));
+  const auto rest = static_cast<std::size_t>(std::lround(settings.rest_s / settings.period_s));
+  std::vector<std::array<double, 3>> out(2 * kQuietTicks, {0.0, 0.0, 0.0});
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (double sign : {1.0, -1.0}) {
+      std::array<double, 3> u{0.0, 0.0, 0.0};
+      u[c] = sign * settings.pulse_v;
+      out.insert(out.end(), pulse, u);
+      out.insert(out.end(), rest, {0.0, 0.0, 0.0});
+    }
+  }
+  return out;
+}
+
+CommissioningReport analyse_commissioning(const Capture& capture, const model::Parameters& nominal,
+                                          const CommissioningSettings& settings) {
+  const std::vector<CaptureSample> samples = capture.phase(Phase::commissioning);
+  if (samples.empty()) {
+    throw Refusal("the capture has no commissioning phase");
+  }
+  const std::array<double, 3> offsets = quiet_offsets(samples, "commissioning");
+  const double period = samples.front().period_s;
+  const std::array<Span, 3> spans = find_spans(samples);
+  CommissioningReport report;
+  const auto add = [&report](WiringFault fault, std::size_t channel, const std::string& message) {
+    report.findings.push_back({fault, channel, message});
+  };
+
+  // What the nominal model expects from the same voltages, in counts.
+  std::vector<std::array<double, 3>> voltages;
+  std::vector<std::array<double, 3>> measured;
+  for (const auto& s : samples) {
+    voltages.push_back(s.voltage_v);
+    measured.push_back({static_cast<double>(s.encoder_increment[0]), static_cast<double>(s.encoder_increment[1]),
+                        static_cast<double>(s.encoder_increment[2])});
+  }
+  IdentifiedModel nominal_model{nominal, {0.0, 0.0, 0.0}};
+  const Prediction prediction = predict(nominal_model, voltages, period, false);
+  const double counts_per_rad = nominal.encoder_counts_per_wheel_rev() / (2.0 * kPi);
+  std::vector<std::array<double, 3>> expected_increments(samples.size());
+  for (std::size_t k = 0; k + 1 < samples.size(); ++k) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      expected_increments[k][j] = prediction.mean_speed_rad_s[k + 1][j] * period * counts_per_rad;
+    }
+  }
+  const auto e = responses(measured, spans);
+  const auto g = responses(expected_increments, spans);
+
+  // Current and back-EMF per channel, over the + pulse after the electrical transient.
+  std::array<bool, 3> has_current{};
+  std::array<bool, 3> turned{};
+  std::array<double, 3> emf_speed{};
+  for (std::size_t c = 0; c < 3; ++c) {
+    const auto& motor = nominal.motors[c];
+    const std::size_t begin = spans[c].positive_begin + 2;
+    const std::size_t end = spans[c].negative_begin;
+    std::size_t pulse_end = begin;
+    while (pulse_end < end && samples[pulse_end].voltage_v[c] > 0.0) {
+      ++pulse_end;
+    }
+    double mean_abs = 0.0;
+    for (std::size_t k = begin; k < pulse_end; ++k) {
+      mean_abs += std::fabs(samples[k].current_a[c] - offsets[c]);
+    }
+    mean_abs /= static_cast<double>(std::max<std::size_t>(1, pulse_end - begin));
+    has_current[c] = mean_abs > settings.open_lead_fraction * settings.pulse_v / motor.resistance_ohm;
+    if (!has_current[c]) {
+      add(WiringFault::open_lead, c,
+          "motor " + std::to_string(c + 1) + " draws no current at " + number(settings.pulse_v) +
+              " V: a motor lead is open or the motor is unplugged; check the connector of motor " +
+              std::to_string(c + 1));
+      continue;
+    }
+    // Back-EMF over the pulse's last third, with the resistance measured at the
+    // pulse's start (the wheel still at rest: i = U/R), not the data sheet's.
+    const double first_current = std::fabs(samples[spans[c].positive_begin + 1].current_a[c] - offsets[c]);
+    const double resistance = settings.pulse_v / std::max(first_current, 1e-6);
+    const std::size_t tail = pulse_end - (pulse_end - begin) / 3;
+    double emf = 0.0;
+    for (std::size_t k = tail; k < pulse_end; ++k) {
+      emf += samples[k].voltage_v[c] - resistance * (samples[k].current_a[c] - offsets[c]);
+    }
+    emf /= static_cast<double>(std::max<std::size_t>(1, pulse_end - tail));
+    emf_speed[c] = emf / (motor.speed_constant_v_s_per_rad / nominal.gear_ratio);
+    turned[c] = emf > 0.1 * settings.pulse_v;
+  }
+
+  // Dead encoders: silent through every channel's pulses while another
+  // encoder counted plenty (on the floor every pulse moves the whole body).
+  std::array<double, 3> total{};
+  for (const auto& m : measured) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      total[j] += std::fabs(m[j]);
+    }
+  }
+  std::array<bool, 3> dead{};
+  const double most = std::max({total[0], total[1], total[2]});
+  for (std::size_t j = 0; j < 3; ++j) {
+    dead[j] = total[j] < settings.min_counts && most > 10.0 * settings.min_counts;
+  }
+
+  // Wheel order: the permutation that gives the live encoders the largest responses.
+  std::array<std::size_t, 3> best{0, 1, 2};
+  double best_score = -1.0;
+  std::array<std::size_t, 3> perm{0, 1, 2};
+  do {
+    double score = 0.0;
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (!dead[perm[c]] && has_current[c]) {
+        score += std::fabs(e[perm[c]][c]);
+      }
+    }
+    if (score > best_score + 1e-9) {
+      best_score = score;
+      best = perm;
+    }
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  report.encoder_of_channel = best;
+  for (std::size_t c = 0; c < 3; ++c) {
+    if (best[c] != c && has_current[c]) {
+      const std::size_t other = best[c];
+      if (c < other && best[other] == c) {
+        add(WiringFault::swapped_motors, c,
+            "motors " + std::to_string(c + 1) + " and " + std::to_string(other + 1) +
+                " are swapped: channel " + std::to_string(c + 1) + " drives the wheel of encoder " +
+                std::to_string(other + 1) + " and channel " + std::to_string(other + 1) + " that of encoder " +
+                std::to_string(c + 1) + "; swap the motor cables of channels " + std::to_string(c + 1) + " and " +
+                std::to_string(other + 1));
+      } else if (best[other] != c) {
+        add(WiringFault::swapped_motors, c,
+            "channel " + std::to_string(c + 1) + " drives the wheel of encoder " + std::to_string(other + 1) +
+                ": plug motor " + std::to_string(other + 1) + "'s cable into channel " + std::to_string(other + 1));
+      }
+    }
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    if (dead[j]) {
+      add(WiringFault::dead_encoder, j,
+          "encoder " + std::to_string(j + 1) + " gives no counts although the other encoders saw the robot move: the "
+              "encoder is dead or its cable is unplugged; check encoder " + std::to_string(j + 1) +
+              "'s connector and supply");
+    }
+  }
+
+  // Directions: sign(E_jc) = s_j p_c sign(G_j,wheel(c)) wherever both are clear.
+  struct Observation {
+    std::size_t encoder, channel;
+    int sign;
+    double weight;
+  };
+  std::vector<Observation> observations;
+  bool coupled = false;
+  for (std::size_t c = 0; c < 3; ++c) {
+    if (!has_current[c]) {
+      continue;
+    }
+    const std::size_t wheel = best[c];
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double expected = g[j][wheel];
+      if (dead[j] || std::fabs(e[j][c]) < settings.min_counts || std::fabs(expected) < settings.min_counts) {
+        continue;
+      }
+      observations.push_back({j, c, (e[j][c] > 0) == (expected > 0) ? 1 : -1, std::fabs(e[j][c])});
+      coupled = coupled || j != wheel;
+    }
+  }
+  int best_mismatch = 1 << 30;
+  int best_faults = 1 << 30;
+  int ties = 0;
+  std::array<int, 3> best_s{1, 1, 1};
+  std::array<int, 3> best_p{1, 1, 1};
+  for (unsigned code = 0; code < 64; ++code) {
+    std::array<int, 3> s{};
+    std::array<int, 3> p{};
+    int faults = 0;
+    bool redundant = false;
+    for (std::size_t k = 0; k < 3; ++k) {
+      s[k] = (code >> k) & 1u ? -1 : 1;
+      p[k] = (code >> (k + 3)) & 1u ? -1 : 1;
+      // An unknowable sign (dead encoder, no current) stays +1.
+      redundant = redundant || (s[k] < 0 && dead[k]) || (p[k] < 0 && !has_current[k]);
+      faults += (s[k] < 0 ? 1 : 0) + (p[k] < 0 ? 1 : 0);
+    }
+    if (redundant) {
+      continue;
+    }
+    int mismatch = 0;
+    for (const auto& o : observations) {
+      mismatch += s[o.encoder] * p[o.channel] != o.sign ? 1 : 0;
+    }
+    if (mismatch < best_mismatch || (mismatch == best_mismatch && faults < best_faults)) {
+      best_mismatch = mismatch;
+      best_faults = faults;
+      best_s = s;
+      best_p = p;
+      ties = 0;
+    } else if (mismatch == best_mismatch && faults == best_faults) {
+      ++ties;
+    }
+  }
+  report.encoder_direction = best_s;
+  report.motor_polarity = best_p;
+  if (ties > 0 || (!coupled && best_faults > 0)) {
+    add(WiringFault::undecided, 0,
+        "motor and encoder directions disagree, but the data cannot say which is reversed" +
+            std::string(coupled ? "" : " (no wheel coupling seen: run the check with the robot on the floor)") +
+            ": pulse each motor alone and watch whether its wheel turns the way the geometry's wheel "
+            "numbering says");
+  } else {
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (best_p[c] < 0) {
+        add(WiringFault::motor_reversed, c,
+            "motor " + std::to_string(c + 1) + " runs backwards: swap its leads or set `motor_" +
+                std::to_string(c + 1) + "_polarity = -1`");
+      }
+    }
+    for (std::size_t j = 0; j < 3; ++j) {
+      if (best_s[j] < 0) {
+        add(WiringFault::encoder_reversed, j,
+            "encoder " + std::to_string(j + 1) + " counts backwards: swap its A and B lines or set `encoder_" +
+                std::to_string(j + 1) + "_direction = -1`");
+      }
+    }
+  }
+
+  // Counts per wheel revolution: encoder speed against the back-EMF speed.
+  for (std::size_t c = 0; c < 3; ++c) {
+    const std::size_t j = best[c];
+    if (!has_current[c] || dead[j] || !turned[c]) {
+      continue;
+    }
+    const std::size_t begin = spans[c].positive_begin + 2;
+    std::size_t pulse_end = begin;
+    while (pulse_end < spans[c].negative_begin && samples[pulse_end].voltage_v[c] > 0.0) {
+      ++pulse_end;
+    }
+    const std::size_t tail = pulse_end - (pulse_end - begin) / 3;
+    double counts = 0.0;
+    for (std::size_t k = tail + 1; k <= pulse_end; ++k) {
+      counts += measured[k][j];
+    }
+    const double counts_per_s = std::fabs(counts) / (static_cast<double>(pulse_end - tail) * period);
+    report.counts_per_wheel_rev[j] = counts_per_s / std::fabs(emf_speed[c]) * 2.0 * kPi;
+    const double configured = nominal.encoder_counts_per_wheel_rev();
+    const double ratio = report.counts_per_wheel_rev[j] / configured;
+    if (ratio > settings.counts_tolerance || ratio < 1.0 / settings.counts_tolerance) {
+      add(WiringFault::counts_mismatch, j,
+          "encoder " + std::to_string(j + 1) + " gives about " + number(report.counts_per_wheel_rev[j], 4) +
+              " counts per wheel revolution, the parameter file " + number(configured, 4) +
+              ": check encoder_counts_per_motor_rev (about " +
+              number(report.counts_per_wheel_rev[j] * nominal.gear_ratio, 4) + ") and n_1");
+    }
+  }
+  return report;
+}
+
+}  // namespace kiwi::ident

@@ -1,0 +1,443 @@
+#include "kiwi/ident/fit.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <sstream>
+
+#include "kiwi/ident/least_squares.hpp"
+#include "kiwi/model/kinematics.hpp"
+#include "signals.hpp"
+
+namespace kiwi::ident {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// At the control rate the current settles within a fraction of a tick after
+// each voltage change, so the sample taken at the start of tick k stands for
+// the whole tick before it: centred half a tick earlier than the angle
+// sampled at the same instant. The filter places it there.
+constexpr double kCurrentShift = 0.5;
+
+std::string motor_label(std::size_t w) {
+  return "motor " + std::to_string(w + 1);
+}
+
+std::string format(double value, int precision = 3) {
+  std::ostringstream out;
+  out.precision(precision);
+  out << value;
+  return out.str();
+}
+
+double period_of(const std::vector<CaptureSample>& samples, const char* phase) {
+  const double period = samples.front().period_s;
+  for (const auto& s : samples) {
+    if (std::fabs(s.period_s - period) > 1e-9 * period) {
+      throw Refusal(std::string(phase) + " phase: the tick period changes within the phase");
+    }
+  }
+  return period;
+}
+
+// Standard error of f(θ) by the delta method, numerical gradient.
+double propagated_error(const LeastSquaresResult& fit, const std::function<double(const Eigen::VectorXd&)>& f) {
+  const Eigen::Index p = fit.theta.size();
+  Eigen::VectorXd gradient(p);
+  for (Eigen::Index k = 0; k < p; ++k) {
+    const double h = 1e-6 * std::max(std::fabs(fit.theta(k)), 1e-12);
+    Eigen::VectorXd plus = fit.theta;
+    Eigen::VectorXd minus = fit.theta;
+    plus(k) += h;
+    minus(k) -= h;
+    gradient(k) = (f(plus) - f(minus)) / (2.0 * h);
+  }
+  return std::sqrt(std::max(0.0, gradient.dot(fit.covariance * gradient)));
+}
+
+void check_conditioning(const LeastSquaresResult& fit, const std::string& name, const FitSettings& settings) {
+  if (!(fit.condition_number <= settings.max_condition_number)) {
+    throw Refusal(name + ": not identifiable from this capture: the regressor's condition number is " +
+                  format(fit.condition_number) + " (limit " + format(settings.max_condition_number) +
+                  "); excite more (other speeds and accelerations)");
+  }
+}
+
+void check_excitation(const std::vector<CaptureSample>& samples, const model::Parameters& base,
+                      const FitSettings& settings, const char* phase) {
+  for (std::size_t w = 0; w < 3; ++w) {
+    double sum = 0.0;
+    double sum2 = 0.0;
+    std::size_t saturated = 0;
+    double peak_current = 0.0;
+    for (const auto& s : samples) {
+      sum += s.voltage_v[w];
+      sum2 += s.voltage_v[w] * s.voltage_v[w];
+      if (std::fabs(s.voltage_v[w]) >= 0.98 * base.electronics.bus_voltage_v) {
+        ++saturated;
+      }
+      peak_current = std::max(peak_current, std::fabs(s.current_a[w]));
+    }
+    const double n = static_cast<double>(samples.size());
+    const double std_v = std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n)));
+    if (std_v < settings.min_voltage_std_v) {
+      throw Refusal(std::string(phase) + " phase, " + motor_label(w) + ": excitation too small (voltage σ " +
+                    format(std_v) + " V, at least " + format(settings.min_voltage_std_v) + " V needed)");
+    }
+    if (static_cast<double>(saturated) > settings.saturation_fraction * n) {
+      throw Refusal(std::string(phase) + " phase, " + motor_label(w) + ": excitation saturated (" +
+                    format(100.0 * static_cast<double>(saturated) / n) +
+                    " % of the ticks at the bus voltage): lower its amplitude");
+    }
+    if (peak_current > base.electronics.current_limit_a) {
+      throw Refusal(std::string(phase) + " phase, " + motor_label(w) + ": current reached " +
+                    format(peak_current) + " A, above the limit " + format(base.electronics.current_limit_a) +
+                    " A: lower the excitation");
+    }
+  }
+}
+
+struct WheelSignals {
+  std::vector<double> angle_rad;     // at the start of each tick
+  std::vector<double> current_a;     // offset removed
+  std::vector<double> raw_speed_rad_s;  // lightly smoothed, for signs and validity
+};
+
+WheelSignals wheel_signals(const std::vector<CaptureSample>& samples, std::size_t w, double counts_per_rad,
+                           double offset_a, double period_s) {
+  WheelSignals out;
+  std::vector<double> increments(samples.size());
+  out.current_a.resize(samples.size());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    increments[k] = static_cast<double>(samples[k].encoder_increment[w]) / counts_per_rad;
+    out.current_a[k] = samples[k].current_a[w] - offset_a;
+  }
+  out.angle_rad = signals::cumulative(increments);
+  const signals::Kernel light = signals::make_kernel(2.0);
+  out.raw_speed_rad_s.resize(samples.size());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    out.raw_speed_rad_s[k] = signals::filter_at(out.angle_rad, light, static_cast<double>(k), 1, period_s);
+  }
+  return out;
+}
+
+// valid[k]: the wheel turns faster than min_speed in one direction over the
+// whole kernel support around k, so sign(ω) is constant under the filter.
+std::vector<int> friction_sign(const std::vector<double>& speed, std::ptrdiff_t half_width, double min_speed) {
+  const auto n = static_cast<std::ptrdiff_t>(speed.size());
+  std::vector<int> positive(static_cast<std::size_t>(n) + 1, 0);
+  std::vector<int> negative(static_cast<std::size_t>(n) + 1, 0);
+  for (std::ptrdiff_t k = 0; k < n; ++k) {
+    positive[static_cast<std::size_t>(k + 1)] = positive[static_cast<std::size_t>(k)] + (speed[static_cast<std::size_t>(k)] > min_speed ? 1 : 0);
+    negative[static_cast<std::size_t>(k + 1)] = negative[static_cast<std::size_t>(k)] + (speed[static_cast<std::size_t>(k)] < -min_speed ? 1 : 0);
+  }
+  std::vector<int> sign(static_cast<std::size_t>(n), 0);
+  for (std::ptrdiff_t k = half_width; k + half_width < n; ++k) {
+    const auto lo = static_cast<std::size_t>(k - half_width);
+    const auto hi = static_cast<std::size_t>(k + half_width + 1);
+    const int width = static_cast<int>(hi - lo);
+    if (positive[hi] - positive[lo] == width) {
+      sign[static_cast<std::size_t>(k)] = 1;
+    } else if (negative[hi] - negative[lo] == width) {
+      sign[static_cast<std::size_t>(k)] = -1;
+    }
+  }
+  return sign;
+}
+
+void fit_electrical(const std::vector<CaptureSample>& samples, const model::Parameters& base,
+                    const FitSettings& settings, Identification& out) {
+  const double period = period_of(samples, "electrical");
+  check_excitation(samples, base, settings, "electrical");
+  const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
+  const signals::Kernel kernel = signals::make_kernel(settings.electrical_speed_sigma_s / period);
+  const auto n = static_cast<std::ptrdiff_t>(samples.size());
+  const std::ptrdiff_t first = kernel.half_width;
+  const std::ptrdiff_t last = n - 2 - kernel.half_width;
+  if (last - first < 200) {
+    throw Refusal("electrical phase: too short (" + std::to_string(n) + " ticks)");
+  }
+  for (std::size_t w = 0; w < 3; ++w) {
+    const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, 0.0, period);
+    double mean_i = 0.0;
+    for (double i : sig.current_a) {
+      mean_i += i;
+    }
+    mean_i /= static_cast<double>(n);
+    double var_i = 0.0;
+    for (double i : sig.current_a) {
+      var_i += (i - mean_i) * (i - mean_i);
+    }
+    if (std::sqrt(var_i / static_cast<double>(n)) < settings.min_current_std_a) {
+      throw Refusal("electrical phase, " + motor_label(w) +
+                    ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
+    }
+    const auto rows = static_cast<Eigen::Index>(last - first);
+    Eigen::MatrixXd x(rows, 4);
+    Eigen::VectorXd y(rows);
+    for (std::ptrdiff_t k = first; k < last; ++k) {
+      const auto r = static_cast<Eigen::Index>(k - first);
+      const auto kk = static_cast<std::size_t>(k);
+      // Mean speed over tick k: the smoothed angle's slope at its midpoint.
+      const double speed = signals::filter_at(sig.angle_rad, kernel, static_cast<double>(k) + 0.5, 1, period);
+      x(r, 0) = sig.current_a[kk];
+      x(r, 1) = samples[kk].voltage_v[w];
+      x(r, 2) = speed;
+      x(r, 3) = 1.0;
+      y(r) = sig.current_a[kk + 1];
+    }
+    const LeastSquaresResult fit = least_squares(x, y);
+    const std::string name = "electrical " + motor_label(w);
+    check_conditioning(fit, name, settings);
+    const double a = fit.theta(0);
+    if (!(a > 0.0 && a < 1.0) || !(fit.theta(1) > 0.0)) {
+      throw Refusal(name + ": the current does not follow a first-order lag (a = " + format(a) +
+                    "): sample the current at the PWM rate, in step with the voltage");
+    }
+    const auto resistance = [](const Eigen::VectorXd& t) { return (1.0 - t(0)) / t(1); };
+    const auto back_emf = [](const Eigen::VectorXd& t) { return -t(2) / t(1); };
+    const auto inductance = [period, resistance](const Eigen::VectorXd& t) {
+      return -resistance(t) * period / std::log(t(0));
+    };
+    auto& motor = out.motors[w];
+    motor.resistance_ohm = {resistance(fit.theta), propagated_error(fit, resistance)};
+    motor.inductance_h = {inductance(fit.theta), propagated_error(fit, inductance)};
+    motor.speed_constant_v_s_per_rad = {back_emf(fit.theta) * base.gear_ratio,
+                                        propagated_error(fit, back_emf) * base.gear_ratio};
+    motor.current_offset_a = fit.theta(3) / (1.0 - a);
+    out.regressions.push_back({name, static_cast<std::size_t>(rows), fit.condition_number, fit.residual_rms});
+  }
+}
+
+void fit_blocks(const std::vector<CaptureSample>& samples, const model::Parameters& base,
+                const FitSettings& settings, Identification& out) {
+  const double period = period_of(samples, "blocks");
+  check_excitation(samples, base, settings, "blocks");
+  const std::array<double, 3> offsets = quiet_offsets(samples, "blocks");
+  const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
+  const signals::Kernel kernel = signals::make_kernel(settings.blocks_sigma_s / period);
+  const double n1 = base.gear_ratio;
+  for (std::size_t w = 0; w < 3; ++w) {
+    const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
+    const std::vector<int> sign = friction_sign(sig.raw_speed_rad_s, kernel.half_width, settings.min_speed_rad_s);
+    std::vector<std::size_t> rows;
+    for (std::size_t k = 0; k < sign.size(); ++k) {
+      if (sign[k] != 0) {
+        rows.push_back(k);
+      }
+    }
+    const double turning = static_cast<double>(rows.size()) / static_cast<double>(samples.size());
+    if (turning < settings.min_turning_fraction) {
+      throw Refusal("blocks phase, wheel " + std::to_string(w + 1) + ": turned faster than " +
+                    format(settings.min_speed_rad_s) + " rad/s in only " + format(100.0 * turning) +
+                    " % of the ticks although driven: the wheel stalled or its encoder is dead");
+    }
+    const double k_t = out.motors[w].speed_constant_v_s_per_rad.value;
+    Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), 3);
+    Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      const auto at = static_cast<double>(rows[r]);
+      const auto i = static_cast<Eigen::Index>(r);
+      x(i, 0) = signals::filter_at(sig.angle_rad, kernel, at, 2, period);
+      x(i, 1) = signals::filter_at(sig.angle_rad, kernel, at, 1, period);
+      x(i, 2) = n1 * sign[rows[r]];
+      y(i) = k_t * signals::filter_at(sig.current_a, kernel, at + kCurrentShift, 0, period);
+    }
+    const LeastSquaresResult fit = least_squares(x, y);
+    const std::string name = "blocks wheel " + std::to_string(w + 1);
+    check_conditioning(fit, name, settings);
+    // k_t's own uncertainty scales every estimate of this row alike.
+    const double kt_rel = out.motors[w].speed_constant_v_s_per_rad.standard_error / k_t;
+    const auto with_kt = [&](Eigen::Index k) {
+      return Estimate{fit.theta(k), std::hypot(fit.standard_error(k), kt_rel * fit.theta(k))};
+    };
+    auto& motor = out.motors[w];
+    motor.resultant_inertia_kg_m2 = with_kt(0);
+    motor.resultant_damping_nm_s_per_rad = with_kt(1);
+    motor.coulomb_wheel_nm = with_kt(2);
+    if (!(fit.theta(0) > 0.0) || !(fit.theta(1) > 0.0)) {
+      throw Refusal(name + ": non-physical estimate (Θ_Σ " + format(fit.theta(0)) + ", B_Σ " +
+                    format(fit.theta(1)) + "): the wheel's motion does not follow its torque");
+    }
+    out.regressions.push_back({name, rows.size(), fit.condition_number, fit.residual_rms});
+  }
+}
+
+void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameters& base,
+               const FitSettings& settings, Identification& out) {
+  const double period = period_of(samples, "floor");
+  check_excitation(samples, base, settings, "floor");
+  const std::array<double, 3> offsets = quiet_offsets(samples, "floor");
+  const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
+  const signals::Kernel kernel = signals::make_kernel(settings.floor_sigma_s / period);
+  const double n1 = base.gear_ratio;
+  const Eigen::Matrix3d t_robot = model::robot_twist_from_wheels_matrix<double>(base.geometry);
+  Eigen::Matrix3d planar = Eigen::Matrix3d::Zero();
+  planar(0, 0) = 1.0;
+  planar(1, 1) = 1.0;
+  Eigen::Matrix3d yaw = Eigen::Matrix3d::Zero();
+  yaw(2, 2) = 1.0;
+  const Eigen::Matrix3d mass_part = t_robot.transpose() * planar * t_robot;
+  const Eigen::Matrix3d yaw_part = t_robot.transpose() * yaw * t_robot;
+
+  std::array<WheelSignals, 3> sig;
+  std::array<std::vector<int>, 3> sign;
+  for (std::size_t w = 0; w < 3; ++w) {
+    sig[w] = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
+    sign[w] = friction_sign(sig[w].raw_speed_rad_s, kernel.half_width, settings.min_speed_rad_s);
+  }
+  // Rotating-frame force per unit mass, from the lightly smoothed speeds; filtered below like the rest.
+  std::vector<double> rot_x(samples.size());
+  std::vector<double> rot_y(samples.size());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const Eigen::Vector3d speed(sig[0].raw_speed_rad_s[k], sig[1].raw_speed_rad_s[k], sig[2].raw_speed_rad_s[k]);
+    const Eigen::Vector3d twist = t_robot * speed;
+    rot_x[k] = -twist(2) * twist(1);
+    rot_y[k] = twist(2) * twist(0);
+  }
+  std::vector<std::array<double, 2>> x_rows;
+  std::vector<double> y_rows;
+  std::vector<std::size_t> wheel_of_row;
+  std::array<std::size_t, 3> turning{};
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    bool any = false;
+    for (std::size_t w = 0; w < 3; ++w) {
+      any = any || sign[w][k] != 0;
+    }
+    if (!any) {
+      continue;
+    }
+    const auto at = static_cast<double>(k);
+    Eigen::Vector3d acceleration;
+    Eigen::Vector3d speed;
+    for (std::size_t w = 0; w < 3; ++w) {
+      acceleration(static_cast<Eigen::Index>(w)) = signals::filter_at(sig[w].angle_rad, kernel, at, 2, period);
+      speed(static_cast<Eigen::Index>(w)) = signals::filter_at(sig[w].angle_rad, kernel, at, 1, period);
+    }
+    const Eigen::Vector2d rot(signals::filter_at(rot_x, kernel, at, 0, period),
+                              signals::filter_at(rot_y, kernel, at, 0, period));
+    const Eigen::Vector3d per_mass = n1 * (mass_part * acceleration + t_robot.transpose().leftCols<2>() * rot);
+    const Eigen::Vector3d per_yaw = n1 * (yaw_part * acceleration);
+    for (std::size_t w = 0; w < 3; ++w) {
+      if (sign[w][k] == 0) {
+        continue;
+      }
+      ++turning[w];
+      const auto i = static_cast<Eigen::Index>(w);
+      const auto& motor = out.motors[w];
+      const double torque = motor.speed_constant_v_s_per_rad.value *
+                                signals::filter_at(sig[w].current_a, kernel, at + kCurrentShift, 0, period) -
+                            motor.resultant_inertia_kg_m2.value * acceleration(i) -
+                            motor.resultant_damping_nm_s_per_rad.value * speed(i) -
+                            n1 * motor.coulomb_wheel_nm.value * sign[w][k];
+      x_rows.push_back({per_mass(i), per_yaw(i)});
+      y_rows.push_back(torque);
+      wheel_of_row.push_back(w);
+    }
+  }
+  for (std::size_t w = 0; w < 3; ++w) {
+    const double fraction = static_cast<double>(turning[w]) / static_cast<double>(samples.size());
+    if (fraction < settings.min_turning_fraction) {
+      throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": turned faster than " +
+                    format(settings.min_speed_rad_s) + " rad/s in only " + format(100.0 * fraction) +
+                    " % of the ticks although the motion needs it: the wheel stalled or its encoder is dead");
+    }
+  }
+  Eigen::MatrixXd x(static_cast<Eigen::Index>(x_rows.size()), 2);
+  Eigen::VectorXd y(static_cast<Eigen::Index>(y_rows.size()));
+  for (std::size_t r = 0; r < x_rows.size(); ++r) {
+    x(static_cast<Eigen::Index>(r), 0) = x_rows[r][0];
+    x(static_cast<Eigen::Index>(r), 1) = x_rows[r][1];
+    y(static_cast<Eigen::Index>(r)) = y_rows[r];
+  }
+  const LeastSquaresResult fit = least_squares(x, y);
+  check_conditioning(fit, "floor body", settings);
+  // A slipping wheel's torque balance does not close: its residual stands out.
+  std::array<double, 3> residual2{};
+  std::array<double, 3> count{};
+  const Eigen::VectorXd residual = y - x * fit.theta;
+  for (std::size_t r = 0; r < wheel_of_row.size(); ++r) {
+    residual2[wheel_of_row[r]] += residual(static_cast<Eigen::Index>(r)) * residual(static_cast<Eigen::Index>(r));
+    count[wheel_of_row[r]] += 1.0;
+  }
+  std::array<double, 3> rms{};
+  for (std::size_t w = 0; w < 3; ++w) {
+    rms[w] = std::sqrt(residual2[w] / count[w]);
+  }
+  for (std::size_t w = 0; w < 3; ++w) {
+    const double others = std::min(rms[(w + 1) % 3], rms[(w + 2) % 3]);
+    if (rms[w] > settings.slip_residual_ratio * others) {
+      throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": its torque balance is off by " +
+                    format(rms[w] / others) +
+                    " times the other wheels': the wheel slipped (clean the floor or the rollers, lower the "
+                    "acceleration)");
+    }
+  }
+  if (!(fit.theta(0) > 0.0) || !(fit.theta(1) > 0.0)) {
+    throw Refusal("floor body: non-physical estimate (mass " + format(fit.theta(0)) + " kg, yaw inertia " +
+                  format(fit.theta(1)) + " kg*m^2)");
+  }
+  out.body.mass_kg = {fit.theta(0), fit.standard_error(0)};
+  out.body.yaw_inertia_kg_m2 = {fit.theta(1), fit.standard_error(1)};
+  out.regressions.push_back({"floor body", x_rows.size(), fit.condition_number, fit.residual_rms});
+}
+
+}  // namespace
+
+std::array<double, 3> quiet_offsets(const std::vector<CaptureSample>& samples, const char* phase) {
+  std::array<double, 3> sum{};
+  std::size_t quiet = 0;
+  for (const auto& s : samples) {
+    if (s.voltage_v[0] != 0.0 || s.voltage_v[1] != 0.0 || s.voltage_v[2] != 0.0) {
+      break;
+    }
+    for (std::size_t w = 0; w < 3; ++w) {
+      sum[w] += s.current_a[w];
+    }
+    ++quiet;
+  }
+  if (quiet < kQuietTicks) {
+    throw Refusal(std::string(phase) + " phase: starts with " + std::to_string(quiet) +
+                  " ticks at 0 V, at least " + std::to_string(kQuietTicks) +
+                  " needed to measure the current-sense offsets");
+  }
+  for (auto& s : sum) {
+    s /= static_cast<double>(quiet);
+  }
+  return sum;
+}
+
+Identification identify(const Capture& capture, const model::Parameters& base, const FitSettings& settings) {
+  for (Phase phase : {Phase::electrical, Phase::blocks, Phase::floor}) {
+    if (!capture.has_phase(phase)) {
+      throw Refusal(std::string("the capture has no ") + phase_name(phase) +
+                    " phase: record the whole procedure (electrical, blocks, floor)");
+    }
+  }
+  Identification out;
+  fit_electrical(capture.phase(Phase::electrical), base, settings, out);
+  fit_blocks(capture.phase(Phase::blocks), base, settings, out);
+  fit_floor(capture.phase(Phase::floor), base, settings, out);
+
+  model::Parameters p = base;
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto& m = out.motors[w];
+    p.motors[w].resistance_ohm = m.resistance_ohm.value;
+    p.motors[w].inductance_h = m.inductance_h.value;
+    p.motors[w].speed_constant_v_s_per_rad = m.speed_constant_v_s_per_rad.value;
+    p.motors[w].torque_constant_nm_per_a = m.speed_constant_v_s_per_rad.value;
+    p.motors[w].resultant_inertia_kg_m2 = m.resultant_inertia_kg_m2.value;
+    p.motors[w].resultant_damping_nm_s_per_rad = m.resultant_damping_nm_s_per_rad.value;
+    out.model.coulomb_wheel_nm[w] = m.coulomb_wheel_nm.value;
+  }
+  p.body.mass_kg = out.body.mass_kg.value;
+  // The model's body is a cylinder (eq. 22): its radius carries the yaw inertia.
+  p.body.radius_m = std::sqrt(2.0 * out.body.yaw_inertia_kg_m2.value / out.body.mass_kg.value);
+  out.model.parameters = p;
+  return out;
+}
+
+}  // namespace kiwi::ident
