@@ -190,4 +190,33 @@ std::vector<std::array<double, 3>> feedforward_voltages(const model::Parameters&
   return out;
 }
 
+std::vector<WheelReference> wheel_references(const model::Parameters& nominal,
+                                             const std::vector<Eigen::Vector3d>& twists, double period_s) {
+  const Eigen::Matrix3d j_inv = model::wheel_speeds_from_twist_matrix<double>(nominal.geometry);
+  std::vector<WheelReference> out(twists.size());
+  std::array<double, 3> angle{};
+  for (std::size_t k = 0; k < twists.size(); ++k) {
+    const Eigen::Vector3d speed = j_inv * twists[k];
+    for (std::size_t w = 0; w < 3; ++w) {
+      out[k].angle_rad[w] = angle[w];  // at the start of tick k
+      out[k].speed_rad_s[w] = speed(static_cast<Eigen::Index>(w));
+      angle[w] += speed(static_cast<Eigen::Index>(w)) * period_s;
+    }
+  }
+  return out;
+}
+
+std::array<double, 3> tracking_voltage(const std::array<double, 3>& feedforward_v, const WheelReference& reference,
+                                       const std::array<double, 3>& angle_rad,
+                                       const std::array<double, 3>& speed_rad_s, const TrackingGains& gains,
+                                       double max_voltage_v) {
+  std::array<double, 3> out{};
+  for (std::size_t w = 0; w < 3; ++w) {
+    const double v = feedforward_v[w] + gains.angle_v_per_rad * (reference.angle_rad[w] - angle_rad[w]) +
+                     gains.speed_v_s_per_rad * (reference.speed_rad_s[w] - speed_rad_s[w]);
+    out[w] = std::clamp(v, -max_voltage_v, max_voltage_v);
+  }
+  return out;
+}
+
 }  // namespace kiwi::ident

@@ -16,11 +16,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// At the control rate the current settles within a fraction of a tick after
-// each voltage change, so the sample taken at the start of tick k stands for
-// the whole tick before it: centred half a tick earlier than the angle
-// sampled at the same instant. The filter places it there.
-constexpr double kCurrentShift = 0.5;
+// A mechanical-phase sample's current is the mean over the tick before it
+// (capture.hpp): centred half a tick before the angle sampled at its end.
+constexpr double kCurrentShiftTicks = 0.5;
 
 std::string motor_label(std::size_t w) {
   return "motor " + std::to_string(w + 1);
@@ -151,6 +149,10 @@ std::vector<int> friction_sign(const std::vector<double>& speed, std::ptrdiff_t 
 void fit_electrical(const std::vector<CaptureSample>& samples, const model::Parameters& base,
                     const FitSettings& settings, Identification& out) {
   const double period = period_of(samples, "electrical");
+  if (is_decimated(period)) {
+    throw Refusal("electrical phase: recorded every " + format(period * 1e6) +
+                  " us; the electrical time constant needs the PWM rate (" + format(kPwmPeriodS * 1e6) + " us)");
+  }
   check_excitation(samples, base, settings, "electrical");
   const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
   const signals::Kernel kernel = signals::make_kernel(settings.electrical_speed_sigma_s / period);
@@ -244,7 +246,7 @@ void fit_blocks(const std::vector<CaptureSample>& samples, const model::Paramete
       x(i, 0) = signals::filter_at(sig.angle_rad, kernel, at, 2, period);
       x(i, 1) = signals::filter_at(sig.angle_rad, kernel, at, 1, period);
       x(i, 2) = n1 * sign[rows[r]];
-      y(i) = k_t * signals::filter_at(sig.current_a, kernel, at + kCurrentShift, 0, period);
+      y(i) = k_t * signals::filter_at(sig.current_a, kernel, at + kCurrentShiftTicks, 0, period);
     }
     const LeastSquaresResult fit = least_squares(x, y);
     const std::string name = "blocks wheel " + std::to_string(w + 1);
@@ -329,7 +331,7 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
       const auto i = static_cast<Eigen::Index>(w);
       const auto& motor = out.motors[w];
       const double torque = motor.speed_constant_v_s_per_rad.value *
-                                signals::filter_at(sig[w].current_a, kernel, at + kCurrentShift, 0, period) -
+                                signals::filter_at(sig[w].current_a, kernel, at + kCurrentShiftTicks, 0, period) -
                             motor.resultant_inertia_kg_m2.value * acceleration(i) -
                             motor.resultant_damping_nm_s_per_rad.value * speed(i) -
                             n1 * motor.coulomb_wheel_nm.value * sign[w][k];

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "kiwi/ident/capture.hpp"
 #include "kiwi/model/drivetrain.hpp"
 #include "kiwi/model/kinematics.hpp"
 
@@ -56,8 +57,12 @@ Prediction predict(const IdentifiedModel& model, const std::vector<std::array<do
   Eigen::Vector3d speed = Eigen::Vector3d::Zero();
   Eigen::Vector3d current = Eigen::Vector3d::Zero();
   Eigen::Vector3d mean_speed = Eigen::Vector3d::Zero();
+  Eigen::Vector3d recorded_current = Eigen::Vector3d::Zero();
+  const bool decimated = is_decimated(period_s);
   for (const auto& applied : voltage_v) {
-    out.current_a.push_back({current(0), current(1), current(2)});
+    const Eigen::Vector3d sample = decimated ? recorded_current : current;
+    out.current_a.push_back({sample(0), sample(1), sample(2)});
+    recorded_current.setZero();
     out.mean_speed_rad_s.push_back({mean_speed(0), mean_speed(1), mean_speed(2)});
     u = Eigen::Vector3d(applied[0], applied[1], applied[2]);
     Eigen::Vector3d angle = Eigen::Vector3d::Zero();
@@ -70,6 +75,7 @@ Prediction predict(const IdentifiedModel& model, const std::vector<std::array<do
       angle += h / 6.0 * (6.0 * speed + h * (k1w + k2w + k3w));
       speed += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
       current += h / 6.0 * (k1i + 2.0 * k2i + 2.0 * k3i + k4i);
+      recorded_current += current / substeps;
     }
     mean_speed = angle / period_s;
   }

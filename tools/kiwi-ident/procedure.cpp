@@ -24,7 +24,7 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
   std::vector<PhaseExcitation> phases;
   CommissioningSettings commissioning = settings.commissioning;
   commissioning.period_s = settings.mechanical_period_s;
-  phases.push_back({Phase::commissioning, settings.mechanical_period_s, commissioning_voltages(commissioning)});
+  phases.push_back({Phase::commissioning, settings.mechanical_period_s, commissioning_voltages(commissioning), {}});
 
   // Electrical: slow steps spin the lifted wheels both ways (back-EMF), a
   // PRBS on top excites the electrical time constant; independent per motor.
@@ -44,7 +44,7 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
     for (std::size_t k = 0; k < steps[0].size(); ++k) {
       v.push_back({steps[0][k] + noise[0][k], steps[1][k] + noise[1][k], steps[2][k] + noise[2][k]});
     }
-    phases.push_back({Phase::electrical, t, with_lead_in(v)});
+    phases.push_back({Phase::electrical, t, with_lead_in(v), {}});
   }
 
   // Blocks: speed plateaus at several levels both ways (B_Σ against Coulomb)
@@ -68,7 +68,7 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
       v.push_back({-5.0 - c, 5.0 - c, -5.0 + c});
     }
     v.insert(v.end(), hold, {0.0, 0.0, 0.0});
-    phases.push_back({Phase::blocks, t, with_lead_in(v)});
+    phases.push_back({Phase::blocks, t, with_lead_in(v), {}});
   }
 
   // Floor: out-and-back motions along and about each axis and mixed ones.
@@ -80,17 +80,22 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
     const std::vector<Eigen::Vector3d> more =
         zero_mean_motion(turns, turn_s, 0.3, t, settings.limits, settings.limit_margin);
     twists.insert(twists.end(), more.begin(), more.end());
-    return with_lead_in(feedforward_voltages(nominal, settings.coulomb_guess_wheel_nm, twists, t,
-                                             0.9 * nominal.electronics.bus_voltage_v));
+    twists.insert(twists.begin(), 2 * kQuietTicks, Eigen::Vector3d::Zero());
+    PhaseExcitation e{Phase::floor, t,
+                      feedforward_voltages(nominal, settings.coulomb_guess_wheel_nm, twists, t,
+                                           0.9 * nominal.electronics.bus_voltage_v),
+                      wheel_references(nominal, twists, t)};
+    return e;
   };
-  phases.push_back({Phase::floor, settings.mechanical_period_s,
-                    motion({{1, 0, 0}, {0, 1, 0}, {1, -1, 0}}, {{0, 0, 1}, {0.3, 0, 1}, {0, -0.3, -1}}, 2.0, 1.5)});
-  phases.push_back({Phase::validation, settings.mechanical_period_s,
-                    motion({{1, 1, 0}, {-1, 0.5, 0}}, {{0.2, 0.2, -1}}, 1.8, 1.6)});
+  phases.push_back(motion({{1, 0, 0}, {0, 1, 0}, {1, -1, 0}}, {{0, 0, 1}, {0.3, 0, 1}, {0, -0.3, -1}}, 2.0, 1.5));
+  PhaseExcitation validation = motion({{1, 1, 0}, {-1, 0.5, 0}}, {{0.2, 0.2, -1}}, 1.8, 1.6);
+  validation.phase = Phase::validation;
+  phases.push_back(validation);
   return phases;
 }
 
-SimulationOutcome simulate_procedure(const SimulatedRobot& robot, const std::vector<PhaseExcitation>& phases) {
+SimulationOutcome simulate_procedure(const SimulatedRobot& robot, const std::vector<PhaseExcitation>& phases,
+                                     double pwm_period_s) {
   SimulationOutcome out;
   for (const auto& phase : phases) {
     const bool lifted = phase.phase == Phase::electrical || phase.phase == Phase::blocks;
@@ -98,19 +103,36 @@ SimulationOutcome simulate_procedure(const SimulatedRobot& robot, const std::vec
     if (lifted) {
       truth.body.mass_kg = 0.0;  // wheels in the air: no body to move
     }
-    hil::DrivetrainPlant plant(truth, phase.period_s, robot.effects, robot.faults);
+    const auto decimation = static_cast<int>(std::max(1L, std::lround(phase.period_s / pwm_period_s)));
+    hil::DrivetrainPlant plant(truth, phase.period_s / decimation, robot.effects, robot.faults);
     std::array<std::uint16_t, 3> previous = plant.sample().encoder_counts;
-    std::vector<Eigen::Vector3d> poses;
-    for (const auto& demand : phase.voltage_v) {
+    const double counts_per_rad = truth.encoder_counts_per_wheel_rev() / (2.0 * 3.14159265358979323846);
+    std::array<double, 3> angle_rad{};
+    std::array<double, 3> mean_current{};
+    for (std::size_t w = 0; w < 3; ++w) {
+      mean_current[w] = plant.sample().motor_current_a[w];
+    }
+    for (std::size_t k = 0; k < phase.voltage_v.size(); ++k) {
       const hil::SensorSample sensed = plant.sample();
+      std::array<double, 3> speed_rad_s{};
+      for (std::size_t w = 0; w < 3; ++w) {
+        const auto increment = static_cast<std::int16_t>(static_cast<std::uint16_t>(sensed.encoder_counts[w] - previous[w]));
+        angle_rad[w] += increment / counts_per_rad;
+        speed_rad_s[w] = increment / counts_per_rad / phase.period_s;
+      }
+      const std::array<double, 3> demand =
+          phase.tracked.empty() ? phase.voltage_v[k]
+                                : tracking_voltage(phase.voltage_v[k], phase.tracked[k], angle_rad, speed_rad_s,
+                                                   TrackingGains{}, 0.9 * truth.electronics.bus_voltage_v);
       CaptureSample s;
       s.phase = phase.phase;
       s.period_s = phase.period_s;
       hil::ActuatorCommand command;
       command.mode = hal::BridgeMode::drive;
       for (std::size_t w = 0; w < 3; ++w) {
-        s.current_a[w] = sensed.motor_current_a[w];
-        s.encoder_increment[w] = static_cast<std::int16_t>(static_cast<std::uint16_t>(sensed.encoder_counts[w] - previous[w]));
+        s.current_a[w] = mean_current[w];
+        s.encoder_increment[w] =
+            static_cast<std::int16_t>(static_cast<std::uint16_t>(sensed.encoder_counts[w] - previous[w]));
         // The drive applies duty = demand / measured bus voltage, in whole PWM counts, and records it.
         double duty = std::clamp(demand[w] / static_cast<double>(sensed.bus_voltage_v), -1.0, 1.0);
         if (robot.effects.pwm_quantisation) {
@@ -122,11 +144,19 @@ SimulationOutcome simulate_procedure(const SimulatedRobot& robot, const std::vec
       }
       previous = sensed.encoder_counts;
       out.capture.samples.push_back(s);
-      plant.step(command);
+      mean_current = {0.0, 0.0, 0.0};
+      for (int m = 0; m < decimation; ++m) {
+        plant.step(command);
+        const hil::SensorSample sub = plant.sample();
+        for (std::size_t w = 0; w < 3; ++w) {
+          mean_current[w] += static_cast<double>(sub.motor_current_a[w]) / decimation;
+        }
+      }
       if (!lifted) {
         const double distance = std::hypot(plant.pose().x_m, plant.pose().y_m);
         out.floor_extent.max_distance_m = std::max(out.floor_extent.max_distance_m, distance);
-        out.floor_extent.max_heading_rad = std::max(out.floor_extent.max_heading_rad, std::fabs(plant.pose().heading_rad));
+        out.floor_extent.max_heading_rad =
+            std::max(out.floor_extent.max_heading_rad, std::fabs(plant.pose().heading_rad));
       }
     }
     out.peak_current_a = std::max(out.peak_current_a, plant.peak_current_a());

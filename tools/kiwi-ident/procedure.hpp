@@ -20,15 +20,16 @@ namespace kiwi::ident {
 struct PhaseExcitation {
   Phase phase = Phase::electrical;
   double period_s = 0.0;
-  std::vector<std::array<double, 3>> voltage_v;  // quiet lead-in included
+  std::vector<std::array<double, 3>> voltage_v;  // quiet lead-in included; feedforward when tracked
+  std::vector<WheelReference> tracked;           // empty, or one per tick: the runner tracks these angles
 };
 
 struct ProcedureSettings {
   double electrical_period_s = 50e-6;  // the PWM period: the drive's control tick
-  double mechanical_period_s = 1e-3;   // blocks and floor, decimated capture
+  double mechanical_period_s = 1e-3;   // blocks and floor, decimated capture (a multiple of the PWM period)
   double coulomb_guess_wheel_nm = 0.1;  // feedforward of the motion sequences
   MotionLimits limits;
-  double limit_margin = 0.6;  // plan to this share of the limits: the true robot differs from the nominal
+  double limit_margin = 0.5;  // plan to this share of the limits: the true robot differs from the nominal
   std::uint32_t seed = 1;
   CommissioningSettings commissioning;
 };
@@ -52,9 +53,12 @@ struct SimulationOutcome {
   double motion_time_s = 0.0;
 };
 
-// Runs each phase on a fresh plant (robot at rest at its start; for the
-// lifted phases without the body), recording as the drive would.
-SimulationOutcome simulate_procedure(const SimulatedRobot& robot, const std::vector<PhaseExcitation>& phases);
+// Runs each phase on a fresh plant stepped at the PWM period (robot at rest
+// at its start; for the lifted phases without the body), recording as the
+// drive would: a phase at a longer period holds each voltage for its tick and
+// records the mean of the PWM-rate current samples.
+SimulationOutcome simulate_procedure(const SimulatedRobot& robot, const std::vector<PhaseExcitation>& phases,
+                                     double pwm_period_s = 50e-6);
 
 }  // namespace kiwi::ident
 

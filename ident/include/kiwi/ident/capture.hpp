@@ -1,12 +1,16 @@
 // The capture record: what the drive records per tick during an excitation,
 // and the CSV form the host reads and writes.
 //
-// Sample k holds the current and the encoder increment measured at the start
-// of tick k (the increment counts from the start of tick k-1), and the voltage
-// applied from the start of tick k to the start of tick k+1 (duty × measured
-// bus voltage, after PWM quantisation). Phases name the procedure's steps; a
-// phase starts with the robot at rest and at least kQuietTicks ticks at 0 V, from
-// which the current-sense offsets are taken.
+// Sample k holds the encoder increment counted from the start of tick k-1 to
+// the start of tick k, the current, and the voltage applied from the start of
+// tick k to the start of tick k+1 (duty × measured bus voltage, after PWM
+// quantisation). The current is the mean of the drive's PWM-rate current
+// samples over the tick before sample k: at the PWM rate (the electrical
+// phase) that is the one sample taken at the start of tick k; a capture
+// decimated to the control rate averages, which keeps the current's sub-tick
+// transients. Phases name the procedure's steps; a phase starts with the robot
+// at rest and at least kQuietTicks ticks at 0 V, from which the current-sense
+// offsets are taken.
 #pragma once
 
 #include <array>
@@ -27,6 +31,10 @@ enum class Phase : std::uint8_t {
 };
 
 inline constexpr std::size_t kQuietTicks = 20;
+// The drive's PWM period, at which it samples the current; a capture at a
+// longer period is decimated and records the mean current.
+inline constexpr double kPwmPeriodS = 50e-6;
+[[nodiscard]] inline bool is_decimated(double period_s) { return period_s > 1.5 * kPwmPeriodS; }
 
 const char* phase_name(Phase phase);
 

@@ -55,4 +55,24 @@ std::vector<std::array<double, 3>> feedforward_voltages(const model::Parameters&
                                                         const std::vector<Eigen::Vector3d>& twists,
                                                         double period_s, double max_voltage_v);
 
+// Wheel angles and speeds the twists mean, the references a runner tracks.
+struct WheelReference {
+  std::array<double, 3> angle_rad{};
+  std::array<double, 3> speed_rad_s{};
+};
+std::vector<WheelReference> wheel_references(const model::Parameters& nominal,
+                                             const std::vector<Eigen::Vector3d>& twists, double period_s);
+
+// The runner's law: feedforward plus a PD correction on each wheel's angle, so
+// the robot follows the planned path, and comes back to its start, whatever
+// the true parameters. Clipped to ±max_voltage_v.
+struct TrackingGains {
+  double angle_v_per_rad = 8.0;
+  double speed_v_s_per_rad = 0.3;
+};
+std::array<double, 3> tracking_voltage(const std::array<double, 3>& feedforward_v, const WheelReference& reference,
+                                       const std::array<double, 3>& angle_rad,
+                                       const std::array<double, 3>& speed_rad_s, const TrackingGains& gains,
+                                       double max_voltage_v);
+
 }  // namespace kiwi::ident

@@ -11,7 +11,7 @@
 namespace kiwi::ident {
 
 struct Prediction {
-  std::vector<std::array<double, 3>> current_a;         // at the start of each tick
+  std::vector<std::array<double, 3>> current_a;         // as the capture records it (capture.hpp)
   std::vector<std::array<double, 3>> mean_speed_rad_s;  // over the tick before, as the encoder sees it
 };
 
