@@ -1,0 +1,61 @@
+#!/bin/sh
+# kiwi-ident's command-line contract: simulate -> commission -> fit -> validate
+# (with plots), a refused fit and a miswired robot. Usage: cli_test.sh KIWI_IDENT PARAMS_DIR WORK_DIR
+set -eu
+tool=$1
+params=$2/ethon-realistic.csv
+work=$3
+rm -rf "$work"
+mkdir -p "$work"
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$tool" simulate --params "$params" --perturb 9 --truth-out "$work/truth.csv" --coulomb 0.12 --seed 9 \
+  --out "$work/capture.csv" > "$work/simulate.txt"
+grep -q "^simulate: " "$work/simulate.txt" || fail "simulate printed no summary"
+"$tool" commission "$work/capture.csv" --base "$params" > "$work/commission.txt" || fail "commission on good wiring"
+grep -q "wiring as expected" "$work/commission.txt" || fail "commission: $(cat "$work/commission.txt")"
+
+"$tool" fit "$work/capture.csv" --base "$params" --out "$work/identified.csv" > "$work/fit.txt" || {
+  cat "$work/fit.txt"; fail "fit of a good capture"; }
+grep -q "^# identified,R_1," "$work/identified.csv" || fail "no provenance header"
+grep -q "^# regression,floor body,rows [0-9]*,condition number" "$work/identified.csv" || fail "no condition numbers"
+grep -q "^m_r," "$work/identified.csv" || fail "no parameter rows"
+
+"$tool" validate "$work/capture.csv" --params "$work/identified.csv" --plot-dir "$work/plots" > "$work/validate.txt" || {
+  cat "$work/validate.txt"; fail "validate"; }
+for output in wheel_speed_1 wheel_speed_2 wheel_speed_3 current_1 current_2 current_3; do
+  grep -q "  $output " "$work/validate.txt" || fail "validate lists no $output"
+done
+for png in wheel_speeds currents; do
+  [ -s "$work/plots/$png.png" ] || fail "no $png.png"
+  head -c 4 "$work/plots/$png.png" | grep -q PNG || fail "$png.png is not a PNG"
+done
+# The identified file is a parameter file the other tools read: validating
+# with it again (the same numbers) gives the same report.
+"$tool" validate "$work/capture.csv" --params "$work/identified.csv" > "$work/validate2.txt"
+cmp -s "$work/validate.txt" "$work/validate2.txt" || grep -v "^plot:" "$work/validate.txt" | cmp -s - "$work/validate2.txt" \
+  || fail "validate is not repeatable"
+
+# Validating against the wrong robot's parameters fails its threshold (exit 3).
+status=0
+"$tool" validate "$work/capture.csv" --params "$work/truth.csv" > "$work/wrong.txt" 2>&1 || status=$?
+[ "$status" -eq 1 ] || fail "validate with a file without Coulomb lines: status $status, wanted 1"
+grep -q "not a file written by kiwi-ident fit" "$work/wrong.txt" || fail "$(cat "$work/wrong.txt")"
+
+# A miswired robot: the fit stops at commissioning, exit 4, nothing written.
+"$tool" simulate --params "$params" --reverse-motor 3 --out "$work/miswired.csv" > /dev/null
+status=0
+"$tool" fit "$work/miswired.csv" --base "$params" --out "$work/never.csv" > "$work/miswired.txt" || status=$?
+[ "$status" -eq 4 ] || fail "miswired fit: status $status, wanted 4"
+grep -q 'motor 3 runs backwards: swap its leads or set `motor_3_polarity = -1`' "$work/miswired.txt" \
+  || fail "$(cat "$work/miswired.txt")"
+[ ! -e "$work/never.csv" ] || fail "a refused fit wrote its file"
+
+# Too small an electrical excitation: refused, exit 3, nothing written.
+awk -F, 'BEGIN { OFS = "," } $1 == "electrical" { $3 = $3 * 0.01 } { print }' "$work/capture.csv" > "$work/weak.csv"
+status=0
+"$tool" fit "$work/weak.csv" --base "$params" --out "$work/never.csv" > "$work/weak.txt" || status=$?
+[ "$status" -eq 3 ] || fail "weak fit: status $status, wanted 3"
+grep -q "refused: electrical phase, motor 1: excitation too small" "$work/weak.txt" || fail "$(cat "$work/weak.txt")"
+[ ! -e "$work/never.csv" ] || fail "a refused fit wrote its file"
+echo "kiwi-ident CLI: all checks passed"

@@ -1,0 +1,76 @@
+// The identification's accuracy on robots it has never seen: per-wheel
+// perturbations of 20-40 %, a different body, another Coulomb friction, with
+// the plant's noise, quantisation and PWM steps (realistic_effects).
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "ident_fixture.hpp"
+#include "kiwi/ident/fit.hpp"
+#include "kiwi/ident/validation.hpp"
+
+#include "CppUTest/TestHarness.h"
+
+using namespace kiwi;
+
+namespace {
+
+double error_percent(double estimate, double truth) {
+  return 100.0 * (estimate / truth - 1.0);
+}
+
+void check_within(const char* what, std::size_t wheel, double estimate, double truth, double percent) {
+  const double e = error_percent(estimate, truth);
+  std::printf("  %-12s %zu: %+6.2f %%\n", what, wheel, e);
+  if (std::fabs(e) > percent) {
+    FAIL((std::string(what) + " of wheel " + std::to_string(wheel) + " off by " + std::to_string(e) + " %").c_str());
+  }
+}
+
+void check_identifies(std::uint32_t perturbation_seed, double coulomb_nm) {
+  const model::Parameters truth = ident::perturbed_parameters(ident_test::realistic(), perturbation_seed);
+  const ident::SimulationOutcome run = ident_test::run(truth, {}, coulomb_nm, perturbation_seed);
+  // The motion stays within its limits on the true robot, and short.
+  CHECK(run.floor_extent.max_distance_m <= 0.5);
+  CHECK(run.floor_extent.max_heading_rad <= 1.0);
+  CHECK(run.motion_time_s <= 60.0);
+  CHECK(run.peak_current_a <= truth.electronics.current_limit_a);
+
+  const ident::Identification id = ident::identify(run.capture, ident_test::realistic(), {});
+  const double viscous_wheel = control::PlantEffects{}.viscous_torque_nm_s_per_rad;
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto& m = id.motors[w];
+    const auto& t = truth.motors[w];
+    check_within("R", w + 1, m.resistance_ohm.value, t.resistance_ohm, 2.0);
+    check_within("L", w + 1, m.inductance_h.value, t.inductance_h, 2.0);
+    check_within("k_e", w + 1, m.speed_constant_v_s_per_rad.value, t.speed_constant_v_s_per_rad, 2.0);
+    check_within("Theta_Sigma", w + 1, m.resultant_inertia_kg_m2.value, t.resultant_inertia_kg_m2, 5.0);
+    // The model's B_Σ holds every viscous loss: the plant's wheel friction reflected by n1 as well.
+    check_within("B_Sigma", w + 1, m.resultant_damping_nm_s_per_rad.value,
+                 t.resultant_damping_nm_s_per_rad + truth.gear_ratio * viscous_wheel, 5.0);
+    check_within("Coulomb", w + 1, m.coulomb_wheel_nm.value, coulomb_nm, 10.0);
+    // The reported uncertainty is an honest bound here: well under the tolerances.
+    CHECK(m.resistance_ohm.standard_error < 0.01 * m.resistance_ohm.value);
+  }
+  check_within("mass", 0, id.body.mass_kg.value, truth.body.mass_kg, 5.0);
+  check_within("yaw inertia", 0, id.body.yaw_inertia_kg_m2.value,
+               0.5 * truth.body.mass_kg * truth.body.radius_m * truth.body.radius_m, 5.0);
+
+  const ident::ValidationResult held_out = ident::validate(run.capture, ident::Phase::validation, id.model);
+  for (const auto& o : held_out.outputs) {
+    std::printf("  fit %-14s %6.2f %%\n", o.name.c_str(), o.fit_percent);
+    CHECK(o.fit_percent >= 90.0);
+  }
+}
+
+}  // namespace
+
+TEST_GROUP(IdentificationAccuracy){};
+
+TEST(IdentificationAccuracy, HeavierSlowerRobotWithLightFriction) {
+  check_identifies(4, 0.1);
+}
+
+TEST(IdentificationAccuracy, AnotherRobotWithStrongFriction) {
+  check_identifies(7, 0.2);
+}

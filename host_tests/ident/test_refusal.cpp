@@ -1,0 +1,135 @@
+// The fit refuses doubtful data with a reason, rather than return an estimate.
+#include <string>
+
+#include "ident_fixture.hpp"
+#include "kiwi/ident/fit.hpp"
+#include "kiwi/ident/validation.hpp"
+
+#include "CppUTest/TestHarness.h"
+
+using namespace kiwi;
+
+namespace {
+
+const ident::Capture& good_capture() {
+  static const ident::Capture capture = ident_test::run(ident_test::realistic(), {}, 0.15, 21).capture;
+  return capture;
+}
+
+std::string refusal_of(const ident::Capture& capture) {
+  try {
+    ident::identify(capture, ident_test::realistic(), {});
+  } catch (const ident::Refusal& refusal) {
+    return refusal.what();
+  }
+  return "";
+}
+
+void check_refused_with(const ident::Capture& capture, const std::string& words) {
+  const std::string reason = refusal_of(capture);
+  CHECK_TEXT(reason.find(words) != std::string::npos, ("refusal: '" + reason + "'").c_str());
+}
+
+}  // namespace
+
+TEST_GROUP(Refusal){};
+
+TEST(Refusal, AcceptsTheGoodCapture) {
+  STRCMP_EQUAL("", refusal_of(good_capture()).c_str());
+}
+
+TEST(Refusal, ExcitationTooSmall) {
+  ident::Capture capture = good_capture();
+  for (auto& s : capture.samples) {
+    if (s.phase == ident::Phase::electrical) {
+      s.voltage_v[1] *= 0.01;
+    }
+  }
+  check_refused_with(capture, "electrical phase, motor 2: excitation too small");
+}
+
+TEST(Refusal, ExcitationSaturated) {
+  ident::Capture capture = good_capture();
+  std::size_t k = 0;
+  for (auto& s : capture.samples) {
+    if (s.phase == ident::Phase::blocks && ++k % 10 == 0) {
+      s.voltage_v[2] = 24.0;
+    }
+  }
+  check_refused_with(capture, "blocks phase, motor 3: excitation saturated");
+}
+
+TEST(Refusal, StalledWheel) {
+  ident::Capture capture = good_capture();
+  for (auto& s : capture.samples) {
+    if (s.phase == ident::Phase::blocks) {
+      s.encoder_increment[0] = 0;
+    }
+  }
+  check_refused_with(capture, "blocks phase, wheel 1: turned faster than");
+}
+
+TEST(Refusal, SlippingWheel) {
+  ident::Capture capture = good_capture();
+  // Wheel 2 spins 40 % faster than the body lets it: its encoder sees motion its torque cannot explain.
+  for (auto& s : capture.samples) {
+    if (s.phase == ident::Phase::floor) {
+      s.encoder_increment[1] = static_cast<std::int32_t>(std::lround(1.4 * s.encoder_increment[1]));
+    }
+  }
+  check_refused_with(capture, "wheel 2: its torque balance is off");
+}
+
+TEST(Refusal, NotIdentifiableWithoutTurning) {
+  // Only straight-line motion on the floor: the yaw inertia is never excited.
+  ident::SimulatedRobot robot{ident_test::realistic(), hil::realistic_effects(5), {}};
+  ident::ProcedureSettings settings;
+  auto phases = ident::procedure_excitations(ident_test::realistic(), settings);
+  auto& floor = phases.at(3);
+  CHECK(floor.phase == ident::Phase::floor);
+  const std::size_t straight = floor.voltage_v.size() * 45 / 100;  // the three translations, no turns
+  floor.voltage_v.resize(straight);
+  floor.tracked.resize(straight);
+  phases.resize(4);
+  const auto run = ident::simulate_procedure(robot, phases);
+  check_refused_with(run.capture, "floor body: not identifiable from this capture: the regressor's condition number");
+}
+
+TEST(Refusal, NoQuietLeadIn) {
+  ident::Capture capture;
+  for (const auto& s : good_capture().samples) {
+    if (s.phase != ident::Phase::blocks || s.voltage_v[0] != 0.0 || capture.has_phase(ident::Phase::blocks)) {
+      capture.samples.push_back(s);
+    }
+  }
+  check_refused_with(capture, "blocks phase: starts with");
+}
+
+TEST(Refusal, MissingPhase) {
+  ident::Capture capture;
+  for (const auto& s : good_capture().samples) {
+    if (s.phase != ident::Phase::floor) {
+      capture.samples.push_back(s);
+    }
+  }
+  check_refused_with(capture, "the capture has no floor phase");
+}
+
+TEST(Refusal, HeldOutFitShowsAWrongModel) {
+  ident::Identification id = ident::identify(good_capture(), ident_test::realistic(), {});
+  const double right = ident::validate(good_capture(), ident::Phase::validation, id.model).worst_fit_percent();
+  CHECK(right >= 90.0);
+  id.model.parameters.body.mass_kg *= 2.5;
+  for (auto& m : id.model.parameters.motors) {
+    m.speed_constant_v_s_per_rad *= 0.6;
+  }
+  CHECK(ident::validate(good_capture(), ident::Phase::validation, id.model).worst_fit_percent() < 90.0);
+}
+
+TEST(Refusal, NrmseIsMatlabCompareFit) {
+  DOUBLES_EQUAL(100.0, ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {1.0, 2.0, 3.0}), 1e-12);
+  DOUBLES_EQUAL(0.0, ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {2.0, 2.0, 2.0}), 1e-12);
+  // ‖y − ŷ‖ = 1, ‖y − ȳ‖ = √2: 100 (1 − 1/√2)
+  DOUBLES_EQUAL(100.0 * (1.0 - 1.0 / std::sqrt(2.0)), ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {1.0, 3.0, 3.0}),
+                1e-12);
+}
