@@ -13,8 +13,9 @@ inline kiwi::model::Parameters realistic() {
   return kiwi::model::load_parameters(std::string(KIWI_MODEL_PARAMS_DIR) + "/ethon-realistic.csv");
 }
 
-inline kiwi::ident::SimulationOutcome run(const kiwi::model::Parameters& truth, const kiwi::hil::WiringFaults& faults,
-                                          double coulomb_nm, std::uint32_t seed) {
+inline kiwi::ident::SimulationOutcome run(const kiwi::model::Parameters& truth,
+                                          const kiwi::hil::WiringFaults& faults, double coulomb_nm,
+                                          std::uint32_t seed) {
   kiwi::ident::SimulatedRobot robot;
   robot.truth = truth;
   robot.effects = kiwi::hil::realistic_effects(seed);

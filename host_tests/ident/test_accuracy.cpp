@@ -5,11 +5,10 @@
 #include <cstdio>
 #include <string>
 
+#include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
 #include "kiwi/ident/fit.hpp"
 #include "kiwi/ident/validation.hpp"
-
-#include "CppUTest/TestHarness.h"
 
 using namespace kiwi;
 
@@ -23,7 +22,8 @@ void check_within(const char* what, std::size_t wheel, double estimate, double t
   const double e = error_percent(estimate, truth);
   std::printf("  %-12s %zu: %+6.2f %%\n", what, wheel, e);
   if (std::fabs(e) > percent) {
-    FAIL((std::string(what) + " of wheel " + std::to_string(wheel) + " off by " + std::to_string(e) + " %").c_str());
+    FAIL((std::string(what) + " of wheel " + std::to_string(wheel) + " off by " + std::to_string(e) + " %")
+             .c_str());
   }
 }
 

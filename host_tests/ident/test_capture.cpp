@@ -1,8 +1,7 @@
 #include <sstream>
 
-#include "kiwi/ident/capture.hpp"
-
 #include "CppUTest/TestHarness.h"
+#include "kiwi/ident/capture.hpp"
 
 TEST_GROUP(Capture){};
 

@@ -1,10 +1,9 @@
 // Commissioning finds every injected wiring fault, and reports none that is not there.
 #include <string>
 
+#include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
 #include "kiwi/ident/commissioning.hpp"
-
-#include "CppUTest/TestHarness.h"
 
 using namespace kiwi;
 

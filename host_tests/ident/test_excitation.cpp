@@ -3,10 +3,9 @@
 #include <set>
 #include <vector>
 
+#include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
 #include "kiwi/ident/excitation.hpp"
-
-#include "CppUTest/TestHarness.h"
 
 using namespace kiwi::ident;
 
@@ -105,13 +104,15 @@ TEST(Excitation, WheelReferencesIntegrateTheWheelSpeeds) {
 
 TEST(Excitation, FeedforwardOfAConstantSpeedIsBackEmfPlusFriction) {
   const auto p = ident_test::realistic();
-  const Eigen::Vector3d twist(0.0, 0.0, 1.0);  // pure yaw: every wheel at the same speed, no rotating-frame load
+  const Eigen::Vector3d twist(0.0, 0.0,
+                              1.0);  // pure yaw: every wheel at the same speed, no rotating-frame load
   const std::vector<Eigen::Vector3d> twists(10, twist);
   const auto v = feedforward_voltages(p, 0.0, twists, 1e-3, 24.0);
   const Eigen::Vector3d speed = kiwi::model::wheel_speeds_from_twist_matrix<double>(p.geometry) * twist;
   const auto& m = p.motors[0];
-  const double expected = m.resistance_ohm * m.resultant_damping_nm_s_per_rad * speed(0) / m.torque_constant_nm_per_a +
-                          m.speed_constant_v_s_per_rad / p.gear_ratio * speed(0);
+  const double expected =
+      m.resistance_ohm * m.resultant_damping_nm_s_per_rad * speed(0) / m.torque_constant_nm_per_a +
+      m.speed_constant_v_s_per_rad / p.gear_ratio * speed(0);
   DOUBLES_EQUAL(expected, v[5][0], 1e-9);
 }
 

@@ -1,9 +1,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 
-#include "kiwi/ident/least_squares.hpp"
-
 #include "CppUTest/TestHarness.h"
+#include "kiwi/ident/least_squares.hpp"
 
 TEST_GROUP(LeastSquares){};
 

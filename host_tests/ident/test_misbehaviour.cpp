@@ -1,11 +1,10 @@
 // kiwi-plant's misbehaviour options and what they do to the plant's sensors.
 #include <stdexcept>
 
+#include "CppUTest/TestHarness.h"
 #include "drivetrain_plant.hpp"
 #include "ident_fixture.hpp"
 #include "misbehaviour.hpp"
-
-#include "CppUTest/TestHarness.h"
 
 using namespace kiwi;
 
@@ -45,7 +44,8 @@ TEST(Misbehaviour, ParsesTheOptions) {
   DOUBLES_EQUAL(2.2, p.motors[1].resistance_ohm, 0.0);
   DOUBLES_EQUAL(1.7, p.motors[0].resistance_ohm, 0.0);
   STRCMP_EQUAL(
-      "motor 1 reversed, encoder 1 reversed, motor 1 open, motors 1 and 2 swapped, encoder 2 dead, motor 3 reversed, "
+      "motor 1 reversed, encoder 1 reversed, motor 1 open, motors 1 and 2 swapped, encoder 2 dead, motor 3 "
+      "reversed, "
       "wheel 2 R = 2.200000",
       hil::describe(m).c_str());
 }

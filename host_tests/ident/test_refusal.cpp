@@ -1,11 +1,10 @@
 // The fit refuses doubtful data with a reason, rather than return an estimate.
 #include <string>
 
+#include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
 #include "kiwi/ident/fit.hpp"
 #include "kiwi/ident/validation.hpp"
-
-#include "CppUTest/TestHarness.h"
 
 using namespace kiwi;
 
@@ -92,7 +91,8 @@ TEST(Refusal, NotIdentifiableWithoutTurning) {
   floor.tracked.resize(straight);
   phases.resize(4);
   const auto run = ident::simulate_procedure(robot, phases);
-  check_refused_with(run.capture, "floor body: not identifiable from this capture: the regressor's condition number");
+  check_refused_with(run.capture,
+                     "floor body: not identifiable from this capture: the regressor's condition number");
 }
 
 TEST(Refusal, NoQuietLeadIn) {
@@ -117,7 +117,8 @@ TEST(Refusal, MissingPhase) {
 
 TEST(Refusal, HeldOutFitShowsAWrongModel) {
   ident::Identification id = ident::identify(good_capture(), ident_test::realistic(), {});
-  const double right = ident::validate(good_capture(), ident::Phase::validation, id.model).worst_fit_percent();
+  const double right =
+      ident::validate(good_capture(), ident::Phase::validation, id.model).worst_fit_percent();
   CHECK(right >= 90.0);
   id.model.parameters.body.mass_kg *= 2.5;
   for (auto& m : id.model.parameters.motors) {
@@ -130,6 +131,6 @@ TEST(Refusal, NrmseIsMatlabCompareFit) {
   DOUBLES_EQUAL(100.0, ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {1.0, 2.0, 3.0}), 1e-12);
   DOUBLES_EQUAL(0.0, ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {2.0, 2.0, 2.0}), 1e-12);
   // ‖y − ŷ‖ = 1, ‖y − ȳ‖ = √2: 100 (1 − 1/√2)
-  DOUBLES_EQUAL(100.0 * (1.0 - 1.0 / std::sqrt(2.0)), ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {1.0, 3.0, 3.0}),
-                1e-12);
+  DOUBLES_EQUAL(100.0 * (1.0 - 1.0 / std::sqrt(2.0)),
+                ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {1.0, 3.0, 3.0}), 1e-12);
 }

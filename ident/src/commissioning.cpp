@@ -120,7 +120,8 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   std::vector<std::array<double, 3>> measured;
   for (const auto& s : samples) {
     voltages.push_back(s.voltage_v);
-    measured.push_back({static_cast<double>(s.encoder_increment[0]), static_cast<double>(s.encoder_increment[1]),
+    measured.push_back({static_cast<double>(s.encoder_increment[0]),
+                        static_cast<double>(s.encoder_increment[1]),
                         static_cast<double>(s.encoder_increment[2])});
   }
   IdentifiedModel nominal_model{nominal, {0.0, 0.0, 0.0}};
@@ -212,22 +213,24 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
         add(WiringFault::swapped_motors, c,
             "motors " + std::to_string(c + 1) + " and " + std::to_string(other + 1) +
                 " are swapped: channel " + std::to_string(c + 1) + " drives the wheel of encoder " +
-                std::to_string(other + 1) + " and channel " + std::to_string(other + 1) + " that of encoder " +
-                std::to_string(c + 1) + "; swap the motor cables of channels " + std::to_string(c + 1) + " and " +
-                std::to_string(other + 1));
+                std::to_string(other + 1) + " and channel " + std::to_string(other + 1) +
+                " that of encoder " + std::to_string(c + 1) + "; swap the motor cables of channels " +
+                std::to_string(c + 1) + " and " + std::to_string(other + 1));
       } else if (best[other] != c) {
         add(WiringFault::swapped_motors, c,
             "channel " + std::to_string(c + 1) + " drives the wheel of encoder " + std::to_string(other + 1) +
-                ": plug motor " + std::to_string(other + 1) + "'s cable into channel " + std::to_string(other + 1));
+                ": plug motor " + std::to_string(other + 1) + "'s cable into channel " +
+                std::to_string(other + 1));
       }
     }
   }
   for (std::size_t j = 0; j < 3; ++j) {
     if (dead[j]) {
       add(WiringFault::dead_encoder, j,
-          "encoder " + std::to_string(j + 1) + " gives no counts although the other encoders saw the robot move: the "
-              "encoder is dead or its cable is unplugged; check encoder " + std::to_string(j + 1) +
-              "'s connector and supply");
+          "encoder " + std::to_string(j + 1) +
+              " gives no counts although the other encoders saw the robot move: the "
+              "encoder is dead or its cable is unplugged; check encoder " +
+              std::to_string(j + 1) + "'s connector and supply");
     }
   }
 
@@ -292,7 +295,8 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   if (ties > 0 || (!coupled && best_faults > 0)) {
     add(WiringFault::undecided, 0,
         "motor and encoder directions disagree, but the data cannot say which is reversed" +
-            std::string(coupled ? "" : " (no wheel coupling seen: run the check with the robot on the floor)") +
+            std::string(coupled ? ""
+                                : " (no wheel coupling seen: run the check with the robot on the floor)") +
             ": pulse each motor alone and watch whether its wheel turns the way the geometry's wheel "
             "numbering says");
   } else {
@@ -306,8 +310,9 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     for (std::size_t j = 0; j < 3; ++j) {
       if (best_s[j] < 0) {
         add(WiringFault::encoder_reversed, j,
-            "encoder " + std::to_string(j + 1) + " counts backwards: swap its A and B lines or set `encoder_" +
-                std::to_string(j + 1) + "_direction = -1`");
+            "encoder " + std::to_string(j + 1) +
+                " counts backwards: swap its A and B lines or set `encoder_" + std::to_string(j + 1) +
+                "_direction = -1`");
       }
     }
   }

@@ -13,27 +13,15 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Feedback taps of maximum-length LFSRs (Xilinx XAPP052), orders 2..20.
-constexpr std::array<std::array<int, 2>, 21> kTaps{{{0, 0},
-                                                    {0, 0},
-                                                    {2, 1},
-                                                    {3, 2},
-                                                    {4, 3},
-                                                    {5, 3},
-                                                    {6, 5},
-                                                    {7, 6},
-                                                    {8, 6},  // order 8 needs 4 taps: 8,6,5,4
-                                                    {9, 5},
-                                                    {10, 7},
-                                                    {11, 9},
-                                                    {12, 6},  // 12,6,4,1
-                                                    {13, 4},  // 13,4,3,1
-                                                    {14, 5},  // 14,5,3,1
-                                                    {15, 14},
-                                                    {16, 15},  // 16,15,13,4
-                                                    {17, 14},
-                                                    {18, 11},
-                                                    {19, 6},  // 19,6,2,1
-                                                    {20, 17}}};
+constexpr std::array<std::array<int, 2>, 21> kTaps{
+    {{0, 0},   {0, 0},   {2, 1},  {3, 2},  {4, 3},
+     {5, 3},   {6, 5},   {7, 6},  {8, 6},   // order 8 needs 4 taps: 8,6,5,4
+     {9, 5},   {10, 7},  {11, 9}, {12, 6},  // 12,6,4,1
+     {13, 4},                               // 13,4,3,1
+     {14, 5},                               // 14,5,3,1
+     {15, 14}, {16, 15},                    // 16,15,13,4
+     {17, 14}, {18, 11}, {19, 6},           // 19,6,2,1
+     {20, 17}}};
 
 std::uint32_t feedback(std::uint32_t state, int order) {
   const auto bit = [state](int tap) { return (state >> (tap - 1)) & 1u; };
@@ -90,7 +78,8 @@ std::vector<double> prbs(int order, double amplitude_v, std::size_t ticks_per_bi
   return out;
 }
 
-std::vector<double> chirp(double amplitude_v, double f0_hz, double f1_hz, double period_s, std::size_t length) {
+std::vector<double> chirp(double amplitude_v, double f0_hz, double f1_hz, double period_s,
+                          std::size_t length) {
   std::vector<double> out(length);
   const double duration_s = period_s * static_cast<double>(length);
   for (std::size_t k = 0; k < length; ++k) {
@@ -115,9 +104,9 @@ PoseExtent pose_extent(const std::vector<Eigen::Vector3d>& twists, double period
   return extent;
 }
 
-std::vector<Eigen::Vector3d> zero_mean_motion(const std::vector<Eigen::Vector3d>& directions, double segment_s,
-                                              double rest_s, double period_s, const MotionLimits& limits,
-                                              double margin) {
+std::vector<Eigen::Vector3d> zero_mean_motion(const std::vector<Eigen::Vector3d>& directions,
+                                              double segment_s, double rest_s, double period_s,
+                                              const MotionLimits& limits, double margin) {
   const auto bump_ticks = static_cast<std::size_t>(std::lround(segment_s / period_s));
   const auto rest_ticks = static_cast<std::size_t>(std::lround(rest_s / period_s));
   std::vector<Eigen::Vector3d> out;
@@ -206,7 +195,8 @@ std::vector<WheelReference> wheel_references(const model::Parameters& nominal,
   return out;
 }
 
-std::array<double, 3> tracking_voltage(const std::array<double, 3>& feedforward_v, const WheelReference& reference,
+std::array<double, 3> tracking_voltage(const std::array<double, 3>& feedforward_v,
+                                       const WheelReference& reference,
                                        const std::array<double, 3>& angle_rad,
                                        const std::array<double, 3>& speed_rad_s, const TrackingGains& gains,
                                        double max_voltage_v) {

@@ -42,7 +42,8 @@ double period_of(const std::vector<CaptureSample>& samples, const char* phase) {
 }
 
 // Standard error of f(θ) by the delta method, numerical gradient.
-double propagated_error(const LeastSquaresResult& fit, const std::function<double(const Eigen::VectorXd&)>& f) {
+double propagated_error(const LeastSquaresResult& fit,
+                        const std::function<double(const Eigen::VectorXd&)>& f) {
   const Eigen::Index p = fit.theta.size();
   Eigen::VectorXd gradient(p);
   for (Eigen::Index k = 0; k < p; ++k) {
@@ -99,8 +100,8 @@ void check_excitation(const std::vector<CaptureSample>& samples, const model::Pa
 }
 
 struct WheelSignals {
-  std::vector<double> angle_rad;     // at the start of each tick
-  std::vector<double> current_a;     // offset removed
+  std::vector<double> angle_rad;        // at the start of each tick
+  std::vector<double> current_a;        // offset removed
   std::vector<double> raw_speed_rad_s;  // lightly smoothed, for signs and validity
 };
 
@@ -124,13 +125,16 @@ WheelSignals wheel_signals(const std::vector<CaptureSample>& samples, std::size_
 
 // valid[k]: the wheel turns faster than min_speed in one direction over the
 // whole kernel support around k, so sign(ω) is constant under the filter.
-std::vector<int> friction_sign(const std::vector<double>& speed, std::ptrdiff_t half_width, double min_speed) {
+std::vector<int> friction_sign(const std::vector<double>& speed, std::ptrdiff_t half_width,
+                               double min_speed) {
   const auto n = static_cast<std::ptrdiff_t>(speed.size());
   std::vector<int> positive(static_cast<std::size_t>(n) + 1, 0);
   std::vector<int> negative(static_cast<std::size_t>(n) + 1, 0);
   for (std::ptrdiff_t k = 0; k < n; ++k) {
-    positive[static_cast<std::size_t>(k + 1)] = positive[static_cast<std::size_t>(k)] + (speed[static_cast<std::size_t>(k)] > min_speed ? 1 : 0);
-    negative[static_cast<std::size_t>(k + 1)] = negative[static_cast<std::size_t>(k)] + (speed[static_cast<std::size_t>(k)] < -min_speed ? 1 : 0);
+    positive[static_cast<std::size_t>(k + 1)] =
+        positive[static_cast<std::size_t>(k)] + (speed[static_cast<std::size_t>(k)] > min_speed ? 1 : 0);
+    negative[static_cast<std::size_t>(k + 1)] =
+        negative[static_cast<std::size_t>(k)] + (speed[static_cast<std::size_t>(k)] < -min_speed ? 1 : 0);
   }
   std::vector<int> sign(static_cast<std::size_t>(n), 0);
   for (std::ptrdiff_t k = half_width; k + half_width < n; ++k) {
@@ -151,7 +155,8 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
   const double period = period_of(samples, "electrical");
   if (is_decimated(period)) {
     throw Refusal("electrical phase: recorded every " + format(period * 1e6) +
-                  " us; the electrical time constant needs the PWM rate (" + format(kPwmPeriodS * 1e6) + " us)");
+                  " us; the electrical time constant needs the PWM rate (" + format(kPwmPeriodS * 1e6) +
+                  " us)");
   }
   check_excitation(samples, base, settings, "electrical");
   const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
@@ -174,8 +179,9 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
       var_i += (i - mean_i) * (i - mean_i);
     }
     if (std::sqrt(var_i / static_cast<double>(n)) < settings.min_current_std_a) {
-      throw Refusal("electrical phase, " + motor_label(w) +
-                    ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
+      throw Refusal(
+          "electrical phase, " + motor_label(w) +
+          ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
     }
     const auto rows = static_cast<Eigen::Index>(last - first);
     Eigen::MatrixXd x(rows, 4);
@@ -224,7 +230,8 @@ void fit_blocks(const std::vector<CaptureSample>& samples, const model::Paramete
   const double n1 = base.gear_ratio;
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
-    const std::vector<int> sign = friction_sign(sig.raw_speed_rad_s, kernel.half_width, settings.min_speed_rad_s);
+    const std::vector<int> sign =
+        friction_sign(sig.raw_speed_rad_s, kernel.half_width, settings.min_speed_rad_s);
     std::vector<std::size_t> rows;
     for (std::size_t k = 0; k < sign.size(); ++k) {
       if (sign[k] != 0) {
@@ -295,7 +302,8 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
   std::vector<double> rot_x(samples.size());
   std::vector<double> rot_y(samples.size());
   for (std::size_t k = 0; k < samples.size(); ++k) {
-    const Eigen::Vector3d speed(sig[0].raw_speed_rad_s[k], sig[1].raw_speed_rad_s[k], sig[2].raw_speed_rad_s[k]);
+    const Eigen::Vector3d speed(sig[0].raw_speed_rad_s[k], sig[1].raw_speed_rad_s[k],
+                                sig[2].raw_speed_rad_s[k]);
     const Eigen::Vector3d twist = t_robot * speed;
     rot_x[k] = -twist(2) * twist(1);
     rot_y[k] = twist(2) * twist(0);
@@ -316,12 +324,14 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
     Eigen::Vector3d acceleration;
     Eigen::Vector3d speed;
     for (std::size_t w = 0; w < 3; ++w) {
-      acceleration(static_cast<Eigen::Index>(w)) = signals::filter_at(sig[w].angle_rad, kernel, at, 2, period);
+      acceleration(static_cast<Eigen::Index>(w)) =
+          signals::filter_at(sig[w].angle_rad, kernel, at, 2, period);
       speed(static_cast<Eigen::Index>(w)) = signals::filter_at(sig[w].angle_rad, kernel, at, 1, period);
     }
     const Eigen::Vector2d rot(signals::filter_at(rot_x, kernel, at, 0, period),
                               signals::filter_at(rot_y, kernel, at, 0, period));
-    const Eigen::Vector3d per_mass = n1 * (mass_part * acceleration + t_robot.transpose().leftCols<2>() * rot);
+    const Eigen::Vector3d per_mass =
+        n1 * (mass_part * acceleration + t_robot.transpose().leftCols<2>() * rot);
     const Eigen::Vector3d per_yaw = n1 * (yaw_part * acceleration);
     for (std::size_t w = 0; w < 3; ++w) {
       if (sign[w][k] == 0) {
@@ -330,11 +340,12 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
       ++turning[w];
       const auto i = static_cast<Eigen::Index>(w);
       const auto& motor = out.motors[w];
-      const double torque = motor.speed_constant_v_s_per_rad.value *
-                                signals::filter_at(sig[w].current_a, kernel, at + kCurrentShiftTicks, 0, period) -
-                            motor.resultant_inertia_kg_m2.value * acceleration(i) -
-                            motor.resultant_damping_nm_s_per_rad.value * speed(i) -
-                            n1 * motor.coulomb_wheel_nm.value * sign[w][k];
+      const double torque =
+          motor.speed_constant_v_s_per_rad.value *
+              signals::filter_at(sig[w].current_a, kernel, at + kCurrentShiftTicks, 0, period) -
+          motor.resultant_inertia_kg_m2.value * acceleration(i) -
+          motor.resultant_damping_nm_s_per_rad.value * speed(i) -
+          n1 * motor.coulomb_wheel_nm.value * sign[w][k];
       x_rows.push_back({per_mass(i), per_yaw(i)});
       y_rows.push_back(torque);
       wheel_of_row.push_back(w);
@@ -362,7 +373,8 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
   std::array<double, 3> count{};
   const Eigen::VectorXd residual = y - x * fit.theta;
   for (std::size_t r = 0; r < wheel_of_row.size(); ++r) {
-    residual2[wheel_of_row[r]] += residual(static_cast<Eigen::Index>(r)) * residual(static_cast<Eigen::Index>(r));
+    residual2[wheel_of_row[r]] +=
+        residual(static_cast<Eigen::Index>(r)) * residual(static_cast<Eigen::Index>(r));
     count[wheel_of_row[r]] += 1.0;
   }
   std::array<double, 3> rms{};

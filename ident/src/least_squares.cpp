@@ -29,8 +29,7 @@ LeastSquaresResult least_squares(const Eigen::MatrixXd& regressor, const Eigen::
   const double dof = static_cast<double>(n > p ? n - p : 1);
   const double sigma2 = residual.squaredNorm() / dof;
   result.residual_rms = std::sqrt(residual.squaredNorm() / static_cast<double>(n > 0 ? n : 1));
-  const Eigen::MatrixXd r_inv =
-      r.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::MatrixXd r_inv = r.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
   const Eigen::MatrixXd cov_scaled = sigma2 * r_inv * r_inv.transpose();
   result.covariance = scale.cwiseInverse().asDiagonal() * cov_scaled * scale.cwiseInverse().asDiagonal();
   return result;

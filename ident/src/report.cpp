@@ -16,7 +16,8 @@ constexpr const char* kFloor =
     "least squares on the filtered coupled torque balance (eq. 24 mass matrix + rotating frame), floor phase";
 }  // namespace
 
-std::string format_identified_parameters(const Identification& identification, const std::string& capture_name) {
+std::string format_identified_parameters(const Identification& identification,
+                                         const std::string& capture_name) {
   std::ostringstream out;
   out.precision(6);
   out << "# Identified by kiwi-ident fit from " << capture_name << "\n";
@@ -24,8 +25,8 @@ std::string format_identified_parameters(const Identification& identification, c
          "values).\n";
   out << "# Geometry, gear ratio, encoder and electronics are taken from the base parameter file.\n";
   const auto line = [&out](const std::string& name, const Estimate& e, const char* unit, const char* method) {
-    out << "# identified," << name << ',' << e.value << ',' << e.standard_error << ',' << unit << ',' << method
-        << '\n';
+    out << "# identified," << name << ',' << e.value << ',' << e.standard_error << ',' << unit << ','
+        << method << '\n';
   };
   for (std::size_t w = 0; w < 3; ++w) {
     const std::string s = "_" + std::to_string(w + 1);

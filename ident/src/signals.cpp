@@ -15,10 +15,14 @@ double filter_at(const std::vector<double>& x, const Kernel& kernel, double at, 
   const auto n = static_cast<std::ptrdiff_t>(x.size());
   // Taps symmetric about `at` (an integer or a half-integer position), so odd
   // moments of even kernels vanish exactly.
-  const auto first = static_cast<std::ptrdiff_t>(std::ceil(at - static_cast<double>(kernel.half_width) - 0.5));
-  const auto last = static_cast<std::ptrdiff_t>(std::floor(at + static_cast<double>(kernel.half_width) + 0.5));
+  const auto first =
+      static_cast<std::ptrdiff_t>(std::ceil(at - static_cast<double>(kernel.half_width) - 0.5));
+  const auto last =
+      static_cast<std::ptrdiff_t>(std::floor(at + static_cast<double>(kernel.half_width) + 0.5));
   const double s2 = kernel.sigma_samples * kernel.sigma_samples;
-  const auto sample = [&](std::ptrdiff_t j) { return x[static_cast<std::size_t>(j < 0 ? 0 : (j >= n ? n - 1 : j))]; };
+  const auto sample = [&](std::ptrdiff_t j) {
+    return x[static_cast<std::size_t>(j < 0 ? 0 : (j >= n ? n - 1 : j))];
+  };
   // The signal relative to its value near `at`: a derivative kernel whose
   // weights do not sum to exactly zero must not see the absolute level
   // (an angle of hundreds of radians).

@@ -51,7 +51,8 @@ ValidationResult validate(const Capture& capture, Phase phase, const IdentifiedM
   }
   const bool bodyless = phase == Phase::electrical || phase == Phase::blocks;
   const Prediction prediction = predict(model, voltages, result.period_s, bodyless);
-  const double counts_per_rad = model.parameters.encoder_counts_per_wheel_rev() / (2.0 * 3.14159265358979323846);
+  const double counts_per_rad =
+      model.parameters.encoder_counts_per_wheel_rev() / (2.0 * 3.14159265358979323846);
   for (std::size_t w = 0; w < 3; ++w) {
     OutputComparison speed{"wheel_speed_" + std::to_string(w + 1), "rad/s", 0.0, {}, {}};
     OutputComparison current{"current_" + std::to_string(w + 1), "A", 0.0, {}, {}};

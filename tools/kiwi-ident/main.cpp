@@ -75,8 +75,10 @@ void plot(const ident::ValidationResult& result, const std::string& directory) {
     for (const auto& o : result.outputs) {
       if (o.unit == unit) {
         gp << "set ylabel '" << o.name << " [" << o.unit << "]'\n"
-           << "plot '" << data << "' using 1:" << column << " with lines lw 1 lc rgb '#888888' title 'measured', "
-           << "'' using 1:" << column + 1 << " with lines lw 1.5 lc rgb '#d62728' title sprintf('predicted (fit %.1f %%%%)', "
+           << "plot '" << data << "' using 1:" << column
+           << " with lines lw 1 lc rgb '#888888' title 'measured', "
+           << "'' using 1:" << column + 1
+           << " with lines lw 1.5 lc rgb '#d62728' title sprintf('predicted (fit %.1f %%%%)', "
            << o.fit_percent << ")\n";
       }
       column += 2;
@@ -93,8 +95,9 @@ void plot(const ident::ValidationResult& result, const std::string& directory) {
 
 int report_wiring(const ident::CommissioningReport& report) {
   if (report.wiring_ok()) {
-    std::printf("commissioning: wiring as expected (counts per wheel revolution from the back-EMF: %.0f %.0f %.0f)\n",
-                report.counts_per_wheel_rev[0], report.counts_per_wheel_rev[1], report.counts_per_wheel_rev[2]);
+    std::printf(
+        "commissioning: wiring as expected (counts per wheel revolution from the back-EMF: %.0f %.0f %.0f)\n",
+        report.counts_per_wheel_rev[0], report.counts_per_wheel_rev[1], report.counts_per_wheel_rev[2]);
     return 0;
   }
   std::printf("commissioning: %zu wiring fault(s), fix before identifying:\n", report.findings.size());
@@ -115,17 +118,23 @@ int main(int argc, char** argv) {
   std::string out_path;
   std::string params_path;
 
-  auto* simulate = app.add_subcommand("simulate", "Run the procedure on the simulated plant, write its capture");
+  auto* simulate =
+      app.add_subcommand("simulate", "Run the procedure on the simulated plant, write its capture");
   std::string nominal_path;
   std::string truth_out;
   unsigned perturb_seed = 0;
   unsigned seed = 1;
   double coulomb_nm = -1.0;
   bool ideal = false;
-  simulate->add_option("--params", params_path, "The plant's true parameters")->required()->check(CLI::ExistingFile);
-  simulate->add_option("--nominal", nominal_path, "Parameters the excitations are designed from (default: --params)")
+  simulate->add_option("--params", params_path, "The plant's true parameters")
+      ->required()
       ->check(CLI::ExistingFile);
-  simulate->add_option("--perturb", perturb_seed, "Perturb --params per wheel by 20-40 % with this seed (not 0)");
+  simulate
+      ->add_option("--nominal", nominal_path,
+                   "Parameters the excitations are designed from (default: --params)")
+      ->check(CLI::ExistingFile);
+  simulate->add_option("--perturb", perturb_seed,
+                       "Perturb --params per wheel by 20-40 % with this seed (not 0)");
   simulate->add_option("--truth-out", truth_out, "Write the perturbed (hidden) parameters here");
   simulate->add_option("--coulomb", coulomb_nm, "Plant's Coulomb friction at the wheel [N*m]");
   simulate->add_option("--seed", seed, "Noise seed");
@@ -133,8 +142,8 @@ int main(int argc, char** argv) {
   simulate->add_option("--out", out_path, "Capture file to write")->required();
   // kiwi-plant's misbehaviour options (tools/kiwi-plant/misbehaviour.hpp), same names and values.
   hil::Misbehaviour misbehaviour;
-  for (const char* name : {"--reverse-motor", "--reverse-encoder", "--swap-motors", "--dead-encoder", "--open-lead",
-                           "--wheel-param"}) {
+  for (const char* name : {"--reverse-motor", "--reverse-encoder", "--swap-motors", "--dead-encoder",
+                           "--open-lead", "--wheel-param"}) {
     simulate
         ->add_option_function<std::vector<std::string>>(
             name,
@@ -159,7 +168,8 @@ int main(int argc, char** argv) {
 
   auto* fit = app.add_subcommand("fit", "Identify the parameters, write them in model/params format");
   fit->add_option("capture", capture_path, "Capture file")->required()->check(CLI::ExistingFile);
-  fit->add_option("--base", base_path, "Parameters the fit does not identify (geometry, gear, encoder, electronics)")
+  fit->add_option("--base", base_path,
+                  "Parameters the fit does not identify (geometry, gear, encoder, electronics)")
       ->required()
       ->check(CLI::ExistingFile);
   fit->add_option("--out", out_path, "Identified parameter file to write")->required();
@@ -183,7 +193,8 @@ int main(int argc, char** argv) {
     if (simulate->parsed()) {
       ident::SimulatedRobot robot;
       robot.truth = model::load_parameters(params_path);
-      const model::Parameters nominal = nominal_path.empty() ? robot.truth : model::load_parameters(nominal_path);
+      const model::Parameters nominal =
+          nominal_path.empty() ? robot.truth : model::load_parameters(nominal_path);
       if (perturb_seed != 0) {
         robot.truth = ident::perturbed_parameters(robot.truth, perturb_seed);
       }
@@ -205,9 +216,10 @@ int main(int argc, char** argv) {
                                  std::string(ideal ? "ideal" : "realistic effects") + ", seed " +
                                  std::to_string(seed) + ")");
       ident::save_capture(out_path, capture);
-      std::printf("simulate: %zu samples, %.1f s of motion, peak current %.2f A, floor excursion %.3f m / %.3f rad\n",
-                  capture.samples.size(), outcome.motion_time_s, outcome.peak_current_a,
-                  outcome.floor_extent.max_distance_m, outcome.floor_extent.max_heading_rad);
+      std::printf(
+          "simulate: %zu samples, %.1f s of motion, peak current %.2f A, floor excursion %.3f m / %.3f rad\n",
+          capture.samples.size(), outcome.motion_time_s, outcome.peak_current_a,
+          outcome.floor_extent.max_distance_m, outcome.floor_extent.max_heading_rad);
       return 0;
     }
     const ident::Capture capture = ident::load_capture(capture_path);
@@ -218,7 +230,8 @@ int main(int argc, char** argv) {
     if (fit->parsed()) {
       const model::Parameters base = model::load_parameters(base_path);
       if (capture.has_phase(ident::Phase::commissioning)) {
-        if (const int status = report_wiring(ident::analyse_commissioning(capture, base, ident::CommissioningSettings{}));
+        if (const int status =
+                report_wiring(ident::analyse_commissioning(capture, base, ident::CommissioningSettings{}));
             status != 0) {
           std::printf("fit: not run, nothing written\n");
           return status;
@@ -234,8 +247,9 @@ int main(int argc, char** argv) {
                     m.inductance_h.value, m.speed_constant_v_s_per_rad.value, m.resultant_inertia_kg_m2.value,
                     m.resultant_damping_nm_s_per_rad.value, m.coulomb_wheel_nm.value);
       }
-      std::printf("body: mass %.4g kg (+-%.2g), yaw inertia %.4g kg*m^2 (+-%.2g)\n", identification.body.mass_kg.value,
-                  identification.body.mass_kg.standard_error, identification.body.yaw_inertia_kg_m2.value,
+      std::printf("body: mass %.4g kg (+-%.2g), yaw inertia %.4g kg*m^2 (+-%.2g)\n",
+                  identification.body.mass_kg.value, identification.body.mass_kg.standard_error,
+                  identification.body.yaw_inertia_kg_m2.value,
                   identification.body.yaw_inertia_kg_m2.standard_error);
       for (const auto& r : identification.regressions) {
         std::printf("regression %-20s %7zu rows, condition number %8.1f\n", r.name.c_str(), r.rows,
@@ -246,7 +260,8 @@ int main(int argc, char** argv) {
         print_validation(result);
         if (result.worst_fit_percent() < settings.min_fit_percent) {
           throw ident::Refusal("held-out fit " + std::to_string(result.worst_fit_percent()) + " % is below " +
-                               std::to_string(settings.min_fit_percent) + " %: the model does not explain the data");
+                               std::to_string(settings.min_fit_percent) +
+                               " %: the model does not explain the data");
         }
       }
       std::ofstream out(out_path);

@@ -24,7 +24,8 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
   std::vector<PhaseExcitation> phases;
   CommissioningSettings commissioning = settings.commissioning;
   commissioning.period_s = settings.mechanical_period_s;
-  phases.push_back({Phase::commissioning, settings.mechanical_period_s, commissioning_voltages(commissioning), {}});
+  phases.push_back(
+      {Phase::commissioning, settings.mechanical_period_s, commissioning_voltages(commissioning), {}});
 
   // Electrical: slow steps spin the lifted wheels both ways (back-EMF), a
   // PRBS on top excites the electrical time constant; independent per motor.
@@ -39,7 +40,8 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
       std::vector<double> rotated(levels);
       std::rotate(rotated.begin(), rotated.begin() + static_cast<std::ptrdiff_t>(2 * w), rotated.end());
       steps[w] = voltage_steps(rotated, hold);
-      noise[w] = prbs(15, 1.5, 2, steps[w].size(), settings.seed * 7919u + static_cast<std::uint32_t>(w) * 104729u);
+      noise[w] =
+          prbs(15, 1.5, 2, steps[w].size(), settings.seed * 7919u + static_cast<std::uint32_t>(w) * 104729u);
     }
     for (std::size_t k = 0; k < steps[0].size(); ++k) {
       v.push_back({steps[0][k] + noise[0][k], steps[1][k] + noise[1][k], steps[2][k] + noise[2][k]});
@@ -54,7 +56,8 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
     const auto hold = static_cast<std::size_t>(std::lround(0.25 / t));
     // Reversals only from low speeds: the current stays well under its limit.
     const std::vector<double> levels{3.0, 8.0, 3.0, -3.0, -8.0, -3.0, 5.0, 10.0, 5.0, -5.0, -10.0, -5.0};
-    const std::vector<double> sweep = chirp(2.5, 0.5, 12.0, t, static_cast<std::size_t>(std::lround(1.5 / t)));
+    const std::vector<double> sweep =
+        chirp(2.5, 0.5, 12.0, t, static_cast<std::size_t>(std::lround(1.5 / t)));
     std::vector<std::array<double, 3>> v;
     const std::vector<double> s = voltage_steps(levels, hold);
     for (double level : s) {
@@ -87,7 +90,8 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
                       wheel_references(nominal, twists, t)};
     return e;
   };
-  phases.push_back(motion({{1, 0, 0}, {0, 1, 0}, {1, -1, 0}}, {{0, 0, 1}, {0.3, 0, 1}, {0, -0.3, -1}}, 2.0, 1.5));
+  phases.push_back(
+      motion({{1, 0, 0}, {0, 1, 0}, {1, -1, 0}}, {{0, 0, 1}, {0.3, 0, 1}, {0, -0.3, -1}}, 2.0, 1.5));
   PhaseExcitation validation = motion({{1, 1, 0}, {-1, 0.5, 0}}, {{0.2, 0.2, -1}}, 1.8, 1.6);
   validation.phase = Phase::validation;
   phases.push_back(validation);
@@ -116,14 +120,16 @@ SimulationOutcome simulate_procedure(const SimulatedRobot& robot, const std::vec
       const hil::SensorSample sensed = plant.sample();
       std::array<double, 3> speed_rad_s{};
       for (std::size_t w = 0; w < 3; ++w) {
-        const auto increment = static_cast<std::int16_t>(static_cast<std::uint16_t>(sensed.encoder_counts[w] - previous[w]));
+        const auto increment =
+            static_cast<std::int16_t>(static_cast<std::uint16_t>(sensed.encoder_counts[w] - previous[w]));
         angle_rad[w] += increment / counts_per_rad;
         speed_rad_s[w] = increment / counts_per_rad / phase.period_s;
       }
       const std::array<double, 3> demand =
-          phase.tracked.empty() ? phase.voltage_v[k]
-                                : tracking_voltage(phase.voltage_v[k], phase.tracked[k], angle_rad, speed_rad_s,
-                                                   TrackingGains{}, 0.9 * truth.electronics.bus_voltage_v);
+          phase.tracked.empty()
+              ? phase.voltage_v[k]
+              : tracking_voltage(phase.voltage_v[k], phase.tracked[k], angle_rad, speed_rad_s,
+                                 TrackingGains{}, 0.9 * truth.electronics.bus_voltage_v);
       CaptureSample s;
       s.phase = phase.phase;
       s.period_s = phase.period_s;

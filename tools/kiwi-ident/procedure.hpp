@@ -25,8 +25,8 @@ struct PhaseExcitation {
 };
 
 struct ProcedureSettings {
-  double electrical_period_s = 50e-6;  // the PWM period: the drive's control tick
-  double mechanical_period_s = 1e-3;   // blocks and floor, decimated capture (a multiple of the PWM period)
+  double electrical_period_s = 50e-6;   // the PWM period: the drive's control tick
+  double mechanical_period_s = 1e-3;    // blocks and floor, decimated capture (a multiple of the PWM period)
   double coulomb_guess_wheel_nm = 0.1;  // feedforward of the motion sequences
   MotionLimits limits;
   double limit_margin = 0.5;  // plan to this share of the limits: the true robot differs from the nominal

@@ -17,7 +17,8 @@ std::size_t channel(const std::string& option, const std::string& text) {
 
 }  // namespace
 
-bool parse_misbehaviour_option(const std::string& option, const std::string& value, Misbehaviour& misbehaviour) {
+bool parse_misbehaviour_option(const std::string& option, const std::string& value,
+                               Misbehaviour& misbehaviour) {
   WiringFaults& f = misbehaviour.faults;
   if (option == "--reverse-motor") {
     f.motor_reversed[channel(option, value)] = true;
@@ -65,7 +66,8 @@ bool parse_misbehaviour_option(const std::string& option, const std::string& val
   return true;
 }
 
-model::Parameters apply_overrides(const model::Parameters& parameters, const std::vector<WheelOverride>& overrides) {
+model::Parameters apply_overrides(const model::Parameters& parameters,
+                                  const std::vector<WheelOverride>& overrides) {
   model::Parameters p = parameters;
   for (const auto& o : overrides) {
     auto& m = p.motors[o.wheel];

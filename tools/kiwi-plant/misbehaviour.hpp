@@ -33,10 +33,12 @@ struct Misbehaviour {
 
 // Applies one option; returns false if `option` is not a misbehaviour
 // option, throws std::invalid_argument with a message for a bad value.
-bool parse_misbehaviour_option(const std::string& option, const std::string& value, Misbehaviour& misbehaviour);
+bool parse_misbehaviour_option(const std::string& option, const std::string& value,
+                               Misbehaviour& misbehaviour);
 
 // The parameters with the overrides applied; throws std::invalid_argument.
-model::Parameters apply_overrides(const model::Parameters& parameters, const std::vector<WheelOverride>& overrides);
+model::Parameters apply_overrides(const model::Parameters& parameters,
+                                  const std::vector<WheelOverride>& overrides);
 
 // One line for the start-up banner ("" when the plant is wired right).
 std::string describe(const Misbehaviour& misbehaviour);

@@ -19,7 +19,8 @@ struct WiringFaults {
 
   [[nodiscard]] bool any() const {
     for (std::size_t c = 0; c < 3; ++c) {
-      if (motor_reversed[c] || encoder_reversed[c] || dead_encoder[c] || open_lead[c] || motor_of_channel[c] != c) {
+      if (motor_reversed[c] || encoder_reversed[c] || dead_encoder[c] || open_lead[c] ||
+          motor_of_channel[c] != c) {
         return true;
       }
     }

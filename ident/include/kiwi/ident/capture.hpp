@@ -34,7 +34,9 @@ inline constexpr std::size_t kQuietTicks = 20;
 // The drive's PWM period, at which it samples the current; a capture at a
 // longer period is decimated and records the mean current.
 inline constexpr double kPwmPeriodS = 50e-6;
-[[nodiscard]] inline bool is_decimated(double period_s) { return period_s > 1.5 * kPwmPeriodS; }
+[[nodiscard]] inline bool is_decimated(double period_s) {
+  return period_s > 1.5 * kPwmPeriodS;
+}
 
 const char* phase_name(Phase phase);
 

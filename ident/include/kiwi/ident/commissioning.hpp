@@ -28,8 +28,8 @@ struct CommissioningSettings {
   double pulse_s = 0.25;
   double rest_s = 0.35;
   double period_s = 1e-3;
-  double min_counts = 20.0;             // an encoder response smaller than this is no response
-  double open_lead_fraction = 0.1;      // mean |i| below this share of U/R: no current
+  double min_counts = 20.0;         // an encoder response smaller than this is no response
+  double open_lead_fraction = 0.1;  // mean |i| below this share of U/R: no current
   // Counts per wheel revolution come from the back-EMF through the data
   // sheet's k_e (±40 % on a real motor): only a mismatch beyond this factor is
   // a fault (a ×1 instead of ×4 quadrature count, a gear stage left out).
@@ -39,8 +39,15 @@ struct CommissioningSettings {
 // The pulse schedule, with its quiet lead-in, one row per tick.
 std::vector<std::array<double, 3>> commissioning_voltages(const CommissioningSettings& settings);
 
-enum class WiringFault { open_lead, dead_encoder, swapped_motors, motor_reversed, encoder_reversed, counts_mismatch,
-                         undecided };
+enum class WiringFault {
+  open_lead,
+  dead_encoder,
+  swapped_motors,
+  motor_reversed,
+  encoder_reversed,
+  counts_mismatch,
+  undecided
+};
 
 struct WiringFinding {
   WiringFault fault = WiringFault::undecided;
@@ -50,10 +57,10 @@ struct WiringFinding {
 
 struct CommissioningReport {
   std::vector<WiringFinding> findings;
-  std::array<int, 3> motor_polarity{1, 1, 1};     // per channel
-  std::array<int, 3> encoder_direction{1, 1, 1};  // per encoder
+  std::array<int, 3> motor_polarity{1, 1, 1};              // per channel
+  std::array<int, 3> encoder_direction{1, 1, 1};           // per encoder
   std::array<std::size_t, 3> encoder_of_channel{0, 1, 2};  // the encoder of the wheel channel c drives
-  std::array<double, 3> counts_per_wheel_rev{};  // estimated from the back-EMF; 0 if not measurable
+  std::array<double, 3> counts_per_wheel_rev{};            // estimated from the back-EMF; 0 if not measurable
   [[nodiscard]] bool wiring_ok() const { return findings.empty(); }
   [[nodiscard]] bool has(WiringFault fault, std::size_t channel) const;
 };

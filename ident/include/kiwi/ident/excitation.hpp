@@ -23,7 +23,8 @@ std::vector<double> prbs(int order, double amplitude_v, std::size_t ticks_per_bi
                          std::uint32_t seed);
 
 // Linear chirp amplitude·sin(2π(f0 t + (f1-f0) t²/(2T))) over length ticks.
-std::vector<double> chirp(double amplitude_v, double f0_hz, double f1_hz, double period_s, std::size_t length);
+std::vector<double> chirp(double amplitude_v, double f0_hz, double f1_hz, double period_s,
+                          std::size_t length);
 
 struct MotionLimits {
   double max_distance_m = 0.5;   // from the start, at any time
@@ -43,9 +44,9 @@ PoseExtent pose_extent(const std::vector<Eigen::Vector3d>& twists, double period
 // segment_s seconds and its time-reversed negation, which retraces the path
 // back to the start; rest_s at rest between segments. Each segment is scaled
 // so its extent is `margin` times the limits in the binding coordinate.
-std::vector<Eigen::Vector3d> zero_mean_motion(const std::vector<Eigen::Vector3d>& directions, double segment_s,
-                                              double rest_s, double period_s, const MotionLimits& limits,
-                                              double margin);
+std::vector<Eigen::Vector3d> zero_mean_motion(const std::vector<Eigen::Vector3d>& directions,
+                                              double segment_s, double rest_s, double period_s,
+                                              const MotionLimits& limits, double margin);
 
 // Motor voltages that make the nominal model follow the twists:
 // u = R i + (k_e/n1) q̇ with k_t i = (Θ_Σ + n1 M) q̈ + B_Σ q̇ + n1 (Coulomb + rotating-frame load),
@@ -70,7 +71,8 @@ struct TrackingGains {
   double angle_v_per_rad = 8.0;
   double speed_v_s_per_rad = 0.3;
 };
-std::array<double, 3> tracking_voltage(const std::array<double, 3>& feedforward_v, const WheelReference& reference,
+std::array<double, 3> tracking_voltage(const std::array<double, 3>& feedforward_v,
+                                       const WheelReference& reference,
                                        const std::array<double, 3>& angle_rad,
                                        const std::array<double, 3>& speed_rad_s, const TrackingGains& gains,
                                        double max_voltage_v);

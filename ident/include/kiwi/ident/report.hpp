@@ -12,7 +12,8 @@
 
 namespace kiwi::ident {
 
-std::string format_identified_parameters(const Identification& identification, const std::string& capture_name);
+std::string format_identified_parameters(const Identification& identification,
+                                         const std::string& capture_name);
 
 // The parameters and the Coulomb friction of a file written above.
 IdentifiedModel load_identified_model(const std::string& path);
