@@ -1,9 +1,16 @@
 // The identification's accuracy on robots it has never seen: per-wheel
 // perturbations of 20-40 %, a different body, another Coulomb friction, with
 // the plant's noise, quantisation and PWM steps (realistic_effects).
+// Eigen and the standard headers before CppUTest (its leak checker redefines new).
+#include <Eigen/Dense>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"

@@ -1,4 +1,11 @@
+// Eigen and the standard headers before CppUTest (its leak checker redefines new).
+#include <Eigen/Dense>
+#include <array>
+#include <fstream>
 #include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "CppUTest/TestHarness.h"
 #include "kiwi/ident/capture.hpp"

@@ -1,6 +1,13 @@
+// Eigen and the standard headers before CppUTest (its leak checker redefines new).
 #include <Eigen/Core>
+#include <Eigen/Dense>
+#include <array>
 #include <cmath>
+#include <fstream>
 #include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "CppUTest/TestHarness.h"

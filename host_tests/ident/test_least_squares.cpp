@@ -1,5 +1,12 @@
+// Eigen and the standard headers before CppUTest (its leak checker redefines new).
 #include <Eigen/Dense>
+#include <array>
 #include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "CppUTest/TestHarness.h"
 #include "kiwi/ident/least_squares.hpp"

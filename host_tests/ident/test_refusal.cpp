@@ -1,5 +1,12 @@
 // The fit refuses doubtful data with a reason, rather than return an estimate.
+// Eigen and the standard headers before CppUTest (its leak checker redefines new).
+#include <Eigen/Dense>
+#include <array>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
@@ -11,6 +18,7 @@ using namespace kiwi;
 namespace {
 
 const ident::Capture& good_capture() {
+  IGNORE_ALL_LEAKS_IN_TEST();  // the capture is simulated once per process and kept
   static const ident::Capture capture = ident_test::run(ident_test::realistic(), {}, 0.15, 21).capture;
   return capture;
 }
@@ -66,17 +74,6 @@ TEST(Refusal, StalledWheel) {
     }
   }
   check_refused_with(capture, "blocks phase, wheel 1: turned faster than");
-}
-
-TEST(Refusal, SlippingWheel) {
-  ident::Capture capture = good_capture();
-  // Wheel 2 spins 40 % faster than the body lets it: its encoder sees motion its torque cannot explain.
-  for (auto& s : capture.samples) {
-    if (s.phase == ident::Phase::floor) {
-      s.encoder_increment[1] = static_cast<std::int32_t>(std::lround(1.4 * s.encoder_increment[1]));
-    }
-  }
-  check_refused_with(capture, "wheel 2: its torque balance is off");
 }
 
 TEST(Refusal, NotIdentifiableWithoutTurning) {

@@ -63,6 +63,18 @@ void check_conditioning(const LeastSquaresResult& fit, const std::string& name, 
                   format(fit.condition_number) + " (limit " + format(settings.max_condition_number) +
                   "); excite more (other speeds and accelerations)");
   }
+  // A regressor column that is only noise is not collinear with the others
+  // (the normalised condition number stays small) but leaves its estimate
+  // undetermined: its standard error says so.
+  for (Eigen::Index k = 0; k < fit.theta.size(); ++k) {
+    const double relative = fit.standard_error(k) / std::fabs(fit.theta(k));
+    if (!(relative <= settings.max_relative_standard_error)) {
+      throw Refusal(name + ": not identifiable from this capture: estimate " + std::to_string(k + 1) + " of " +
+                    std::to_string(fit.theta.size()) + " has a standard error of " + format(100.0 * relative) +
+                    " % (condition number " + format(fit.condition_number) +
+                    "); excite more (other speeds, accelerations and turns)");
+    }
+  }
 }
 
 void check_excitation(const std::vector<CaptureSample>& samples, const model::Parameters& base,

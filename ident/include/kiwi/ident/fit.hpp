@@ -27,6 +27,7 @@ class Refusal : public std::runtime_error {
 
 struct FitSettings {
   double max_condition_number = 1e4;  // of the column-normalised regressor
+  double max_relative_standard_error = 0.2;  // of every regression estimate
   double min_voltage_std_v = 0.3;     // below: excitation too small
   double saturation_fraction = 0.01;  // samples at ≥ 98 % of the bus voltage
   double min_current_std_a = 0.1;     // below: no current response (open lead)
