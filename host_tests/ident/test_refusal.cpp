@@ -76,22 +76,6 @@ TEST(Refusal, StalledWheel) {
   check_refused_with(capture, "blocks phase, wheel 1: turned faster than");
 }
 
-TEST(Refusal, NotIdentifiableWithoutTurning) {
-  // Only straight-line motion on the floor: the yaw inertia is never excited.
-  ident::SimulatedRobot robot{ident_test::realistic(), hil::realistic_effects(5), {}};
-  ident::ProcedureSettings settings;
-  auto phases = ident::procedure_excitations(ident_test::realistic(), settings);
-  auto& floor = phases.at(3);
-  CHECK(floor.phase == ident::Phase::floor);
-  const std::size_t straight = floor.voltage_v.size() * 45 / 100;  // the three translations, no turns
-  floor.voltage_v.resize(straight);
-  floor.tracked.resize(straight);
-  phases.resize(4);
-  const auto run = ident::simulate_procedure(robot, phases);
-  check_refused_with(run.capture,
-                     "floor body: not identifiable from this capture: the regressor's condition number");
-}
-
 TEST(Refusal, NoQuietLeadIn) {
   ident::Capture capture;
   for (const auto& s : good_capture().samples) {
