@@ -16,7 +16,7 @@ if(NOT EXISTS ${PROJECT_SOURCE_DIR}/control/sim/include/kiwi/control/plant_simul
   message(STATUS "kiwi-plant: control/sim/include/kiwi/control/plant_simulator.hpp missing, kiwi-plant not built")
   return()
 endif()
-add_library(kiwi_plant_model STATIC drivetrain_plant.cpp)
+add_library(kiwi_plant_model STATIC drivetrain_plant.cpp misbehaviour.cpp)
 target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_sim kiwi_model_core PRIVATE kiwi_warnings)
 
 add_executable(kiwi-plant main.cpp)

@@ -18,19 +18,26 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed) {
 }
 
 DrivetrainPlant::DrivetrainPlant(const model::Parameters& parameters, double period_s,
-                                 const control::PlantEffects& effects)
-    : simulator_(parameters, period_s, effects), period_s_(period_s) {
+                                 const control::PlantEffects& effects, const WiringFaults& faults)
+    : simulator_(parameters, period_s, effects), faults_(faults), period_s_(period_s) {
   simulator_.reset();
 }
 
 void DrivetrainPlant::step(const ActuatorCommand& command) {
   const Eigen::Vector3d twist_before = body_twist();
-  const bool drive = command.mode == hal::BridgeMode::drive;
-  const bool open = command.mode == hal::BridgeMode::coast;
-  control::set_bridges(
-      simulator_,
-      drive ? Eigen::Vector3d(command.duty[0], command.duty[1], command.duty[2]) : Eigen::Vector3d::Zero(),
-      {open, open, open});
+  // The bridges of the channels, wired to the motors as faults_ says: an open
+  // lead or a coasting bridge leaves its motor's terminals to the back-EMF.
+  Eigen::Vector3d duty = Eigen::Vector3d::Zero();
+  std::array<bool, 3> open{};
+  for (std::size_t c = 0; c < 3; ++c) {
+    const std::size_t motor = faults_.motor_of_channel[c];
+    const double polarity = faults_.motor_reversed[c] ? -1.0 : 1.0;
+    open[motor] = command.mode == hal::BridgeMode::coast || faults_.open_lead[c];
+    if (command.mode == hal::BridgeMode::drive && !open[motor]) {
+      duty(static_cast<Eigen::Index>(motor)) = polarity * static_cast<double>(command.duty[c]);
+    }
+  }
+  control::set_bridges(simulator_, duty, open);
   simulator_.advance();
   peak_current_a_ = std::fmax(peak_current_a_, simulator_.current_a().cwiseAbs().maxCoeff());
   // Pose: trapezoidal twist, rotated at the mid-period heading.
@@ -48,8 +55,16 @@ SensorSample DrivetrainPlant::sample() const {
   SensorSample sample;
   sample.encoder_counts = simulator_.encoder_counts();
   const Eigen::Vector3d& current = simulator_.measured_currents_a();
-  for (int i = 0; i < 3; ++i) {
-    sample.motor_current_a[static_cast<std::size_t>(i)] = static_cast<float>(current(i));
+  for (std::size_t c = 0; c < 3; ++c) {
+    // The current sense sits in the channel's bridge: it sees its motor's current, reversed with the leads.
+    const double polarity = faults_.motor_reversed[c] ? -1.0 : 1.0;
+    sample.motor_current_a[c] =
+        static_cast<float>(polarity * current(static_cast<Eigen::Index>(faults_.motor_of_channel[c])));
+    if (faults_.dead_encoder[c]) {
+      sample.encoder_counts[c] = 0;
+    } else if (faults_.encoder_reversed[c]) {
+      sample.encoder_counts[c] = static_cast<std::uint16_t>(-sample.encoder_counts[c]);
+    }
   }
   sample.bus_voltage_v = static_cast<float>(simulator_.bus_voltage_v());
   sample.currents_valid = true;

@@ -16,6 +16,7 @@
 #include "kiwi/control/plant_simulator.hpp"
 #include "kiwi/model/parameters.hpp"
 #include "plant_link.hpp"
+#include "wiring_faults.hpp"
 
 namespace kiwi::hil {
 
@@ -31,10 +32,12 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed);
 
 class DrivetrainPlant {
  public:
-  DrivetrainPlant(const model::Parameters& parameters, double period_s, const control::PlantEffects& effects);
+  DrivetrainPlant(const model::Parameters& parameters, double period_s, const control::PlantEffects& effects,
+                  const WiringFaults& faults = {});
 
-  // One period with the bridges as commanded (held over the period).
+  // One period with the bridges as commanded (held over the period), per channel.
   void step(const ActuatorCommand& command);
+  // What the drive's inputs read, per channel (through the wiring faults).
   [[nodiscard]] SensorSample sample() const;
 
   [[nodiscard]] double time_s() const { return static_cast<double>(steps_) * period_s_; }
@@ -47,7 +50,9 @@ class DrivetrainPlant {
   [[nodiscard]] double peak_current_a() const { return peak_current_a_; }
 
  private:
+
   control::PlantSimulator<double> simulator_;
+  WiringFaults faults_;
   double period_s_;
   Pose pose_;
   std::uint64_t steps_ = 0;

@@ -3,6 +3,7 @@
 //   kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz 1000]
 //              [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms 1000]
 //              [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]
+//              [misbehaviour options: wiring faults, asymmetric wheels; misbehaviour.hpp]
 //
 // lockstep (default): one exchange per control period, simulated time advances
 //   one period per exchange (docs/hil.md). Stalls cost wall time only.
@@ -29,7 +30,9 @@
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "command_line.hpp"
 #include "drivetrain_plant.hpp"
@@ -38,6 +41,7 @@
 #include "kiwi/board/socket_can.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "kiwi/model/parameter_file.hpp"
+#include "misbehaviour.hpp"
 #include "plant_link.hpp"
 
 namespace {
@@ -62,6 +66,7 @@ struct Options {
   unsigned seed = 1;
   bool ideal = false;
   double pace = 1.0;  // at most this many times real time; 0: as fast as the drive answers
+  kiwi::hil::Misbehaviour misbehaviour;
 };
 
 [[noreturn]] void usage(const std::string& problem) {
@@ -71,7 +76,9 @@ struct Options {
   std::fprintf(stderr,
                "usage: kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz HZ]\n"
                "                  [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms MS]\n"
-               "                  [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]\n");
+               "                  [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]\n"
+               "%s",
+               kiwi::hil::kMisbehaviourUsage);
   std::exit(2);
 }
 
@@ -99,7 +106,24 @@ Options parse(int argc, char** argv) {
   app.add_option("--seed", options.seed, "sensor noise seed")->option_text("N");
   app.add_flag("--ideal", options.ideal,
                "the linear model only (no friction, PWM steps, bus sag, sensor noise)");
+  // Misbehaviour (misbehaviour.hpp): each option may repeat; its parser checks the values.
+  const char* const misbehaviour_options[] = {"--reverse-motor", "--reverse-encoder", "--swap-motors",
+                                              "--dead-encoder", "--open-lead", "--wheel-param"};
+  std::vector<std::vector<std::string>> misbehaviour_values(std::size(misbehaviour_options));
+  for (std::size_t k = 0; k < std::size(misbehaviour_options); ++k) {
+    app.add_option(misbehaviour_options[k], misbehaviour_values[k], "a wiring fault or wheel override")
+        ->option_text("VALUE");
+  }
   kiwi::tools::parse_or_exit(app, argc, argv, usage);
+  for (std::size_t k = 0; k < std::size(misbehaviour_options); ++k) {
+    for (const std::string& value : misbehaviour_values[k]) {
+      try {
+        kiwi::hil::parse_misbehaviour_option(misbehaviour_options[k], value, options.misbehaviour);
+      } catch (const std::invalid_argument& error) {
+        usage(error.what());
+      }
+    }
+  }
   if (options.node_id > 15) {
     usage("--node-id must be 0..15");
   }
@@ -171,6 +195,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  parameters = kiwi::hil::apply_overrides(parameters, options.misbehaviour.overrides);
   struct sigaction action {};
   action.sa_handler = on_signal;
   ::sigaction(SIGINT, &action, nullptr);
@@ -189,7 +214,7 @@ int main(int argc, char** argv) {
   link.reserve_round_trips(steps_wanted > 0 ? steps_wanted : 600'000);
   const kiwi::control::PlantEffects effects =
       options.ideal ? kiwi::control::PlantEffects{} : kiwi::hil::realistic_effects(options.seed);
-  kiwi::hil::DrivetrainPlant plant{parameters, period_s, effects};
+  kiwi::hil::DrivetrainPlant plant{parameters, period_s, effects, options.misbehaviour.faults};
   TruthRecorder truth{options.csv_path};
   const std::uint64_t record_every =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(options.rate_hz / 100.0));
@@ -204,6 +229,9 @@ int main(int argc, char** argv) {
               options.ideal ? "ideal" : "realistic",
               options.duration_s > 0 ? (std::to_string(options.duration_s) + " s simulated").c_str()
                                      : "until stopped");
+  if (const std::string misbehaviour = kiwi::hil::describe(options.misbehaviour); !misbehaviour.empty()) {
+    std::printf("kiwi-plant: misbehaving: %s\n", misbehaviour.c_str());
+  }
   std::fflush(stdout);
 
   kiwi::hil::ActuatorCommand command;  // coast until the drive says otherwise
