@@ -189,7 +189,7 @@ class TelemetryScheduler {
     have_reported_ = true;
     reported_state_ = status.state;
     reported_faults_ = status.faults;
-    next_send_tick_[heartbeat] = tick + ticks_for_ms(ParameterIndex::heartbeat_period_ms);
+    next_send_tick_[protocol::Heartbeat::kTelemetrySlot] = tick + ticks_for_ms(protocol::Heartbeat::kPeriodParameter);
   }
 
   [[nodiscard]] std::uint32_t ticks_for_ms(ParameterIndex index) const {
