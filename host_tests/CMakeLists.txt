@@ -1,7 +1,7 @@
 # Host tests: one CppUTest program per layer, each TEST_GROUP its own CTest test.
 include(${PROJECT_SOURCE_DIR}/cmake/KiwiCppUTest.cmake)
 
-foreach(layer model control firmware boards hil fuzz)
+foreach(layer model control firmware boards hil fuzz python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
     add_subdirectory(${layer})
   endif()

@@ -1,0 +1,197 @@
+"""A simulated kiwidrive on python-can's in-process virtual bus, for unit tests
+of the host library without CAN hardware.
+
+It encodes and decodes with the DBC file (through the DBC reader of
+host_tests/hil/python_can_client.py) and takes the parameter table from
+protocol.json, never from the library's generated table: the library and the
+fake meet only on the wire, so a codec error on either side shows.
+It follows the firmware's state machine (firmware/app/src/state_machine.cpp),
+the alive-counter rule, the command timeout, parameter statuses and the
+emergency stop; the estimated twist follows the commanded one at once.
+"""
+
+import importlib.util
+import json
+import threading
+import time
+from pathlib import Path
+
+import can
+
+SOURCE = Path(__file__).resolve().parents[2]
+_spec = importlib.util.spec_from_file_location("dbc_client", SOURCE / "host_tests/hil/python_can_client.py")
+dbc_client = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(dbc_client)
+DBC = dbc_client.Dbc(SOURCE / "firmware/protocol/kiwidrive.dbc")
+PROTOCOL = json.loads((SOURCE / "firmware/protocol/protocol.json").read_text())
+DBC_NODE = PROTOCOL["node_id"]["dbc_node_id"]
+STATES = {name: int(code) for code, name in PROTOCOL["value_tables"]["DriveState"].items()}
+COMMANDS = {int(code): name for code, name in PROTOCOL["value_tables"]["StateCommandCode"].items()}
+FAULTS = {entry["name"]: entry["bit"] for entry in PROTOCOL["fault_bits"]}
+STATUS = {name: int(code) for code, name in PROTOCOL["value_tables"]["ParameterStatus"].items()}
+
+# (state, command) -> next state; pairs not listed are refused, "same" leaves the state.
+TRANSITIONS = {
+    ("switch_on_disabled", "shutdown"): "ready_to_switch_on",
+    ("switch_on_disabled", "disable_voltage"): "same", ("switch_on_disabled", "quick_stop"): "same",
+    ("ready_to_switch_on", "shutdown"): "same", ("ready_to_switch_on", "switch_on"): "switched_on",
+    ("ready_to_switch_on", "disable_voltage"): "switch_on_disabled",
+    ("ready_to_switch_on", "quick_stop"): "switch_on_disabled",
+    ("switched_on", "switch_on"): "same", ("switched_on", "disable_operation"): "same",
+    ("switched_on", "enable_operation"): "operation_enabled", ("switched_on", "shutdown"): "ready_to_switch_on",
+    ("switched_on", "disable_voltage"): "switch_on_disabled", ("switched_on", "quick_stop"): "switch_on_disabled",
+    ("operation_enabled", "enable_operation"): "same", ("operation_enabled", "disable_operation"): "switched_on",
+    ("operation_enabled", "shutdown"): "ready_to_switch_on",
+    ("operation_enabled", "disable_voltage"): "switch_on_disabled",
+    ("operation_enabled", "quick_stop"): "quick_stop_active",
+    ("quick_stop_active", "quick_stop"): "same", ("quick_stop_active", "disable_voltage"): "switch_on_disabled",
+}
+MOTION = {"TwistCommand": 0, "WheelSpeedCommand": 1, "VoltageCommand": 2}
+
+
+class FakeDrive:
+    def __init__(self, channel, node_id=1, telemetry_period_s=0.01, heartbeat_period_s=0.02):
+        self.node_id = node_id
+        self.bus = can.Bus(interface="virtual", channel=channel, receive_own_messages=False)
+        self.telemetry_period_s = telemetry_period_s
+        self.heartbeat_period_s = heartbeat_period_s
+        self.state = "switch_on_disabled"
+        self.mode = 0
+        self.fault_bits = 0
+        self.persistent_fault = None  # a fault name whose cause does not go away
+        self.ignore_state_commands = False
+        self.params = {p["index"]: float(p["default"]) for p in PROTOCOL["parameters"]}
+        self.flash = dict(self.params)
+        self.twist = (0.0, 0.0, 0.0)
+        self.last_alive = None
+        self.last_motion_s = 0.0
+        self.quick_stop_until = 0.0
+        self.received = []  # (message name, values) of every frame for this node
+        self.lock = threading.Lock()
+        self.running = True
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def close(self):
+        self.running = False
+        self.thread.join(2)
+        self.bus.shutdown()
+
+    # --- wire
+    def send(self, name, **values):
+        message = DBC.messages[name]
+        self.bus.send(can.Message(arbitration_id=message.frame_id - DBC_NODE + self.node_id,
+                                  data=message.encode(values), is_extended_id=False))
+
+    def _run(self):
+        next_heartbeat = next_telemetry = time.monotonic()
+        alive = 0
+        while self.running:
+            frame = self.bus.recv(timeout=0.002)
+            now = time.monotonic()
+            if frame is not None:
+                self._handle(frame, now)
+            with self.lock:
+                self._tick(now)
+                if now >= next_heartbeat:
+                    alive = (alive + 1) & 0xFF
+                    self.send("Heartbeat", state=STATES[self.state], mode=self.mode, fault_bits=self.fault_bits,
+                              alive_counter=alive)
+                    next_heartbeat = now + self.heartbeat_period_s
+                if now >= next_telemetry:
+                    xi, eta, omega = self.twist
+                    self.send("EstimatedTwist", xi_dot_m_s=xi, eta_dot_m_s=eta, omega_rad_s=omega)
+                    self.send("WheelSpeeds", wheel_speed_1_rad_s=10 * xi, wheel_speed_2_rad_s=10 * eta,
+                              wheel_speed_3_rad_s=omega)
+                    self.send("DiagnosticsInput", out_of_range_count=3)
+                    next_telemetry = now + self.telemetry_period_s
+
+    def _tick(self, now):
+        if self.state == "operation_enabled" and now - self.last_motion_s > self.params[1] / 1000.0:
+            self._fault("command_timeout")
+        if self.state == "quick_stop_active" and now >= self.quick_stop_until:
+            self.state = "switch_on_disabled"
+            self.twist = (0.0, 0.0, 0.0)
+        if self.state == "fault_reaction_active":
+            self.state = "fault"
+
+    def _fault(self, name):
+        self.fault_bits |= 1 << FAULTS[name]
+        self.twist = (0.0, 0.0, 0.0)
+        if self.state != "fault":
+            self.state = "fault_reaction_active"
+
+    def _handle(self, frame, now):
+        node = frame.arbitration_id & 0xF
+        message = DBC.by_id.get(frame.arbitration_id - node + DBC_NODE)
+        if message is None or node != self.node_id or len(frame.data) != message.dlc:
+            return
+        values = message.decode(frame.data)
+        with self.lock:
+            self.received.append((message.name, values))
+            if message.name == "StateCommand":
+                self._state_command(COMMANDS[int(values["command"])], int(values["mode"]), now)
+            elif message.name in MOTION:
+                self._motion(message.name, values, now)
+            elif message.name == "EmergencyStop" and int(values["confirm"]) == 0x5AFE:
+                self._fault("emergency_stop")
+            elif message.name == "ParameterRequest":
+                self._parameter(int(values["operation"]), int(values["index"]), values["value"])
+
+    def _state_command(self, command, mode, now):
+        if self.ignore_state_commands:
+            return
+        if self.state == "fault":
+            if command == "fault_reset":
+                self.fault_bits = 0
+                self.state = "switch_on_disabled"
+                if self.persistent_fault:
+                    self._fault(self.persistent_fault)
+            return
+        target = TRANSITIONS.get((self.state, command))
+        if target is None or target == "same":
+            return
+        if target == "operation_enabled":
+            self.mode = mode
+            self.last_motion_s = now
+            self.last_alive = None
+        if target == "quick_stop_active":
+            self.quick_stop_until = now + 0.1
+        if target != "operation_enabled":
+            self.twist = (0.0, 0.0, 0.0)
+        self.state = target
+
+    def _motion(self, name, values, now):
+        if self.state != "operation_enabled" or MOTION[name] != self.mode:
+            return
+        alive = int(values["alive_counter"])
+        if self.last_alive is not None and not 1 <= (alive - self.last_alive) % 256 <= 8:
+            return
+        self.last_alive = alive
+        self.last_motion_s = now
+        if name == "TwistCommand":
+            self.twist = (values["xi_dot_m_s"], values["eta_dot_m_s"], values["omega_rad_s"])
+
+    def _parameter(self, operation, index, value):
+        status = "ok"
+        enabled = self.state in ("operation_enabled", "quick_stop_active", "fault_reaction_active")
+        if operation != 0 and enabled:
+            status = "not_while_enabled"
+        elif operation == 0:
+            status = "ok" if index in self.params else "unknown_index"
+        elif operation == 1:
+            entry = next((p for p in PROTOCOL["parameters"] if p["index"] == index), None)
+            if entry is None:
+                status = "unknown_index"
+            elif not entry["min"] <= value <= entry["max"]:
+                status = "out_of_range"
+            else:
+                self.params[index] = round(value) if entry.get("integer") else value
+        elif operation == 2:
+            self.flash = dict(self.params)
+        elif operation == 3:
+            self.params = {p["index"]: float(p["default"]) for p in PROTOCOL["parameters"]}
+        self.send("ParameterResponse", operation=operation, index=index, status=STATUS[status],
+                  value=self.params.get(index, 0.0))
+        if status == "ok" and operation == 1 and index == 0:
+            self.node_id = int(self.params[0])

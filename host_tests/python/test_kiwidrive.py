@@ -1,0 +1,332 @@
+"""Unit tests of the kiwidrive host library against a simulated drive on
+python-can's virtual bus (fake_drive.py). Waits are on reported drive state,
+with generous limits for a loaded machine; nothing asserts wall-clock time."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+import uuid
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+SOURCE = HERE.parents[1]
+sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
+sys.path.insert(0, str(HERE))
+
+import can  # noqa: E402
+
+import kiwidrive  # noqa: E402
+from kiwidrive import protocol  # noqa: E402
+from fake_drive import FakeDrive  # noqa: E402
+
+
+def eventually(predicate, timeout_s=10.0):
+    """Polls predicate until true or timeout_s passed (a bound for loaded machines, not a timing check)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return predicate()
+
+
+class Codec(unittest.TestCase):
+    def test_twist_command_bytes_match_the_documented_layout(self):
+        data = protocol.MESSAGES["TwistCommand"].encode(xi_dot_m_s=0.3, eta_dot_m_s=-0.1, omega_rad_s=0.5,
+                                                        alive_counter=7)
+        self.assertEqual(bytes([0x2C, 0x01, 0x9C, 0xFF, 0xF4, 0x01, 0x07]), data)
+
+    def test_identifiers_are_base_plus_node_id(self):
+        self.assertEqual(0x110 + 3, protocol.MESSAGES["Heartbeat"].frame_id(3))
+        message, node = protocol.identify(0x7B5)
+        self.assertEqual(("ParameterResponse", 5), (message.name, node))
+        self.assertEqual((None, None), protocol.identify(0x7F0))
+
+    def test_out_of_range_values_are_refused_before_sending(self):
+        with self.assertRaisesRegex(protocol.ProtocolError, "xi_dot_m_s = 11 outside -10 .. 10 m/s"):
+            protocol.MESSAGES["TwistCommand"].encode(xi_dot_m_s=11)
+
+    def test_decode_refuses_wrong_length_and_out_of_range_raw_values(self):
+        with self.assertRaisesRegex(protocol.ProtocolError, "7 data bytes, expected 8"):
+            protocol.MESSAGES["Heartbeat"].decode(bytes(7))
+        with self.assertRaisesRegex(protocol.ProtocolError, "state: raw 9"):
+            protocol.MESSAGES["Heartbeat"].decode(bytes([9]) + bytes(7))
+
+    def test_signed_24_bit_pose_round_trips(self):
+        message = protocol.MESSAGES["OdometryPose"]
+        values = message.decode(message.encode(x_m=-1.234, y_m=8000.5, heading_rad=-3.1416))
+        self.assertAlmostEqual(-1.234, values["x_m"], places=6)
+        self.assertAlmostEqual(8000.5, values["y_m"], places=6)
+        self.assertAlmostEqual(-3.1416, values["heading_rad"], places=6)
+
+    def test_fault_bits_decode_to_names(self):
+        self.assertEqual(["command_timeout", "emergency_stop"], protocol.fault_names(1 | 1 << 9))
+
+
+class WithFake(unittest.TestCase):
+    node_id = 1
+
+    def setUp(self):
+        self.channel = "kiwidrive-test-" + uuid.uuid4().hex
+        self.fake = FakeDrive(self.channel, node_id=self.node_id)
+        self.drive = kiwidrive.Drive(channel=self.channel, interface="virtual", node_id=self.node_id,
+                                     heartbeat_timeout_s=5.0, state_timeout_s=5.0)
+        self.addCleanup(self.fake.close)
+        self.addCleanup(self.drive.close)
+
+
+class StateMachine(WithFake):
+    def test_enable_walks_to_operation_enabled_and_streams_a_zero_twist(self):
+        self.drive.enable("twist")
+        self.assertEqual("operation_enabled", self.drive.state)
+        names = [name for name, _ in self.fake.received if name == "StateCommand"]
+        self.assertEqual(3, len(names))
+        self.assertTrue(eventually(lambda: sum(n == "TwistCommand" for n, _ in self.fake.received) >= 5))
+
+    def test_twist_stream_keeps_the_drive_enabled_past_the_command_timeout(self):
+        self.drive.params.write("command_timeout_ms", 100)
+        self.drive.enable("twist")
+        self.drive.twist(0.3, 0.1, 0.6)
+        self.assertTrue(eventually(lambda: self.drive.telemetry.twist == (0.3, 0.1, 0.6)))
+        # Five timeouts' worth of streaming, counted in frames the fake accepted.
+        start = len(self.fake.received)
+        self.assertTrue(eventually(lambda: len(self.fake.received) - start > 60, 30))
+        self.assertEqual("operation_enabled", self.fake.state)
+        self.assertEqual([], self.drive.faults)
+        alive = [v["alive_counter"] for n, v in self.fake.received if n == "TwistCommand"]
+        steps = {(b - a) % 256 for a, b in zip(alive, alive[1:])}
+        self.assertEqual({1}, steps)
+
+    def test_changing_the_twist_sends_the_new_value(self):
+        self.drive.enable("twist")
+        self.drive.twist(-0.2, 0.0, 1.0)
+        self.assertTrue(eventually(lambda: self.fake.twist == (-0.2, 0.0, 1.0)))
+
+    def test_disable_stops_the_stream_and_ends_ready_to_switch_on(self):
+        self.drive.enable("twist")
+        self.drive.twist(0.1, 0, 0)
+        self.drive.disable()
+        self.assertEqual("ready_to_switch_on", self.fake.state)
+        count = sum(n == "TwistCommand" for n, _ in self.fake.received)
+        self.drive.wait_for_state("ready_to_switch_on")
+        self.drive.wait_for_state("ready_to_switch_on")  # two more heartbeats: time for a stray frame
+        self.assertEqual(count, sum(n == "TwistCommand" for n, _ in self.fake.received))
+
+    def test_twist_without_enable_says_what_to_do(self):
+        self.drive.wait_heartbeat()
+        with self.assertRaisesRegex(kiwidrive.TransitionRefused, r"need enable\('twist'\) first"):
+            self.drive.twist(0.1, 0, 0)
+
+    def test_wheel_speed_mode_streams_wheel_speed_commands(self):
+        self.drive.enable("wheel_speed")
+        self.drive.wheel_speeds(1.0, -2.0, 3.0)
+        self.assertTrue(eventually(lambda: any(
+            n == "WheelSpeedCommand" and v["wheel_speed_2_rad_s"] == -2.0 for n, v in self.fake.received)))
+        with self.assertRaises(kiwidrive.TransitionRefused):
+            self.drive.twist(0.1, 0, 0)
+
+    def test_quick_stop_ends_in_switch_on_disabled(self):
+        self.drive.enable("twist")
+        self.drive.quick_stop()
+        self.assertEqual("switch_on_disabled", self.drive.state)
+
+    def test_emergency_stop_latches_the_fault_and_fault_reset_clears_it(self):
+        self.drive.enable("twist")
+        self.drive.emergency_stop(wait=True)
+        self.assertEqual(["emergency_stop"], self.drive.faults)
+        self.drive.fault_reset()
+        self.assertEqual("switch_on_disabled", self.drive.state)
+        self.drive.enable("twist")
+
+    def test_silent_host_trips_command_timeout(self):
+        self.drive.enable("twist")
+        self.drive._stop_stream()
+        self.assertTrue(self.drive.wait_for_state("fault", timeout_s=10))
+        self.assertIn("command_timeout", self.drive.faults)
+
+    def test_enable_in_fault_names_the_faults_and_the_remedy(self):
+        self.drive.enable("twist")
+        self.drive.emergency_stop(wait=True)
+        with self.assertRaises(kiwidrive.TransitionRefused) as caught:
+            self.drive.enable("twist")
+        self.assertIn("call fault_reset() first", str(caught.exception))
+        self.assertEqual("fault", caught.exception.state)
+        self.assertEqual(["emergency_stop"], caught.exception.faults)
+
+    def test_persistent_fault_makes_fault_reset_fail_with_state_and_faults(self):
+        self.fake.persistent_fault = "over_current"
+        self.drive.enable("twist")
+        self.drive.emergency_stop(wait=True)
+        self.drive.state_timeout_s = 0.5
+        with self.assertRaises(kiwidrive.TransitionRefused) as caught:
+            self.drive.fault_reset()
+        self.assertRegex(str(caught.exception), "fault_reset did not reach switch_on_disabled .* "
+                                                "the drive is in fault, faults over_current")
+        self.assertEqual(["over_current"], caught.exception.faults)
+
+    def test_refused_transition_reports_the_state(self):
+        self.drive.wait_heartbeat()
+        self.fake.ignore_state_commands = True
+        self.drive.state_timeout_s = 0.5
+        with self.assertRaises(kiwidrive.TransitionRefused) as caught:
+            self.drive.enable("twist")
+        self.assertIn("shutdown did not reach ready_to_switch_on", str(caught.exception))
+        self.assertIn("the drive is in switch_on_disabled, faults none", str(caught.exception))
+        self.assertEqual("switch_on_disabled", caught.exception.state)
+
+
+class Telemetry(WithFake):
+    def test_snapshot_has_timestamps_and_decoded_values(self):
+        self.drive.wait_heartbeat()
+        self.assertTrue(eventually(lambda: self.drive.telemetry.wheel_speeds_rad_s is not None))
+        snapshot = self.drive.telemetry
+        self.assertEqual("switch_on_disabled", snapshot.state)
+        self.assertEqual((0.0, 0.0, 0.0), snapshot.twist)
+        self.assertGreater(snapshot.timestamp("Heartbeat"), 0)
+        self.assertEqual(3, snapshot.counters["out_of_range_count"])
+
+    def test_frames_iterator_and_callback_see_every_frame_kind(self):
+        seen = set()
+        remove = self.drive.on_frame(lambda frame: seen.add(frame.name))
+        names = set()
+        for frame in self.drive.frames(timeout_s=5):
+            names.add(frame.name)
+            if {"Heartbeat", "EstimatedTwist", "WheelSpeeds"} <= names:
+                break
+        remove()
+        self.assertLessEqual({"Heartbeat", "EstimatedTwist", "WheelSpeeds"}, names)
+        self.assertLessEqual({"Heartbeat", "EstimatedTwist"}, seen)
+
+    def test_record_writes_csv_rows_and_a_candump_log(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            csv_path, log_path = os.path.join(tmp, "t.csv"), os.path.join(tmp, "t.log")
+            with self.drive.record(csv_path, log_path) as recorder:
+                self.assertTrue(eventually(lambda: recorder.frames_written > 20))
+            with open(csv_path, newline="") as stream:
+                rows = list(csv.DictReader(stream))
+            beats = [r for r in rows if r["message"] == "Heartbeat"]
+            self.assertTrue(beats)
+            self.assertEqual("1", beats[0]["Heartbeat.state"])
+            lines = Path(log_path).read_text().splitlines()
+            # candump -L: "(seconds) channel ID#DATA", e.g. a heartbeat of node 1 on 0x111
+            heartbeat = next(line for line in lines if " 111#" in line)
+            self.assertRegex(heartbeat, r"^\(\d+\.\d{6}\) \S+ 111#01[0-9A-F]{14}$")
+
+
+class Parameters(WithFake):
+    def test_read_write_save_restore_defaults(self):
+        self.drive.wait_heartbeat()
+        self.assertEqual(100, self.drive.params.read("command_timeout_ms"))
+        self.assertEqual(250, self.drive.params.write("command_timeout_ms", 250))
+        self.assertEqual(1.25, self.drive.params.write("max_linear_speed_m_s", 1.25))
+        self.drive.params.save()
+        self.assertEqual(250, self.fake.flash[1])
+        self.drive.params.restore_defaults()
+        self.assertEqual(100, self.drive.params["command_timeout_ms"])
+
+    def test_backup_and_restore_round_trip(self):
+        self.drive.wait_heartbeat()
+        self.drive.params.write("stall_time_ms", 750)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "params.json")
+            backup = self.drive.params.backup(path)
+            self.assertEqual(len(protocol.PARAMETERS), len(backup))
+            self.drive.params.restore_defaults()
+            self.assertEqual(500, self.drive.params.read("stall_time_ms"))
+            self.drive.params.restore(path)
+            self.assertEqual(backup, self.drive.params.dump())
+            self.assertEqual(750, json.loads(Path(path).read_text())["parameters"]["stall_time_ms"])
+
+    def test_out_of_range_value_is_refused_with_its_status_name(self):
+        self.drive.wait_heartbeat()
+        with self.assertRaises(kiwidrive.ParameterRefused) as caught:
+            self.drive.params.write("command_timeout_ms", 5)
+        self.assertEqual("out_of_range", caught.exception.status)
+        self.assertIn("write command_timeout_ms = 5 refused: out_of_range", str(caught.exception))
+        self.assertEqual("switch_on_disabled", caught.exception.state)
+
+    def test_write_while_enabled_is_refused_not_while_enabled(self):
+        self.drive.enable("twist")
+        with self.assertRaisesRegex(kiwidrive.ParameterRefused, r"not_while_enabled \(disable the drive first\)"):
+            self.drive.params.write("gain_set", 1)
+
+    def test_unknown_name_fails_before_anything_is_sent(self):
+        with self.assertRaisesRegex(protocol.ProtocolError, "no parameter 'speed'"):
+            self.drive.params.read("speed")
+
+
+class Errors(unittest.TestCase):
+    def test_no_heartbeat_asks_the_three_questions(self):
+        channel = "kiwidrive-test-" + uuid.uuid4().hex
+        with kiwidrive.Drive(channel=channel, interface="virtual", node_id=4) as drive:
+            with self.assertRaises(kiwidrive.NoHeartbeat) as caught:
+                drive.wait_heartbeat(timeout_s=0.3)
+        self.assertEqual(f"no heartbeat from node 4 on {channel} within 0.3 s: is it powered? "
+                         f"is the node id right? is `{channel}` up?", str(caught.exception))
+        self.assertIsNone(caught.exception.state)
+
+    def test_no_heartbeat_names_the_nodes_that_were_heard(self):
+        channel = "kiwidrive-test-" + uuid.uuid4().hex
+        fake = FakeDrive(channel, node_id=2)
+        self.addCleanup(fake.close)
+        with kiwidrive.Network(channel, interface="virtual") as network:
+            self.assertTrue(eventually(lambda: 2 in network.heartbeat_nodes))
+            with self.assertRaisesRegex(kiwidrive.NoHeartbeat, r"heartbeats from node id 2 were seen"):
+                network.drive(5).wait_heartbeat(timeout_s=0.2)
+
+    def test_unopenable_socketcan_interface_says_to_check_it(self):
+        with self.assertRaisesRegex(kiwidrive.BusError, r"is `nocan7` up \(ip link show nocan7\)\?"):
+            kiwidrive.Drive(channel="nocan7")
+
+
+class TwoDrives(unittest.TestCase):
+    def test_two_drives_on_one_bus_are_commanded_independently(self):
+        channel = "kiwidrive-test-" + uuid.uuid4().hex
+        fakes = [FakeDrive(channel, node_id=n) for n in (1, 2)]
+        for fake in fakes:
+            self.addCleanup(fake.close)
+        with kiwidrive.Network(channel, interface="virtual") as network:
+            left, right = network.drive(1, state_timeout_s=5), network.drive(2, state_timeout_s=5)
+            right.wait_heartbeat()
+            right.params.write("stall_time_ms", 800)
+            self.assertEqual(500, fakes[0].params[15])
+            self.assertEqual(800, fakes[1].params[15])
+            left.enable("twist")
+            right.enable("twist")
+            left.twist(0.2, 0, 0)
+            right.twist(0, 0, -1.0)
+            self.assertTrue(eventually(lambda: left.telemetry.twist == (0.2, 0, 0)
+                                       and right.telemetry.twist == (0, 0, -1.0)))
+            self.assertEqual((0.2, 0.0, 0.0), fakes[0].twist)
+            self.assertEqual((0.0, 0.0, -1.0), fakes[1].twist)
+            left.quick_stop()
+            self.assertEqual("operation_enabled", right.state)
+
+
+class GeneratedTable(unittest.TestCase):
+    def test_committed_table_matches_protocol_json(self):
+        result = subprocess.run([sys.executable, str(SOURCE / "firmware/protocol/generate_python.py"), "--check"],
+                                capture_output=True, text=True)
+        self.assertEqual(0, result.returncode, result.stdout + result.stderr)
+
+    def test_check_fails_on_a_changed_protocol(self):
+        changed = json.loads((SOURCE / "firmware/protocol/protocol.json").read_text())
+        changed["messages"][2]["signals"][0]["factor"] = 0.002
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "protocol.json")
+            Path(path).write_text(json.dumps(changed))
+            result = subprocess.run([sys.executable, str(SOURCE / "firmware/protocol/generate_python.py"),
+                                     "--check", "--protocol", path], capture_output=True, text=True)
+        self.assertEqual(1, result.returncode)
+        self.assertIn("regenerate with: firmware/protocol/generate_python.py", result.stdout)
+        self.assertIn("0.002", result.stdout)
+
+
+if __name__ == "__main__":
+    unittest.main()
