@@ -44,3 +44,22 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant)
            COMMAND ${KIWI_WITH_VCAN} ${CMAKE_CURRENT_SOURCE_DIR}/fault_scenarios.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} cable-pulled)
   set_tests_properties(hil.fault-cable-pulled PROPERTIES LABELS "hil" TIMEOUT 120 FAIL_REGULAR_EXPRESSION "FAIL:")
 endif()
+
+# The kiwidrive Python library and CLI against kiwi-fw + kiwi-plant (two drives
+# on one bus), in two groups of test classes so each stays well inside its limit.
+if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3)
+  set(kiwidrive_hil_groups
+      "library:T1EnableTwistTelemetry T3TwoDrives"
+      "params-errors-cli:T2Parameters T4Errors T5CliDrive")
+  foreach(group IN LISTS kiwidrive_hil_groups)
+    string(REPLACE ":" ";" group_parts "${group}")
+    list(GET group_parts 0 group_name)
+    list(GET group_parts 1 group_classes)
+    separate_arguments(group_classes)
+    add_test(NAME hil.kiwidrive-${group_name}
+             COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/kiwidrive_hil.py
+                     ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${group_classes})
+    set_tests_properties(hil.kiwidrive-${group_name} PROPERTIES LABELS "hil;python" TIMEOUT 300
+                         ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()

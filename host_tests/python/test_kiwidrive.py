@@ -281,7 +281,9 @@ class Errors(unittest.TestCase):
                 network.drive(5).wait_heartbeat(timeout_s=0.2)
 
     def test_unopenable_socketcan_interface_says_to_check_it(self):
-        with self.assertRaisesRegex(kiwidrive.BusError, r"is `nocan7` up \(ip link show nocan7\)\?"):
+        # Either the interface is missing or the kernel has no CAN at all: both say what to check.
+        with self.assertRaisesRegex(kiwidrive.BusError, r"cannot open socketcan channel nocan7: .*; "
+                                    r"(is `nocan7` up \(ip link show nocan7\)\?|this kernel has no SocketCAN)"):
             kiwidrive.Drive(channel="nocan7")
 
 
@@ -307,6 +309,52 @@ class TwoDrives(unittest.TestCase):
             self.assertEqual((0.0, 0.0, -1.0), fakes[1].twist)
             left.quick_stop()
             self.assertEqual("operation_enabled", right.state)
+
+
+class Cli(WithFake):
+    def run_cli(self, *argv):
+        import contextlib
+        import io
+        from kiwidrive import cli
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = cli.main(["--can", self.channel, "--interface", "virtual", *argv])
+        return code, out.getvalue(), err.getvalue()
+
+    def test_every_subcommand_has_help_from_the_launcher(self):
+        env = dict(os.environ, PYTHONPATH=str(SOURCE / "tools" / "kiwidrive"))
+        for argv in ([], ["status"], ["monitor"], ["params"], ["params", "set"], ["drive"], ["log"], ["ui"]):
+            result = subprocess.run([sys.executable, "-m", "kiwidrive", *argv, "--help"], capture_output=True,
+                                    text=True, env=env)
+            self.assertEqual(0, result.returncode, argv)
+            self.assertIn("usage: kiwidrive", result.stdout)
+
+    def test_exit_codes(self):
+        env = dict(os.environ, PYTHONPATH=str(SOURCE / "tools" / "kiwidrive"))
+        result = subprocess.run([sys.executable, "-m", "kiwidrive", "--can", "nocan7", "status"],
+                                capture_output=True, text=True, env=env)
+        self.assertEqual(4, result.returncode, result.stderr)
+        self.assertIn("cannot open socketcan channel nocan7", result.stderr)
+        self.assertEqual(2, subprocess.run([sys.executable, "-m", "kiwidrive", "drive"], capture_output=True,
+                                           env=env).returncode)
+        self.assertEqual(3, self.run_cli("--node-id", "7", "--heartbeat-timeout", "0.3", "status")[0])
+        code, _, err = self.run_cli("params", "set", "command_timeout_ms", "5")
+        self.assertEqual((1, True), (code, "refused: out_of_range" in err))
+
+    def test_status_params_drive_and_log(self):
+        code, out, _ = self.run_cli("status", "--wait", "5")
+        self.assertEqual(0, code)
+        self.assertIn("state     switch_on_disabled", out)
+        self.assertIn("counters  wrong_length 0, unknown_id 0, out_of_range 3", out)
+        self.assertEqual((0, "250\n", ""), self.run_cli("params", "set", "command_timeout_ms", "250"))
+        code, out, _ = self.run_cli("drive", "--twist", "0.2", "0", "0.1", "--for", "0.3")
+        self.assertEqual(0, code)
+        self.assertIn("estimated twist +0.200 +0.000 +0.100", out)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "log.csv")
+            code, out, _ = self.run_cli("log", "--csv", path, "--for", "0.5")
+            self.assertEqual(0, code)
+            self.assertIn("EstimatedTwist", Path(path).read_text())
 
 
 class GeneratedTable(unittest.TestCase):

@@ -9,6 +9,7 @@ reads and writes parameters.
 
 import collections
 import json
+import socket
 import threading
 import time
 
@@ -42,6 +43,23 @@ def default_interface(channel):
     return "slcan" if channel.startswith("/dev/") or channel.upper().startswith("COM") else "socketcan"
 
 
+def _enlarge_receive_buffer(bus, size_bytes=8 << 20):
+    """A SocketCAN socket buffers a few hundred frames by default: a host process
+    that loses the CPU for a second on a loaded machine would drop frames.
+    (SO_RCVBUFFORCE needs CAP_NET_ADMIN; SO_RCVBUF is capped by net.core.rmem_max.)"""
+    sock = getattr(bus, "socket", None)
+    if sock is None or not hasattr(sock, "setsockopt"):
+        return
+    for option in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
+        if option is None:
+            continue
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, option, size_bytes)
+            return
+        except OSError:
+            continue
+
+
 class Network:
     """One CAN bus shared by several drives.
 
@@ -51,12 +69,19 @@ class Network:
     caller keeps ownership).
     """
 
-    def __init__(self, channel="vcan0", interface=None, bus=None, tty_baudrate=3000000, bitrate=None, **bus_options):
+    def __init__(self, channel="vcan0", interface=None, bus=None, tty_baudrate=3000000, bitrate=None,
+                 hil_frames=False, **bus_options):
         self.channel = channel
         self._own_bus = bus is None
         if bus is None:
             interface = interface or default_interface(channel)
             options = dict(bus_options)
+            if not hil_frames:
+                # The lock-step HIL exchange (3 frames per millisecond) is for the plant; the
+                # kernel (or python-can) drops it before it costs this process any time.
+                options.setdefault("can_filters", [
+                    {"can_id": m.base, "can_mask": 0x7F0, "extended": False} for m in MESSAGES.values()
+                    if m.sender != "Plant" and m.name != "HilActuator"])
             if interface == "slcan":
                 options.setdefault("ttyBaudrate", tty_baudrate)
                 options.setdefault("bitrate", bitrate or protocol.BITRATE_BIT_S)
@@ -65,11 +90,16 @@ class Network:
             try:
                 bus = can.Bus(interface=interface, channel=channel, **options)
             except (OSError, can.CanError, ValueError) as error:
-                hint = f"is `{channel}` up (ip link show {channel})?" if interface == "socketcan" else \
-                    f"is the adapter plugged in and `{channel}` readable?"
+                if interface == "socketcan" and getattr(error, "errno", None) == 97:
+                    hint = "this kernel has no SocketCAN (modprobe can_raw; on this project's machines run under scripts/with-vcan)"
+                elif interface == "socketcan":
+                    hint = f"is `{channel}` up (ip link show {channel})?"
+                else:
+                    hint = f"is the adapter plugged in and `{channel}` readable?"
                 raise BusError(f"cannot open {interface} channel {channel}: {error}; {hint}") from error
         self.interface = interface or "custom"
         self.bus = bus
+        _enlarge_receive_buffer(bus)
         self._send_lock = threading.Lock()
         self._lock = threading.RLock()  # drive() holds it while Drive.__init__ attaches
         self._drives = {}
@@ -129,10 +159,17 @@ class Network:
                             is_extended_id=False)
         try:
             with self._send_lock:
+                frame.timestamp = time.time()
                 self.bus.send(frame, timeout=0.2)
         except can.CanError as error:
             raise BusError(f"{self.channel}: sending {message_name} to node {node_id} failed: {error}; "
                            f"is the bus up and is anything acknowledging frames?") from error
+        # Listeners (recorders) see what this host sent as well as what it received.
+        with self._lock:
+            listeners = list(self._listeners)
+        decoded = Frame(frame.timestamp, node_id, message_name, message.decode(frame.data))
+        for listener in listeners:
+            listener(frame, decoded)
 
     def bus_load(self, window_s=1.0):
         """Share of the nominal bitrate used by the frames received in the last window_s (worst-case stuffing)."""

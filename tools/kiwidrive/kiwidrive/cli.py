@@ -1,0 +1,244 @@
+"""The kiwidrive command line: kiwidrive [--can CH] [--node-id N] COMMAND ...
+
+Exit status: 0 done; 1 the drive refused (a state transition, a parameter)
+or a check failed; 2 usage error; 3 no heartbeat or no answer from the node;
+4 the CAN interface cannot be opened or refuses frames; 130 interrupted.
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+from . import protocol
+from .drive import Network
+from .errors import BusError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
+from .protocol import ProtocolError
+from .recorder import Recorder
+
+EXIT_OK, EXIT_REFUSED, EXIT_USAGE, EXIT_NO_NODE, EXIT_BUS, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
+
+
+def _open(args):
+    options = {"tty_baudrate": args.tty_baudrate, "hil_frames": getattr(args, "hil_frames", False)}
+    if args.bitrate:
+        options["bitrate"] = args.bitrate
+    network = Network(args.can, interface=args.interface, **options)
+    return network, network.drive(args.node_id, state_timeout_s=args.state_timeout,
+                                  heartbeat_timeout_s=args.heartbeat_timeout,
+                                  parameter_timeout_s=max(1.0, args.state_timeout / 3))
+
+
+def _fmt(values, digits=3):
+    return "—" if values is None else " ".join(f"{v:+.{digits}f}" for v in values)
+
+
+def cmd_status(args, network, drive):
+    drive.wait_heartbeat()
+    # Diagnostics come once a second by default: wait for them (bounded), not a fixed time.
+    wanted = {"Heartbeat", "BusTiming", "DiagnosticsInput", "DiagnosticsProtocol", "DiagnosticsBus"}
+    deadline = time.monotonic() + args.wait
+    wanted.discard("Heartbeat")
+    for frame in drive.frames(timeout_s=args.wait):
+        wanted.discard(frame.name)
+        if not wanted or time.monotonic() > deadline:
+            break
+    t = drive.telemetry
+    beat = t.frames["Heartbeat"].values
+    flags = [name for name in ("voltage_saturated", "command_limited", "hil_mode", "parameters_from_defaults",
+                               "motion_command_seen") if beat[name]]
+    print(f"node {drive.node_id} on {network.channel} ({network.interface})")
+    print(f"  state     {t.state} (mode {t.mode})")
+    print(f"  faults    {', '.join(t.faults) if t.faults else 'none'}")
+    print(f"  flags     {', '.join(flags) if flags else 'none'}")
+    timing = t.bus_timing
+    if timing:
+        print(f"  bus       {timing['bus_voltage_v']:.2f} V")
+        print(f"  tick      {timing['tick_time_us']:.1f} us, max {timing['tick_time_max_us']:.1f} us, "
+              f"overruns {timing['overrun_count']}")
+    print(f"  twist     {_fmt(t.twist)}  (xi m/s, eta m/s, omega rad/s)")
+    print(f"  wheels    {_fmt(t.wheel_speeds_rad_s, 2)} rad/s")
+    print(f"  currents  {_fmt(t.motor_currents_a)} A")
+    print(f"  voltages  {_fmt(t.motor_voltages_v)} V")
+    print(f"  pose      {_fmt(t.pose)}  (x m, y m, heading rad)")
+    counters = t.counters
+    if counters:
+        print("  counters  " + ", ".join(f"{k.removesuffix('_count')} {v}" for k, v in counters.items()))
+    print(f"  bad input total {beat['bad_input_total']}, bus load {100 * network.bus_load():.1f} %")
+    if wanted:
+        print(f"  (not received within {args.wait:g} s: {', '.join(sorted(wanted))}; their period may be 0 = off)")
+    return EXIT_OK
+
+
+def cmd_monitor(args, network, drive):
+    drive.wait_heartbeat()
+    end = None if args.seconds is None else time.monotonic() + args.seconds
+    while end is None or time.monotonic() < end:
+        t = drive.telemetry
+        print(f"{time.strftime('%H:%M:%S')} {t.state:<22} faults {','.join(t.faults) or 'none':<16} "
+              f"twist {_fmt(t.twist)} wheels {_fmt(t.wheel_speeds_rad_s, 2)} currents {_fmt(t.motor_currents_a)} "
+              f"load {100 * network.bus_load():4.1f}%", flush=True)
+        time.sleep(1.0 / args.rate)
+    return EXIT_OK
+
+
+def cmd_params(args, network, drive):
+    drive.wait_heartbeat()
+    if args.action == "dump":
+        values = drive.params.backup(args.file) if args.file else drive.params.dump()
+        for entry in protocol.PARAMETERS:
+            print(f"{entry['index']:3d} {entry['name']:<32} {values[entry['name']]:>10g} {entry['unit']:<8} "
+                  f"[{entry['min']:g} .. {entry['max']:g}]")
+    elif args.action == "load":
+        drive.params.restore(args.file, save=args.save)
+        print(f"loaded {args.file}" + (" and saved" if args.save else ""))
+    elif args.action == "get":
+        print(drive.params.read(args.name))
+    elif args.action == "set":
+        print(drive.params.write(args.name, args.value))
+    elif args.action == "save":
+        drive.params.save()
+        print("saved")
+    elif args.action == "restore":
+        drive.params.restore_defaults()
+        print("defaults restored (not saved; `kiwidrive params save` keeps them)")
+    return EXIT_OK
+
+
+def cmd_drive(args, network, drive):
+    mode, values = next((m, v) for m, v in (("twist", args.twist), ("wheel_speed", args.wheel_speeds),
+                                            ("open_loop_voltage", args.voltages)) if v is not None)
+    drive.enable(mode)
+    try:
+        {"twist": drive.twist, "wheel_speed": drive.wheel_speeds, "open_loop_voltage": drive.voltages}[mode](*values)
+        end = time.monotonic() + args.seconds
+        while time.monotonic() < end:
+            time.sleep(min(0.05, max(0.0, end - time.monotonic())))
+            if drive.state != "operation_enabled":
+                t = drive.telemetry
+                print(f"kiwidrive: the drive left operation_enabled: {t.state}, faults {', '.join(t.faults) or 'none'}",
+                      file=sys.stderr)
+                return EXIT_REFUSED
+        t = drive.telemetry
+        print(f"estimated twist {_fmt(t.twist)}, wheels {_fmt(t.wheel_speeds_rad_s, 2)} rad/s")
+    finally:
+        if drive.state == "operation_enabled":
+            drive.quick_stop() if args.stop == "quick_stop" else drive.disable()
+    return EXIT_OK
+
+
+def cmd_log(args, network, drive):
+    if not args.csv and not args.candump:
+        print("kiwidrive log: give --csv FILE and/or --candump FILE", file=sys.stderr)
+        return EXIT_USAGE
+    with Recorder(network, args.csv, args.candump, node_ids=None if args.all_nodes else [drive.node_id]) as rec:
+        time.sleep(args.seconds)
+        frames = rec.frames_written
+    print(f"recorded {frames} frames in {args.seconds:g} s")
+    return EXIT_OK
+
+
+def cmd_ui(args, network, drive):
+    from .console import serve
+    return serve(network, drive, host=args.host, port=args.port)
+
+
+def parser():
+    top = argparse.ArgumentParser(prog="kiwidrive", description="Talk to kiwidrive motor controllers over CAN.",
+                                  epilog=__doc__.split("\n\n")[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+    top.add_argument("--can", default=os.environ.get("KIWI_CAN", "vcan0"),
+                     help="SocketCAN interface (vcan0, can0) or slcan serial device (/dev/ttyACM0); default $KIWI_CAN or vcan0")
+    top.add_argument("--interface", help="python-can interface (default: slcan for /dev/..., else socketcan)")
+    top.add_argument("--node-id", type=int, default=protocol.DEFAULT_NODE_ID,
+                     help=f"drive node id {protocol.NODE_ID_MIN}..{protocol.NODE_ID_MAX} (default %(default)s)")
+    top.add_argument("--bitrate", type=int, help="bitrate for adapters that set it (slcan; default 1000000)")
+    top.add_argument("--tty-baudrate", type=int, default=3000000, help="slcan serial rate (default %(default)s)")
+    top.add_argument("--heartbeat-timeout", type=float, default=3.0, metavar="S",
+                     help="give up after S s without a heartbeat (default %(default)s)")
+    top.add_argument("--state-timeout", type=float, default=3.0, metavar="S",
+                     help="wait up to S s for each state transition (default %(default)s)")
+    sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("status", help="one screen: state, faults, bus, tick timing, counters")
+    p.add_argument("--wait", type=float, default=3.0, metavar="S",
+                   help="wait up to S s for the slower frames (diagnostics: 1 s by default)")
+    p.set_defaults(run=cmd_status)
+
+    p = sub.add_parser("monitor", help="live text: state, faults, twist, wheels, currents, bus load")
+    p.add_argument("--for", dest="seconds", type=float, metavar="S", help="stop after S s (default: until Ctrl-C)")
+    p.add_argument("--rate", type=float, default=5.0, metavar="HZ", help="lines per second (default %(default)s)")
+    p.set_defaults(run=cmd_monitor)
+
+    p = sub.add_parser("params", help="parameters: dump|load|get|set|save|restore")
+    psub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
+    q = psub.add_parser("dump", help="print every parameter with unit and range; --file writes a JSON backup")
+    q.add_argument("--file", metavar="JSON")
+    q = psub.add_parser("load", help="write the parameters of a JSON backup (from dump --file)")
+    q.add_argument("file", metavar="JSON")
+    q.add_argument("--save", action="store_true", help="save them to the drive's flash afterwards")
+    q = psub.add_parser("get", help="read one parameter")
+    q.add_argument("name")
+    q = psub.add_parser("set", help="write one parameter (in its unit; not while enabled)")
+    q.add_argument("name")
+    q.add_argument("value", type=float)
+    psub.add_parser("save", help="save the current parameters to flash")
+    psub.add_parser("restore", help="restore the defaults (in RAM; save keeps them)")
+    p.set_defaults(run=cmd_params)
+
+    p = sub.add_parser("drive", help="enable, command a motion for S seconds, then stop")
+    motion = p.add_mutually_exclusive_group(required=True)
+    motion.add_argument("--twist", nargs=3, type=float, metavar=("XI", "ETA", "OMEGA"), help="m/s m/s rad/s")
+    motion.add_argument("--wheel-speeds", nargs=3, type=float, metavar=("W1", "W2", "W3"), help="rad/s")
+    motion.add_argument("--voltages", nargs=3, type=float, metavar=("U1", "U2", "U3"), help="open-loop V")
+    p.add_argument("--for", dest="seconds", type=float, required=True, metavar="S")
+    p.add_argument("--stop", choices=["quick_stop", "disable"], default="quick_stop",
+                   help="how to stop at the end (default %(default)s: ramp down)")
+    p.set_defaults(run=cmd_drive)
+
+    p = sub.add_parser("log", help="record decoded frames to CSV and raw frames to a candump -L log")
+    p.add_argument("--csv", metavar="FILE")
+    p.add_argument("--candump", metavar="FILE", help="every frame on the bus (canplayer replays it)")
+    p.add_argument("--for", dest="seconds", type=float, required=True, metavar="S")
+    p.add_argument("--all-nodes", action="store_true", help="CSV rows of every node id, not only --node-id")
+    p.add_argument("--hil-frames", action="store_true",
+                   help="also record the HIL lock-step frames (filtered out otherwise)")
+    p.set_defaults(run=cmd_log)
+
+    p = sub.add_parser("ui", help="live web console (serves 127.0.0.1 by default)")
+    p.add_argument("--host", default="127.0.0.1", help="address to serve on (default %(default)s)")
+    p.add_argument("--port", type=int, default=8080)
+    p.set_defaults(run=cmd_ui)
+    return top
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    if not protocol.NODE_ID_MIN <= args.node_id <= protocol.NODE_ID_MAX:
+        print(f"kiwidrive: --node-id must be {protocol.NODE_ID_MIN}..{protocol.NODE_ID_MAX}", file=sys.stderr)
+        return EXIT_USAGE
+    network = None
+    try:
+        network, drive = _open(args)
+        return args.run(args, network, drive)
+    except (TransitionRefused, ParameterRefused) as error:
+        print(f"kiwidrive: {error}", file=sys.stderr)
+        return EXIT_REFUSED
+    except (NoHeartbeat, NoResponse) as error:
+        print(f"kiwidrive: {error}", file=sys.stderr)
+        return EXIT_NO_NODE
+    except BusError as error:
+        print(f"kiwidrive: {error}", file=sys.stderr)
+        return EXIT_BUS
+    except (ProtocolError, OSError, ValueError, KeyError) as error:
+        print(f"kiwidrive: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+    finally:
+        if network is not None:
+            network.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
