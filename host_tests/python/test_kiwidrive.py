@@ -323,7 +323,7 @@ class Cli(WithFake):
 
     def test_every_subcommand_has_help_from_the_launcher(self):
         env = dict(os.environ, PYTHONPATH=str(SOURCE / "tools" / "kiwidrive"))
-        for argv in ([], ["status"], ["monitor"], ["params"], ["params", "set"], ["drive"], ["log"], ["ui"]):
+        for argv in ([], ["status"], ["monitor"], ["params"], ["params", "set"], ["drive"], ["log"]):
             result = subprocess.run([sys.executable, "-m", "kiwidrive", *argv, "--help"], capture_output=True,
                                     text=True, env=env)
             self.assertEqual(0, result.returncode, argv)

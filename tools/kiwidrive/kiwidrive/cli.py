@@ -139,11 +139,6 @@ def cmd_log(args, network, drive):
     return EXIT_OK
 
 
-def cmd_ui(args, network, drive):
-    from .console import serve
-    return serve(network, drive, host=args.host, port=args.port)
-
-
 def parser():
     top = argparse.ArgumentParser(prog="kiwidrive", description="Talk to kiwidrive motor controllers over CAN.",
                                   epilog=__doc__.split("\n\n")[1], formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -205,10 +200,6 @@ def parser():
                    help="also record the HIL lock-step frames (filtered out otherwise)")
     p.set_defaults(run=cmd_log)
 
-    p = sub.add_parser("ui", help="live web console (serves 127.0.0.1 by default)")
-    p.add_argument("--host", default="127.0.0.1", help="address to serve on (default %(default)s)")
-    p.add_argument("--port", type=int, default=8080)
-    p.set_defaults(run=cmd_ui)
     return top
 
 

@@ -430,12 +430,23 @@ class Drive:
 
     # --- state machine
     def _command(self, command, wanted, mode="twist"):
-        with self._condition:
-            mark = self._heartbeat_count
-        self.network.send("StateCommand", self.node_id, command=command, mode=mode)
-        if command == "enable_operation" and STREAM_MOTION_WITH_ENABLE_OPERATION:
-            self._start_stream(mode)
-        if not self.wait_for_state(wanted, after=mark):
+        before = self.state
+        deadline = time.monotonic() + self.state_timeout_s
+        reached = False
+        while not reached and time.monotonic() < deadline:
+            with self._condition:
+                mark = self._heartbeat_count
+            self.network.send("StateCommand", self.node_id, command=command, mode=mode)
+            if command == "enable_operation" and STREAM_MOTION_WITH_ENABLE_OPERATION:
+                self._start_stream(mode)
+            # A frame lost on a busy bus or in a starved receiver: each command is
+            # idempotent in its target state, so it is repeated while nothing changed.
+            reached = self.wait_for_state(wanted, timeout_s=min(1.0, max(0.0, deadline - time.monotonic())),
+                                          after=mark)
+            if self.state != before:
+                break
+        if not reached and not self.wait_for_state(wanted, timeout_s=max(0.0, deadline - time.monotonic()),
+                                                   after=mark):
             state, faults = self._context()
             raise TransitionRefused(
                 f"node {self.node_id}: {command} did not reach {wanted} within {self.state_timeout_s:g} s; "
