@@ -669,13 +669,16 @@ class Parameters:
         return values
 
     def restore(self, path, save=False):
-        """Writes the parameters of a backup (node_id last and only when it differs), optionally saves."""
+        """Writes the parameters of a backup that differ from the drive's values
+        (node_id last and only when it differs), optionally saves."""
         with open(path, encoding="utf-8") as stream:
             values = json.load(stream)["parameters"]
         for name in values:
             protocol.parameter(name)  # an unknown name fails before anything is written
+        # Reads are cheap; a write makes the drive re-apply its parameters.
+        current = self.dump()
         for name, value in values.items():
-            if name != "node_id":
+            if name != "node_id" and abs(current[name] - value) > 0.0005:
                 self.write(name, value)
         if save:
             self.save()
