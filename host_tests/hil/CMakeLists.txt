@@ -50,7 +50,8 @@ endif()
 if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3)
   set(kiwidrive_hil_groups
       "library:T1EnableTwistTelemetry T3TwoDrives"
-      "params-errors-cli:T2Parameters T4Errors T5CliDrive")
+      "params:T2Parameters"
+      "errors-cli:T4Errors T5CliDrive")
   foreach(group IN LISTS kiwidrive_hil_groups)
     string(REPLACE ":" ";" group_parts "${group}")
     list(GET group_parts 0 group_name)
