@@ -64,3 +64,13 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3)
                          ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
   endforeach()
 endif()
+
+# The web console (`kiwidrive ui`) in Debian's headless Chromium against kiwi-fw +
+# kiwi-plant inside user-mode-linux, reached over the slcan bridge of with-vcan --slcan.
+if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3 AND EXISTS /usr/bin/chromium)
+  add_test(NAME hil.kiwidrive-console
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/kiwidrive_console_test.py
+                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/kiwidrive-console.png)
+  set_tests_properties(hil.kiwidrive-console PROPERTIES LABELS "hil;python;browser" TIMEOUT 300
+                       FAIL_REGULAR_EXPRESSION "FAIL:" ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -30,6 +30,24 @@ def _open(args):
                                   parameter_timeout_s=max(1.0, args.state_timeout / 3))
 
 
+def cmd_ui(args, network, drive):
+    from . import console
+
+    def ready(url):
+        print(f"kiwidrive ui: node {drive.node_id} on {args.can}, console at {url}", flush=True)
+        if args.url_file:
+            with open(args.url_file + ".tmp", "w", encoding="utf-8") as stream:
+                stream.write(url + "\n")
+            os.replace(args.url_file + ".tmp", args.url_file)
+
+    try:
+        console.serve(network, drive, host=args.host, port=args.port, ready=ready)
+    except console.KiwidriveError as error:
+        print(f"kiwidrive: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    return EXIT_OK
+
+
 def _fmt(values, digits=3):
     return "—" if values is None else " ".join(f"{v:+.{digits}f}" for v in values)
 
@@ -199,6 +217,12 @@ def parser():
     p.add_argument("--hil-frames", action="store_true",
                    help="also record the HIL lock-step frames (filtered out otherwise)")
     p.set_defaults(run=cmd_log)
+
+    p = sub.add_parser("ui", help="live web console: plots, state and buttons, joystick, parameters, recording")
+    p.add_argument("--host", default="127.0.0.1", help="address to serve on (default %(default)s: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="TCP port (default %(default)s; 0 picks a free one)")
+    p.add_argument("--url-file", metavar="FILE", help="write the console's URL to FILE once it listens")
+    p.set_defaults(run=cmd_ui)
 
     return top
 

@@ -579,6 +579,11 @@ class Drive:
     def voltages(self, u1_v, u2_v, u3_v):
         self._set_motion("open_loop_voltage", (u1_v, u2_v, u3_v))
 
+    def stop_commanding(self):
+        """Stops the motion stream without a state command: the drive's command
+        timeout then brings it to a stop (what a host that goes away does)."""
+        self._stop_stream()
+
     @property
     def commanded(self):
         """(message name, values) being streamed, or None."""
