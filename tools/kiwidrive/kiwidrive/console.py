@@ -28,7 +28,7 @@ from .errors import KiwidriveError
 
 BATCH_PERIOD_S = 0.02  # 50 Hz to every page
 CLIENT_QUEUE_BATCHES = 50  # one second of batches per client before the oldest is dropped
-TWIST_HOLD_S = 0.5  # a twist not refreshed by the page for this long is no longer streamed
+TWIST_HOLD_S = 1.0  # a moving twist not refreshed by the page for this long is no longer streamed
 WEB_DIR = Path(__file__).resolve().parent.parent / "web"
 TELEMETRY = ("Heartbeat", "WheelSpeeds", "MotorCurrents", "MotorVoltages", "EstimatedTwist", "OdometryPose",
              "BusTiming", "DiagnosticsInput", "DiagnosticsProtocol", "DiagnosticsBus")
@@ -150,7 +150,9 @@ class Console:
         if self.holder is not client:
             raise KiwidriveError("take the control lock first (another client may hold it)")
         if name == "twist":
-            self.twist_refreshed_at = loop.time()
+            # A zero twist holds the drive still while enabled; only a moving one must be refreshed.
+            moving = any(float(args.get(k, 0.0)) for k in ("xi_dot_m_s", "eta_dot_m_s", "omega_rad_s"))
+            self.twist_refreshed_at = loop.time() if moving else None
         return await loop.run_in_executor(self._executor, self._run_command, name, args)
 
     async def _answer(self, client, request):

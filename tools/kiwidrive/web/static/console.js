@@ -3,7 +3,7 @@
 "use strict";
 
 const KEEP_POINTS = 1500;  // per series: about 15 s of 10 ms telemetry
-const TWIST_RESEND_MS = 100;  // the server stops a twist not refreshed within 0.5 s
+const TWIST_RESEND_MS = 100;  // the server stops a moving twist not refreshed within 1 s
 
 const kiwi = window.kiwi = {
   series: {t: [], est_xi: [], est_eta: [], est_omega: [], cmd_xi: [], cmd_eta: [], cmd_omega: [],
