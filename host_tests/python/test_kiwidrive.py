@@ -360,6 +360,71 @@ class Cli(WithFake):
             self.assertIn("EstimatedTwist", Path(path).read_text())
 
 
+class Console(WithFake):
+    """The web console's server (kiwidrive ui) through aiohttp's test client."""
+
+    def test_slow_page_loses_its_oldest_batches_and_counts_them(self):
+        from kiwidrive import console
+        client = console.Client(ws=None, number=1)
+        for n in range(console.CLIENT_QUEUE_BATCHES + 10):
+            client.offer({"n": n})
+        self.assertEqual(10, client.dropped_batches)
+        self.assertEqual({"n": 10}, client.queue.get_nowait())
+
+    def test_lock_commands_and_a_closed_page_stops_the_stream(self):
+        import asyncio
+        from aiohttp.test_utils import TestClient, TestServer
+        from kiwidrive import console
+
+        async def receive(ws, kind, accept=lambda message: True):
+            while True:
+                message = await asyncio.wait_for(ws.receive_json(), 20)
+                if message["type"] == kind and accept(message):
+                    return message
+
+        async def request(ws, cmd, **args):
+            await ws.send_json({"id": cmd, "cmd": cmd, "args": args})
+            return await receive(ws, "reply", lambda m: m["cmd"] == cmd)
+
+        async def scenario():
+            server = console.Console(self.drive.network, self.drive)
+            async with TestClient(TestServer(console.make_app(server))) as http:
+                page = await http.get("/")
+                self.assertIn("uPlot", await page.text())
+                self.assertEqual(200, (await http.get("/vendor/uplot/uPlot.iife.min.js")).status)
+                a, b = await http.ws_connect("/ws"), await http.ws_connect("/ws")
+                hello = await receive(a, "hello")
+                self.assertEqual([p["name"] for p in protocol.PARAMETERS], [p["name"] for p in hello["parameters"]])
+                batch = await receive(a, "batch", lambda m: any(f[2] == "EstimatedTwist" for f in m["frames"]))
+                sequences = [f[0] for f in batch["frames"]]
+                self.assertEqual(list(range(sequences[0], sequences[0] + len(sequences))), sequences)
+
+                refused = await request(b, "enable", mode="twist")
+                self.assertFalse(refused["ok"])
+                self.assertIn("take the control lock first", refused["error"])
+                self.assertTrue((await request(a, "lock"))["ok"])
+                other = await request(b, "lock")
+                self.assertFalse(other["ok"])
+                self.assertIn("holds the control lock", other["error"])
+
+                self.assertTrue((await request(a, "enable", mode="twist"))["ok"])
+                self.assertTrue((await request(a, "twist", xi_dot_m_s=0.2, eta_dot_m_s=0, omega_rad_s=0))["ok"])
+                await receive(b, "batch", lambda m: m["status"]["commanded"] is not None
+                              and m["status"]["commanded"]["values"]["xi_dot_m_s"] == 0.2)
+                written = await request(a, "param_write", name="stall_time_ms", value=700)
+                self.assertFalse(written["ok"])  # not while enabled: the drive's refusal reaches the page
+                self.assertIn("not_while_enabled", written["error"])
+
+                await a.close()
+                stopped = await receive(b, "batch", lambda m: "command_timeout" in m["status"]["faults"])
+                self.assertIsNone(stopped["status"]["commanded"])
+                self.assertFalse(stopped["status"]["locked"])
+                await b.close()
+            server.close()
+
+        asyncio.run(scenario())
+
+
 class GeneratedTable(unittest.TestCase):
     def test_committed_table_matches_protocol_json(self):
         result = subprocess.run([sys.executable, str(SOURCE / "firmware/protocol/generate_python.py"), "--check"],
