@@ -3,8 +3,9 @@
 
 CAN exists only inside user-mode-linux and Chromium only runs on the host:
 `scripts/with-vcan --slcan` runs the drive and its plant inside UML and brings
-vcan0 out as an slcan pseudo-terminal; on the host `kiwidrive ui` opens that
-as its CAN channel and console_browser.cjs drives the page in headless
+vcan0 out as an slcan pseudo-terminal; on the host this process opens that
+as its CAN channel and serves the console from it (console.serve, what
+`kiwidrive ui` runs), and console_browser.cjs drives the page in headless
 Chromium. Telemetry periods are lowered first (the bridge carries about 470
 frames/s out of UML). Every wait is on reported state.
 
