@@ -82,7 +82,8 @@ class AppHarness {
       fake.pwm.set_mode(hal::BridgeMode::coast);
       fake.driver.set_enable(false);
       board::HilBoard& hil = *hil_;
-      const hal::Board board{hil, hil, hil, hil, fake.clock, hil, fake.watchdog, fake.flash, hil, fake.console};
+      const hal::Board board{hil, hil,           hil,        hil, fake.clock,
+                             hil, fake.watchdog, fake.flash, hil, fake.console};
       app_.emplace(board, controller, config_, &hil);
       app_->start();  // the HIL board's tick: on_tick() runs the application's
     } else {

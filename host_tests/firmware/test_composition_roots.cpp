@@ -33,7 +33,8 @@ std::string checks_switched_off(const AppConfig& config, Clock clock) {
       off += off.empty() ? what : std::string(", ") + what;
     }
   };
-  add(!(config.motor_back_emf_v_per_rad_s > 0.0F), "motor_back_emf_v_per_rad_s (open circuit, current sense)");
+  add(!(config.motor_back_emf_v_per_rad_s > 0.0F),
+      "motor_back_emf_v_per_rad_s (open circuit, current sense)");
   add(!(config.motor_resistance_ohm > 0.0F), "motor_resistance_ohm (open circuit, current sense)");
   add(!(config.encoder_counts_per_wheel_rev > 0.0F), "encoder_counts_per_wheel_rev (speeds, stall)");
   add(config.tick_period_us == 0, "tick_period_us (every timed trip)");
@@ -48,7 +49,8 @@ std::vector<Image> shipped_images() {
   return {
       {"kiwidrive-nucleo-g474re-drive", kiwi::images::nucleo_g474re::drive_configuration(), Clock::real_time},
       {"kiwidrive-nucleo-g474re-hil", kiwi::images::nucleo_g474re::hil_configuration(), Clock::lock_step},
-      {"kiwi-fw --plant sim", kiwi::images::host::simulated_plant_configuration(robot, 1000), Clock::real_time},
+      {"kiwi-fw --plant sim", kiwi::images::host::simulated_plant_configuration(robot, 1000),
+       Clock::real_time},
       {"kiwi-fw --plant hil", kiwi::images::host::hil_configuration(robot, 1000), Clock::lock_step},
   };
 }
@@ -75,8 +77,8 @@ TEST(CompositionRoot, MotorConstantsAreTheMotorsSeenThroughTheGear) {
   const auto robot = kiwi::model::ethon_realistic_parameters();
   const AppConfig config = kiwi::firmware::app_config_from(robot, {50, 170, 20});
   // A wheel rad/s turns the motor 1/gear_ratio rad/s.
-  DOUBLES_EQUAL(robot.motors[0].speed_constant_v_s_per_rad / robot.gear_ratio, config.motor_back_emf_v_per_rad_s,
-                1e-6);
+  DOUBLES_EQUAL(robot.motors[0].speed_constant_v_s_per_rad / robot.gear_ratio,
+                config.motor_back_emf_v_per_rad_s, 1e-6);
   DOUBLES_EQUAL(robot.motors[0].resistance_ohm, config.motor_resistance_ohm, 1e-6);
   DOUBLES_EQUAL(robot.encoder_counts_per_wheel_rev(), config.encoder_counts_per_wheel_rev, 1e-3);
   LONGS_EQUAL(50, config.tick_period_us);

@@ -56,7 +56,9 @@ TEST_GROUP(HilBoard) {
   HilBoard board{bus};
   RecordingTick drive{board};
 
-  void setup() override { board.start(1000, drive); }
+  void setup() override {
+    board.start(1000, drive);
+  }
 
   template <typename Message>
   void deliver(const Message& message, std::uint8_t node_id = 1) {

@@ -180,7 +180,7 @@ TEST(ParameterStore, RecordsWithOutOfRangeValuesAreNotTrusted) {
   for (int i = 0; i < 4; ++i) {
     page[node_id_at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(bad >> (8 * i));
   }
-  const std::size_t crc_at = ParameterStore::kHeaderBytes + 4 * kiwi::firmware::kParameterCount;
+  const std::size_t crc_at = ParameterStore::kCrcOffset;
   const std::uint32_t crc = kiwi::firmware::crc32(page.data(), crc_at);
   for (int i = 0; i < 4; ++i) {
     page[crc_at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (8 * i));

@@ -1,12 +1,6 @@
-// The stop supervisor: quick stop, controlled stops (timeout, emergency stop) and immediate stops, fault latching and reset.
+// The stop supervisor: quick stop, controlled stops (timeout, emergency stop) and immediate stops, fault
+// latching and reset.
 #include <array>
-#include <cmath>
-#include <cstdint>
-#include <limits>
-
-#include "app_test_support.hpp"
-#include "eigen_checks.hpp"
-
 #include <cmath>
 #include <cstdint>
 #include <limits>

@@ -7,13 +7,6 @@
 #include "app_test_support.hpp"
 #include "eigen_checks.hpp"
 
-#include <cmath>
-#include <cstdint>
-#include <limits>
-
-#include "app_test_support.hpp"
-#include "eigen_checks.hpp"
-
 using kiwi::fakes::FakeController;
 using kiwi::fakes::FakeGainSetController;
 using kiwi::hal::BridgeMode;

@@ -301,9 +301,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (over_hil_board) {
     hil.emplace(fake.can);
   }
-  const kiwi::hal::Board board =
-      hil ? kiwi::hal::Board{*hil, *hil, *hil, *hil, fake.clock, *hil, fake.watchdog, fake.flash, *hil, fake.console}
-          : fake.board();
+  const kiwi::hal::Board board = hil ? kiwi::hal::Board{*hil, *hil,          *hil,       *hil, fake.clock,
+                                                        *hil, fake.watchdog, fake.flash, *hil, fake.console}
+                                     : fake.board();
   Application app(board, controller, config, hil ? &*hil : nullptr);
   app.begin();
   if (hil) {

@@ -69,9 +69,9 @@ void check_conditioning(const LeastSquaresResult& fit, const std::string& name, 
   for (Eigen::Index k = 0; k < fit.theta.size(); ++k) {
     const double relative = fit.standard_error(k) / std::fabs(fit.theta(k));
     if (!(relative <= settings.max_relative_standard_error)) {
-      throw Refusal(name + ": not identifiable from this capture: estimate " + std::to_string(k + 1) + " of " +
-                    std::to_string(fit.theta.size()) + " has a standard error of " + format(100.0 * relative) +
-                    " % (condition number " + format(fit.condition_number) +
+      throw Refusal(name + ": not identifiable from this capture: estimate " + std::to_string(k + 1) +
+                    " of " + std::to_string(fit.theta.size()) + " has a standard error of " +
+                    format(100.0 * relative) + " % (condition number " + format(fit.condition_number) +
                     "); excite more (other speeds, accelerations and turns)");
     }
   }

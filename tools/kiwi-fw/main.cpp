@@ -27,11 +27,11 @@
 // --flash: the two parameter pages (created erased if missing); the node id
 //   and every other drive parameter live there (set them over CAN, kiwi-ctl).
 // Runs until SIGINT/SIGTERM and then prints a summary.
-#include <CLI/CLI.hpp>
 #include <poll.h>
 #include <signal.h>
 #include <time.h>
 
+#include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -42,6 +42,7 @@
 #include <vector>
 
 #include "drivetrain_plant.hpp"
+#include "host/configuration.hpp"
 #include "host_power_stage.hpp"
 #include "kiwi/board/file_flash.hpp"
 #include "kiwi/board/hil_board.hpp"
@@ -57,7 +58,6 @@
 #include "kiwi/firmware/drive_application.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "kiwi/model/parameter_file.hpp"
-#include "host/configuration.hpp"
 
 namespace {
 
@@ -136,7 +136,8 @@ Options parse(int argc, char** argv) {
   if (rate->count() > 0) {
     char* end = nullptr;
     options.rate_hz = std::strtod(rate_text.c_str(), &end);
-    if (end == rate_text.c_str() || *end != '\0' || !(options.rate_hz >= 100.0 && options.rate_hz <= 20000.0)) {
+    if (end == rate_text.c_str() || *end != '\0' ||
+        !(options.rate_hz >= 100.0 && options.rate_hz <= 20000.0)) {
       usage("--rate-hz must be a number in 100..20000");
     }
   }
@@ -194,8 +195,9 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
                              timer_tick,  watchdog,    flash,       driver_lines, console};
 
   // SimulatedTime counts µs, HostThreadCpuClock ns (host/configuration.hpp).
-  const kiwi::firmware::AppConfig config = hil ? kiwi::images::host::hil_configuration(parameters, period_us)
-                                               : kiwi::images::host::simulated_plant_configuration(parameters, period_us);
+  const kiwi::firmware::AppConfig config =
+      hil ? kiwi::images::host::hil_configuration(parameters, period_us)
+          : kiwi::images::host::simulated_plant_configuration(parameters, period_us);
   kiwi::firmware::DriveApplication<Controller> app{board, controller, config, hil ? &hil_board : nullptr};
 
   kiwi::hil::DrivetrainPlant plant{parameters, 1.0 / options.rate_hz, kiwi::hil::realistic_effects(1)};

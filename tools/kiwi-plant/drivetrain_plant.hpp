@@ -50,7 +50,6 @@ class DrivetrainPlant {
   [[nodiscard]] double peak_current_a() const { return peak_current_a_; }
 
  private:
-
   control::PlantSimulator<double> simulator_;
   WiringFaults faults_;
   double period_s_;

@@ -108,7 +108,7 @@ Options parse(int argc, char** argv) {
                "the linear model only (no friction, PWM steps, bus sag, sensor noise)");
   // Misbehaviour (misbehaviour.hpp): each option may repeat; its parser checks the values.
   const char* const misbehaviour_options[] = {"--reverse-motor", "--reverse-encoder", "--swap-motors",
-                                              "--dead-encoder", "--open-lead", "--wheel-param"};
+                                              "--dead-encoder",  "--open-lead",       "--wheel-param"};
   std::vector<std::vector<std::string>> misbehaviour_values(std::size(misbehaviour_options));
   for (std::size_t k = 0; k < std::size(misbehaviour_options); ++k) {
     app.add_option(misbehaviour_options[k], misbehaviour_values[k], "a wiring fault or wheel override")

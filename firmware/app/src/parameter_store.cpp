@@ -23,8 +23,8 @@ std::uint32_t get_u32(const std::uint8_t* at) {
   return value;
 }
 
-constexpr std::size_t kCrcOffset = ParameterStore::kHeaderBytes + 4 * kParameterCount;
-constexpr std::size_t kCommitOffset = kCrcOffset + 4;
+constexpr std::size_t kCrcOffset = ParameterStore::kCrcOffset;
+constexpr std::size_t kCommitOffset = ParameterStore::kCommitOffset;
 
 // Sequence numbers wrap; a is newer than b when it is less than half the range ahead.
 bool newer(std::uint32_t a, std::uint32_t b) {

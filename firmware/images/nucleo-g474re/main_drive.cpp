@@ -70,7 +70,8 @@ int main() {
   board.pwm.set_mode(kiwi::hal::BridgeMode::coast);
   board.driver.set_enable(false);
   kiwi::board::HilBoard hil(board.can);
-  const kiwi::hal::Board over_can{hil, hil, hil, hil, board.clock, hil, board.watchdog, board.flash, hil, board.console};
+  const kiwi::hal::Board over_can{hil,         hil, hil,          hil, board.clock, hil, board.watchdog,
+                                  board.flash, hil, board.console};
   const kiwi::firmware::AppConfig config = kiwi::images::nucleo_g474re::hil_configuration();
   Application app(over_can, controller, config, &hil);
   app.start();  // the HIL board's tick: runs when the loop below calls it

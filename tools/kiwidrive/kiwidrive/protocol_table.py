@@ -1206,4 +1206,13 @@ PARAMETERS = [{'index': 0,
   'max': 10000,
   'default': 1000,
   'integer': True,
-  'comment': '0 = off; all three diagnostics frames'}]
+  'comment': '0 = off; all three diagnostics frames'},
+ {'index': 32,
+  'name': 'first_command_timeout_ms',
+  'unit': 'ms',
+  'min': 10,
+  'max': 10000,
+  'default': 1000,
+  'integer': True,
+  'comment': 'command timeout until the first motion frame after enable_operation; the drive holds zero '
+             'meanwhile'}]

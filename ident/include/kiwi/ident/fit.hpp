@@ -26,12 +26,12 @@ class Refusal : public std::runtime_error {
 };
 
 struct FitSettings {
-  double max_condition_number = 1e4;  // of the column-normalised regressor
+  double max_condition_number = 1e4;         // of the column-normalised regressor
   double max_relative_standard_error = 0.2;  // of every regression estimate
-  double min_voltage_std_v = 0.3;     // below: excitation too small
-  double saturation_fraction = 0.01;  // samples at ≥ 98 % of the bus voltage
-  double min_current_std_a = 0.1;     // below: no current response (open lead)
-  double min_speed_rad_s = 2.0;       // friction rows: wheel faster than this, one sign
+  double min_voltage_std_v = 0.3;            // below: excitation too small
+  double saturation_fraction = 0.01;         // samples at ≥ 98 % of the bus voltage
+  double min_current_std_a = 0.1;            // below: no current response (open lead)
+  double min_speed_rad_s = 2.0;              // friction rows: wheel faster than this, one sign
   double electrical_speed_sigma_s = 1e-3;
   double blocks_sigma_s = 4e-3;  // lifted wheels: fast (15 ms), large accelerations
   // On the floor accelerations are small against the encoder's quantisation:

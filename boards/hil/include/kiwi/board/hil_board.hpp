@@ -179,7 +179,8 @@ class HilBoard final : public hal::QuadratureEncoders,
       count(counters_.sequence_errors);  // an exchange was lost, repeated or reordered
     }
     next_.counts = {encoders_.encoder_count_1, encoders_.encoder_count_2, encoders_.encoder_count_3};
-    next_.analog.motor_current_a = {analog_.motor_current_1_a, analog_.motor_current_2_a, analog_.motor_current_3_a};
+    next_.analog.motor_current_a = {analog_.motor_current_1_a, analog_.motor_current_2_a,
+                                    analog_.motor_current_3_a};
     next_.analog.bus_voltage_v = analog_.bus_voltage_v;
     next_.analog.current_sensing_available = encoders_.currents_valid;
     next_.sequence = sequence;

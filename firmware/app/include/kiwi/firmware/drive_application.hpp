@@ -83,9 +83,9 @@ class DriveApplication final : public hal::TickHandler {
   void poll_can() {
     dispatcher_.poll(*this, sender_.node_id(), config_.max_frames_per_poll);
     take_link_counters();
-    const DriveStatus status{state_machine_.state(), state_machine_.faults(), motion_.mode(),
-                             tick_.report().voltage_saturated, motion_.limited(), link_ != nullptr,
-                             parameters_.from_defaults(), motion_.seen()};
+    const DriveStatus status{state_machine_.state(),           state_machine_.faults(), motion_.mode(),
+                             tick_.report().voltage_saturated, motion_.limited(),       link_ != nullptr,
+                             parameters_.from_defaults(),      motion_.seen()};
     const BusReport bus{board_.can.state(), board_.can.error_counters(), dispatcher_.bus_off_count(),
                         dispatcher_.received_frames(), sender_.sent_frames()};
     telemetry_.poll(tick_.tick_count(), status, tick_.report(), tick_.pose(), bad_input_, bus, sender_);
@@ -103,7 +103,9 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] float last_tick_time_us() const { return tick_.report().last_tick_time_us; }
   [[nodiscard]] Pose pose() const { return tick_.pose(); }
   [[nodiscard]] const Vector3f& applied_voltage_v() const { return tick_.report().applied_voltage_v; }
-  [[nodiscard]] const Vector3f& wheel_speed_estimate_rad_s() const { return tick_.report().wheel_speed_rad_s; }
+  [[nodiscard]] const Vector3f& wheel_speed_estimate_rad_s() const {
+    return tick_.report().wheel_speed_rad_s;
+  }
   [[nodiscard]] const Vector3f& twist_estimate() const { return tick_.report().twist_estimate; }
   [[nodiscard]] const Vector3f& motion_reference() const { return motion_.reference(); }
   [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
@@ -117,7 +119,8 @@ class DriveApplication final : public hal::TickHandler {
     const auto command = static_cast<StateCommandCode>(message.command);
     const auto mode = static_cast<protocol::DriveMode>(message.mode);
     const DriveState before = state_machine_.state();
-    if (command == StateCommandCode::enable_operation && before == DriveState::switched_on && !prepare_enable(mode)) {
+    if (command == StateCommandCode::enable_operation && before == DriveState::switched_on &&
+        !prepare_enable(mode)) {
       count(bad_input_.wrong_state);
       return false;
     }
@@ -185,8 +188,8 @@ class DriveApplication final : public hal::TickHandler {
       return;
     }
     const hal::SensorLinkCounters now = link_->counters();
-    bad_input_.hil_sequence_error =
-        static_cast<std::uint16_t>(bad_input_.hil_sequence_error + (now.sequence_errors - link_seen_.sequence_errors));
+    bad_input_.hil_sequence_error = static_cast<std::uint16_t>(
+        bad_input_.hil_sequence_error + (now.sequence_errors - link_seen_.sequence_errors));
     bad_input_.tx_dropped =
         static_cast<std::uint16_t>(bad_input_.tx_dropped + (now.dropped_frames - link_seen_.dropped_frames));
     dispatcher_.add_received(static_cast<std::uint16_t>(now.received_frames - link_seen_.received_frames));

@@ -43,8 +43,8 @@ class DriveTick {
     const ParameterServer& parameters;
   };
 
-  DriveTick(const hal::Board& board, const hal::SensorLink* link, Controller& controller, const AppConfig& config,
-            const Parts& parts)
+  DriveTick(const hal::Board& board, const hal::SensorLink* link, Controller& controller,
+            const AppConfig& config, const Parts& parts)
       : board_(board),
         link_(link),
         controller_(controller),
@@ -101,7 +101,9 @@ class DriveTick {
   [[nodiscard]] TickReport& report() { return report_; }
   [[nodiscard]] const TickReport& report() const { return report_; }
   [[nodiscard]] Pose pose() const { return odometry_.pose(); }
-  [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const { return current_offset_; }
+  [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
+    return current_offset_;
+  }
 
  private:
   struct Sensors {
@@ -133,7 +135,8 @@ class DriveTick {
     ticks_without_sample_ = 0;
     sensors.counts = board_.encoders.counts();
     const hal::AnalogSample analog = board_.analog.latest();
-    sensors.current_a = Vector3f(analog.motor_current_a[0], analog.motor_current_a[1], analog.motor_current_a[2]);
+    sensors.current_a =
+        Vector3f(analog.motor_current_a[0], analog.motor_current_a[1], analog.motor_current_a[2]);
     sensors.currents_valid = analog.current_sensing_available;
     sensors.bus_voltage_v = analog.bus_voltage_v;
     sensors.driver_fault = board_.driver.fault_asserted();
@@ -174,8 +177,9 @@ class DriveTick {
     Vector3f current_a = sensors.current_a;
     current_offset_.correct(current_a);
 
-    motion_.update_reference(state_machine_.power_stage_on(), stops_.ramping_down(), stops_.at_quick_stop_rate(),
-                             limits, static_cast<float>(config_.geometry.wheel_radius_m), tick_period_s_);
+    motion_.update_reference(state_machine_.power_stage_on(), stops_.ramping_down(),
+                             stops_.at_quick_stop_rate(), limits,
+                             static_cast<float>(config_.geometry.wheel_radius_m), tick_period_s_);
     const Vector3f& reference = motion_.reference();
 
     // Controller or open loop, while the power stage is on.
@@ -189,8 +193,9 @@ class DriveTick {
     if (drive_motors && motion_.mode() == protocol::DriveMode::open_loop_voltage) {
       voltage_v = reference;
     } else if (drive_motors) {
-      const Vector3f twist =
-          motion_.mode() == protocol::DriveMode::wheel_speed ? Vector3f(twist_from_wheel_ * reference) : reference;
+      const Vector3f twist = motion_.mode() == protocol::DriveMode::wheel_speed
+                                 ? Vector3f(twist_from_wheel_ * reference)
+                                 : reference;
       controller_.set_twist_command(twist.template cast<Scalar>());
       Input input{};
       input.wheel_angle_increment_rad = increment_rad.template cast<Scalar>();
@@ -226,8 +231,8 @@ class DriveTick {
     }
 
     const SafetySample sample =
-        safety_sample(sensors, have_counts_before, increment_rad, speed_rad_s, estimated_current_a, innovation_rad,
-                      applied_v, stepped, drive_motors);
+        safety_sample(sensors, have_counts_before, increment_rad, speed_rad_s, estimated_current_a,
+                      innovation_rad, applied_v, stepped, drive_motors);
     tripped |= safety_.check(sample, limits.safety);
     stops_.raise(tripped);
     learn_current_offsets(sample, sensors);

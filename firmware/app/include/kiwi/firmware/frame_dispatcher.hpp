@@ -18,8 +18,9 @@ namespace kiwi::firmware {
 // What the drive does with a decoded frame; each returns false when it
 // refused the frame (and counted why).
 template <typename R>
-concept FrameReceiver = requires(R& r, const protocol::StateCommand& state, const protocol::ParameterRequest& request,
-                                 protocol::DriveMode mode, const Vector3f& value, std::uint8_t alive) {
+concept FrameReceiver = requires(R& r, const protocol::StateCommand& state,
+                                 const protocol::ParameterRequest& request, protocol::DriveMode mode,
+                                 const Vector3f& value, std::uint8_t alive) {
   r.on_emergency_stop();
   { r.on_state_command(state) } -> std::same_as<bool>;
   { r.on_motion_command(mode, value, alive) } -> std::same_as<bool>;
@@ -57,7 +58,9 @@ class FrameDispatcher {
   }
 
   // Frames a sensor link took off the bus before they reached the dispatcher.
-  void add_received(std::uint16_t frames) { received_frames_ = static_cast<std::uint16_t>(received_frames_ + frames); }
+  void add_received(std::uint16_t frames) {
+    received_frames_ = static_cast<std::uint16_t>(received_frames_ + frames);
+  }
 
   [[nodiscard]] std::uint8_t bus_off_count() const { return bus_off_count_; }
   [[nodiscard]] std::uint16_t received_frames() const { return received_frames_; }
@@ -81,11 +84,13 @@ class FrameDispatcher {
           return true;
         });
       case protocol::MessageKind::state_command:
-        return receive<protocol::StateCommand>(frame, [&](const auto& m) { return receiver.on_state_command(m); });
+        return receive<protocol::StateCommand>(frame,
+                                               [&](const auto& m) { return receiver.on_state_command(m); });
       case protocol::MessageKind::twist_command:
         return receive<protocol::TwistCommand>(frame, [&](const auto& m) {
           return receiver.on_motion_command(protocol::DriveMode::twist,
-                                            Vector3f(m.xi_dot_m_s, m.eta_dot_m_s, m.omega_rad_s), m.alive_counter);
+                                            Vector3f(m.xi_dot_m_s, m.eta_dot_m_s, m.omega_rad_s),
+                                            m.alive_counter);
         });
       case protocol::MessageKind::wheel_speed_command:
         return receive<protocol::WheelSpeedCommand>(frame, [&](const auto& m) {
@@ -96,15 +101,16 @@ class FrameDispatcher {
       case protocol::MessageKind::voltage_command:
         return receive<protocol::VoltageCommand>(frame, [&](const auto& m) {
           return receiver.on_motion_command(protocol::DriveMode::open_loop_voltage,
-                                            Vector3f(m.voltage_1_v, m.voltage_2_v, m.voltage_3_v), m.alive_counter);
+                                            Vector3f(m.voltage_1_v, m.voltage_2_v, m.voltage_3_v),
+                                            m.alive_counter);
         });
       case protocol::MessageKind::hil_sensor_encoders:
         return receive<protocol::HilSensorEncoders>(frame, [this](const auto&) { return no_sensor_link(); });
       case protocol::MessageKind::hil_sensor_analog:
         return receive<protocol::HilSensorAnalog>(frame, [this](const auto&) { return no_sensor_link(); });
       case protocol::MessageKind::parameter_request:
-        return receive<protocol::ParameterRequest>(frame,
-                                                   [&](const auto& m) { return receiver.on_parameter_request(m); });
+        return receive<protocol::ParameterRequest>(
+            frame, [&](const auto& m) { return receiver.on_parameter_request(m); });
       default:
         // A frame only drives send, with our node id: another drive shares it.
         count(bad_input_.other_node);

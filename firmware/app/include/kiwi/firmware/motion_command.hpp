@@ -33,7 +33,8 @@ class MotionCommand {
 
   // A motion frame; false when refused (and counted).
   bool accept(protocol::DriveMode mode, Vector3f value, std::uint8_t alive, bool motion_allowed,
-              const DriveLimits& limits, const Eigen::Matrix3f& wheel_from_twist, BadInputCounters& bad_input) {
+              const DriveLimits& limits, const Eigen::Matrix3f& wheel_from_twist,
+              BadInputCounters& bad_input) {
     if (!motion_allowed || mode != mode_) {
       count(bad_input.wrong_state);
       return false;
@@ -70,8 +71,7 @@ class MotionCommand {
   // first-command window, so a commander may wait for the heartbeat first.
   bool timed_out_after_tick(const DriveLimits& limits) {
     ++ticks_since_command_;
-    return ticks_since_command_ >
-           (seen_ ? limits.command_timeout_ticks : limits.first_command_timeout_ticks);
+    return ticks_since_command_ > (seen_ ? limits.command_timeout_ticks : limits.first_command_timeout_ticks);
   }
 
   // The reference of this tick: towards the command, or to zero when stopping
@@ -85,9 +85,10 @@ class MotionCommand {
     const Vector3f target = stopping ? Vector3f::Zero() : target_;
     switch (mode_) {
       case protocol::DriveMode::twist:
-        reference_ = ramp_twist(
-            reference_, target, (quick ? limits.quick_stop_linear_decel : limits.max_linear_accel) * tick_period_s,
-            (quick ? limits.quick_stop_angular_decel : limits.max_angular_accel) * tick_period_s);
+        reference_ =
+            ramp_twist(reference_, target,
+                       (quick ? limits.quick_stop_linear_decel : limits.max_linear_accel) * tick_period_s,
+                       (quick ? limits.quick_stop_angular_decel : limits.max_angular_accel) * tick_period_s);
         break;
       case protocol::DriveMode::wheel_speed: {
         // Quick stops decelerate the wheels as fast as the quick-stop linear

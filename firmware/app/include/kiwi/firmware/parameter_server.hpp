@@ -82,7 +82,8 @@ class ParameterServer {
 
   // A period parameter in ticks, at least one.
   [[nodiscard]] std::uint32_t ticks_for_ms(ParameterIndex index) const {
-    const std::uint64_t ticks = static_cast<std::uint64_t>(parameters_.whole(index)) * 1000U / tick_period_us_;
+    const std::uint64_t ticks =
+        static_cast<std::uint64_t>(parameters_.whole(index)) * 1000U / tick_period_us_;
     return ticks == 0 ? 1U : static_cast<std::uint32_t>(ticks);
   }
 
@@ -94,7 +95,8 @@ class ParameterServer {
       case protocol::ParameterOperation::write:
         return parameters_.write(message.index, message.value_milli);
       case protocol::ParameterOperation::save: {
-        const ParameterStatus status = store_.save(parameters_) ? ParameterStatus::ok : ParameterStatus::storage_failed;
+        const ParameterStatus status =
+            store_.save(parameters_) ? ParameterStatus::ok : ParameterStatus::storage_failed;
         if (status == ParameterStatus::ok) {
           from_defaults_ = false;
         }
@@ -134,9 +136,9 @@ class ParameterServer {
     l.safety.bus_voltage_ticks = ticks_for_ms(ParameterIndex::bus_voltage_trip_ms);
     l.safety.overrun_trip_count = p.whole(ParameterIndex::overrun_trip_count);
     // A stop gets the time the slowest ramp needs from full speed, plus a second.
-    const float linear_s = l.max_linear_speed / (l.max_linear_accel < l.quick_stop_linear_decel
-                                                     ? l.max_linear_accel
-                                                     : l.quick_stop_linear_decel);
+    const float linear_s =
+        l.max_linear_speed /
+        (l.max_linear_accel < l.quick_stop_linear_decel ? l.max_linear_accel : l.quick_stop_linear_decel);
     const float wheel_s = l.max_wheel_speed / l.max_wheel_accel;
     const float ramp_s = (linear_s > wheel_s ? linear_s : wheel_s) + 1.0F;
     const float tick_period_s = static_cast<float>(tick_period_us_) * 1e-6F;

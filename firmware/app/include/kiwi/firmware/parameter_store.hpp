@@ -32,7 +32,11 @@ class ParameterStore {
   static constexpr std::uint32_t kMagic = 0x3150574BU;  // "KWP1"
   static constexpr std::uint32_t kCommit = 0x5AA5C33CU;
   static constexpr std::size_t kHeaderBytes = 16;
-  static constexpr std::size_t kRecordBytes = kHeaderBytes + 4 * kParameterCount + 4 + 4;
+  // The CRC and the commit word share the record's last 8-byte word, so on
+  // flash that programs 64-bit words (STM32G4) the commit lands with the CRC.
+  static constexpr std::size_t kCrcOffset = (kHeaderBytes + 4 * kParameterCount + 7) / 8 * 8;
+  static constexpr std::size_t kCommitOffset = kCrcOffset + 4;
+  static constexpr std::size_t kRecordBytes = kCommitOffset + 4;
 
   explicit ParameterStore(hal::FlashPages& flash) : flash_(flash) {}
 

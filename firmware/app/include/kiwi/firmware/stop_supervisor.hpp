@@ -90,7 +90,7 @@ class StopSupervisor {
   // Hold (brake) after a controlled stop into fault; coast otherwise.
   [[nodiscard]] hal::BridgeMode resting_bridge_mode() const {
     return state_machine_.state() == DriveState::fault && kind_ == Kind::controlled ? hal::BridgeMode::brake
-                                                                                     : hal::BridgeMode::coast;
+                                                                                    : hal::BridgeMode::coast;
   }
 
  private:

@@ -163,8 +163,10 @@ class TelemetryScheduler {
     out.send(protocol_counters);
     protocol::DiagnosticsBus frame;
     frame.bus_state = static_cast<std::uint8_t>(bus_state_code(bus.state));
-    frame.transmit_error_counter = static_cast<std::uint8_t>(bus.errors.transmit > 255 ? 255 : bus.errors.transmit);
-    frame.receive_error_counter = static_cast<std::uint8_t>(bus.errors.receive > 255 ? 255 : bus.errors.receive);
+    frame.transmit_error_counter =
+        static_cast<std::uint8_t>(bus.errors.transmit > 255 ? 255 : bus.errors.transmit);
+    frame.receive_error_counter =
+        static_cast<std::uint8_t>(bus.errors.receive > 255 ? 255 : bus.errors.receive);
     frame.bus_off_count = bus.bus_off_count;
     frame.received_frame_count = bus.received_frames;
     frame.sent_frame_count = bus.sent_frames;
@@ -189,11 +191,13 @@ class TelemetryScheduler {
     have_reported_ = true;
     reported_state_ = status.state;
     reported_faults_ = status.faults;
-    next_send_tick_[protocol::Heartbeat::kTelemetrySlot] = tick + ticks_for_ms(protocol::Heartbeat::kPeriodParameter);
+    next_send_tick_[protocol::Heartbeat::kTelemetrySlot] =
+        tick + ticks_for_ms(protocol::Heartbeat::kPeriodParameter);
   }
 
   [[nodiscard]] std::uint32_t ticks_for_ms(ParameterIndex index) const {
-    const std::uint64_t ticks = static_cast<std::uint64_t>(parameters_.whole(index)) * 1000U / tick_period_us_;
+    const std::uint64_t ticks =
+        static_cast<std::uint64_t>(parameters_.whole(index)) * 1000U / tick_period_us_;
     return ticks == 0 ? 1U : static_cast<std::uint32_t>(ticks);
   }
 
