@@ -53,13 +53,12 @@ class ParameterServer {
     response.operation = message.operation;
     response.index = message.index;
     const auto operation = static_cast<protocol::ParameterOperation>(message.operation);
-    ParameterStatus status = ParameterStatus::ok;
+    const bool refused = operation != protocol::ParameterOperation::read && power_stage_on;
+    const ParameterStatus status = refused ? ParameterStatus::not_while_enabled : execute(operation, message);
     std::uint8_t new_node_id = out.node_id();
-    if (operation != protocol::ParameterOperation::read && power_stage_on) {
-      status = ParameterStatus::not_while_enabled;
+    if (refused) {
       count(bad_input.wrong_state);
     } else {
-      status = execute(operation, message);
       if (status == ParameterStatus::unknown_index || status == ParameterStatus::out_of_range ||
           status == ParameterStatus::inconsistent) {
         count(bad_input.out_of_range);

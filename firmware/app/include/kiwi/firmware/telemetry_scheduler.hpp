@@ -39,6 +39,15 @@ struct BusReport {
   std::uint16_t sent_frames = 0;
 };
 
+// Slots start staggered by one tick each, so frames do not all queue at once.
+constexpr std::array<std::uint64_t, protocol::kTelemetrySlotCount> staggered_telemetry_schedule() {
+  std::array<std::uint64_t, protocol::kTelemetrySlotCount> schedule{};
+  for (std::size_t slot = 0; slot < schedule.size(); ++slot) {
+    schedule[slot] = slot;
+  }
+  return schedule;
+}
+
 class TelemetryScheduler {
  public:
   TelemetryScheduler(const Parameters& parameters, std::uint32_t tick_period_us)
@@ -65,15 +74,6 @@ class TelemetryScheduler {
   }
 
  private:
-  // Slots start staggered by one tick each, so frames do not all queue at once.
-  static constexpr std::array<std::uint64_t, protocol::kTelemetrySlotCount> initial_schedule() {
-    std::array<std::uint64_t, protocol::kTelemetrySlotCount> schedule{};
-    for (std::size_t slot = 0; slot < schedule.size(); ++slot) {
-      schedule[slot] = slot;
-    }
-    return schedule;
-  }
-
   // Whether the period of Message's telemetry slot (protocol.json) has
   // elapsed, in ticks; a zero period sends nothing.
   template <typename Message>
@@ -215,7 +215,7 @@ class TelemetryScheduler {
 
   const Parameters& parameters_;
   std::uint32_t tick_period_us_;
-  std::array<std::uint64_t, protocol::kTelemetrySlotCount> next_send_tick_ = initial_schedule();
+  std::array<std::uint64_t, protocol::kTelemetrySlotCount> next_send_tick_ = staggered_telemetry_schedule();
   std::uint64_t last_round_tick_ = ~std::uint64_t{0};
   std::uint8_t alive_ = 0;
   bool have_reported_ = false;
