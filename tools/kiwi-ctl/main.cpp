@@ -36,6 +36,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -498,7 +499,8 @@ double number_arg(const std::vector<std::string>& args, std::size_t& i, const ch
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+int run_main(int argc, char** argv) {
   // Line by line even into a file or a pipe: scripts wait for its lines while it runs.
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   std::string interface_name;
@@ -553,7 +555,7 @@ int main(int argc, char** argv) {
   bool ok = true;
   std::size_t mark = 0;
   for (std::size_t i = 0; i < commands.size() && ok;) {
-    const std::string command = commands[i++];
+    const std::string& command = commands[i++];
     if (command == "enable") {
       if (!session.wait_for_fresh_heartbeat(kSilentDriveS)) {
         std::fprintf(stderr,
@@ -634,7 +636,7 @@ int main(int argc, char** argv) {
       if (i >= commands.size()) {
         usage("expect-state needs a state name");
       }
-      const std::string name = commands[i++];
+      const std::string& name = commands[i++];
       if (state_of(name) < 0) {
         usage("unknown state " + name);
       }
@@ -645,7 +647,7 @@ int main(int argc, char** argv) {
       if (i >= commands.size()) {
         usage("expect-fault needs a fault name");
       }
-      const std::string name = commands[i++];
+      const std::string& name = commands[i++];
       const int bit = fault_bit_of(name);
       if (bit < 0) {
         usage("unknown fault " + name);
@@ -766,4 +768,18 @@ int main(int argc, char** argv) {
     }
   }
   return ok ? 0 : 1;
+}
+}  // namespace
+
+// Anything the parsers or the libraries throw past run_main ends the program
+// with its message, not with std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kiwi-ctl: %s\n", error.what());
+  } catch (...) {
+    std::fprintf(stderr, "kiwi-ctl: unexpected error\n");
+  }
+  return 2;
 }

@@ -307,7 +307,8 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+int run_main(int argc, char** argv) {
   const Options options = parse(argc, argv);
   struct sigaction action {};
   action.sa_handler = on_signal;
@@ -357,4 +358,18 @@ int main(int argc, char** argv) {
   }
   kiwi::control::DriveController<float> controller{gains};
   return run(options, parameters, controller);
+}
+}  // namespace
+
+// Anything the parsers or the libraries throw past run_main ends the program
+// with its message, not with std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kiwi-fw: %s\n", error.what());
+  } catch (...) {
+    std::fprintf(stderr, "kiwi-fw: unexpected error\n");
+  }
+  return 2;
 }

@@ -38,7 +38,8 @@ void write(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+int run_main(int argc, char** argv) {
   std::string params_path, identifier = "generated", header_path, gain_path, octave_path;
   double rate_hz = 0.0;
   bool report = false;
@@ -107,4 +108,18 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+}  // namespace
+
+// Anything the parsers or the libraries throw past run_main ends the program
+// with its message, not with std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kiwi-gains: %s\n", error.what());
+  } catch (...) {
+    std::fprintf(stderr, "kiwi-gains: unexpected error\n");
+  }
+  return 2;
 }

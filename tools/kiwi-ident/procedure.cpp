@@ -60,6 +60,7 @@ std::vector<PhaseExcitation> procedure_excitations(const model::Parameters& nomi
         chirp(2.5, 0.5, 12.0, t, static_cast<std::size_t>(std::lround(1.5 / t)));
     std::vector<std::array<double, 3>> v;
     const std::vector<double> s = voltage_steps(levels, hold);
+    v.reserve(s.size() + sweep.size());
     for (double level : s) {
       v.push_back({level, level, level});
     }
