@@ -97,7 +97,7 @@ struct Sample {
 class Session {
  public:
   Session(kiwi::board::SocketCan& bus, std::uint8_t node_id, double rate_hz)
-      : bus_(bus), node_id_(node_id), period_us_(static_cast<std::uint64_t>(1e6 / rate_hz)) {
+      : bus_(bus), period_us_(static_cast<std::uint64_t>(1e6 / rate_hz)), node_id_(node_id) {
     const auto drive_frames = kiwi::protocol::host_acceptance_filters(node_id);
     bus_.set_filters(drive_frames.data(), drive_frames.size());
     start_us_ = clock_.now_us();
@@ -326,33 +326,34 @@ class Session {
     }
   }
 
+  // Widest members first: no padding between them.
   kiwi::board::SocketCan& bus_;
   kiwi::board::HostClock clock_;
-  std::uint8_t node_id_;
   std::uint64_t period_us_;
   std::uint64_t start_us_ = 0;
-  std::uint8_t alive_ = 0;
-  Twist commanded_;
-  bool streaming_ = false;
   std::uint64_t next_command_us_ = 0;
-  double telemetry_period_s_ = 0.01;
-  bool have_heartbeat_ = false;
   std::uint64_t sends_dropped_ = 0;
   std::uint64_t heartbeats_received_ = 0;
   std::uint64_t diagnostics_received_ = 0;
-  bool live_ = false;
+  double telemetry_period_s_ = 0.01;
+  double peak_current_a_ = 0.0;
+  std::vector<Sample> samples_;
+  Twist commanded_;
   kiwi::protocol::Heartbeat heartbeat_;
   kiwi::protocol::EstimatedTwist estimated_;
   kiwi::protocol::OdometryPose pose_;
   kiwi::protocol::MotorCurrents currents_;
   kiwi::protocol::DiagnosticsInput diagnostics_input_;
   kiwi::protocol::DiagnosticsProtocol diagnostics_protocol_;
-  bool have_diagnostics_ = false;
   kiwi::protocol::ParameterResponse parameter_response_;
-  bool have_parameter_response_ = false;
   std::uint16_t faults_seen_ = 0;
-  double peak_current_a_ = 0.0;
-  std::vector<Sample> samples_;
+  std::uint8_t node_id_;
+  std::uint8_t alive_ = 0;
+  bool streaming_ = false;
+  bool have_heartbeat_ = false;
+  bool live_ = false;
+  bool have_diagnostics_ = false;
+  bool have_parameter_response_ = false;
 };
 
 // A square of `side` metres traversed at `speed` in the global frame while the
