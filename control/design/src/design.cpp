@@ -268,8 +268,6 @@ ControllerGains<double> design_controller_gains(const model::Parameters& p, doub
   }
   double low = -6.0;  // log10 of the integral weight
   double high = 14.0;
-  RiccatiReport lqr_report;
-  Eigen::Matrix<double, 3, 9> feedback;
   for (int iteration = 0; iteration < 28; ++iteration) {
     const double mid = 0.5 * (low + high);
     const LqrProblem problem = make_lqr_problem(p, ts_s, std::pow(10.0, mid), options);

@@ -23,9 +23,6 @@ std::uint32_t get_u32(const std::uint8_t* at) {
   return value;
 }
 
-constexpr std::size_t kCrcOffset = ParameterStore::kCrcOffset;
-constexpr std::size_t kCommitOffset = ParameterStore::kCommitOffset;
-
 // Sequence numbers wrap; a is newer than b when it is less than half the range ahead.
 bool newer(std::uint32_t a, std::uint32_t b) {
   return static_cast<std::int32_t>(a - b) > 0;
