@@ -1,10 +1,11 @@
 # Fuzz targets (docs/reliability.md). Each target fuzz_<name> has a committed
 # seed corpus in corpus/<name>/.
-#  - KIWI_FUZZ=ON (preset host-fuzz, clang): linked with libFuzzer, ASan and
-#    UBSan; scripts/fuzz runs each for a bounded time (target kiwi_fuzzers).
+#  - KIWI_FUZZ=ON (preset host-asan, clang): linked with libFuzzer, ASan and
+#    UBSan; scripts/fuzz runs each for a bounded time (target kiwi_fuzzers),
+#    starting from its corpus.
 #  - Every other host build: linked with replay_main.cpp; the CTest test
 #    fuzz.<name>.corpus replays the corpus, so it is a regression suite under
-#    gcc and under host-asan too.
+#    gcc too.
 option(KIWI_FUZZ "Link the fuzz targets with libFuzzer (clang only)" OFF)
 add_custom_target(kiwi_fuzzers)
 

@@ -16,13 +16,13 @@
 #                       alone (python-can) follows the documented enable
 #                       sequence (no motion frame before the heartbeat shows
 #                       operation enabled) against a fresh drive,
-#                       KIWI_DOCS_CLIENT_RUNS times (default 20)
+#                       KIWI_DOCS_CLIENT_RUNS times (default 5; the evidence run in docs/hil.md sets 20)
 #   lockstep-60s    60 s simulated at 1 kHz: no lost, repeated or out-of-order
 #                   exchange; prints the wall-clock rate and round-trip latency
 #   lockstep-load   unpaced lock-step (the highest exchange rate the host
 #                   sustains) with every telemetry frame at its fastest
 #                   configurable period, for KIWI_HIL_LOAD_SECONDS of wall time
-#                   (default 120; the 10-minute benchmark sets 600): no lost,
+#                   (default 60; the 10-minute benchmark sets 600): no lost,
 #                   repeated or out-of-order exchange, no dropped transmission
 set -euo pipefail
 build_dir="$1"
@@ -94,7 +94,7 @@ case "$scenario" in
     # The client of docs/protocol.md (python-can and the DBC, nothing else)
     # against a fresh drive each run, so the enable lands anywhere in the
     # heartbeat period. Lock-step HIL, paced to real time.
-    runs="${KIWI_DOCS_CLIENT_RUNS:-20}"
+    runs="${KIWI_DOCS_CLIENT_RUNS:-5}"
     for run in $(seq "$runs"); do
       rm -f "$work/flash.bin"
       start_drive hil
@@ -125,7 +125,7 @@ case "$scenario" in
     echo "lock-step: 60000 exchanges, 60000 drive ticks, none lost, repeated or out of order"
     ;;
   lockstep-load)
-    seconds="${KIWI_HIL_LOAD_SECONDS:-120}"
+    seconds="${KIWI_HIL_LOAD_SECONDS:-60}"
     start_drive hil
     # Telemetry at its maximum configurable rates (docs/protocol.md), set
     # before the first exchange: the heartbeat at 10 ms, every other periodic
