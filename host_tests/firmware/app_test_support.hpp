@@ -174,11 +174,13 @@ class AppHarness {
     return response;
   }
 
-  // One control period and one CAN poll, as a board's loop runs them.
+  // One control period, one CAN poll and the main loop's odometry, as a
+  // board's loop runs them.
   void tick(int count = 1) {
     for (int i = 0; i < count; ++i) {
       app().on_tick();
       app().poll_can();
+      app().update_pose();
     }
   }
 

@@ -87,6 +87,7 @@ class SimulatedRobot {
       sync_sensors();  // so an injection shows in this very tick
       h.app().on_tick();
       h.app().poll_can();
+      h.app().update_pose();
       ++ticks_;
       record_heartbeats();
       actuate();

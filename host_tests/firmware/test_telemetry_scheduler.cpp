@@ -79,9 +79,11 @@ TEST(TelemetryScheduler, EstimatesAndOdometryAreReported) {
   }
   DOUBLES_EQUAL(0.5, h.app().pose().x_m, 0.001);
   DOUBLES_EQUAL(0.0, h.app().pose().y_m, 0.001);
-  protocol::OdometryPose pose;  // the last one went out at tick 985 (every 20 ms from tick 5)
+  // The last one went out at tick 985 (every 20 ms from tick 5), with the
+  // pose of the odometry's last 10 ms batch (integrated by the main loop at tick 980).
+  protocol::OdometryPose pose;
   CHECK_TRUE(h.last_sent(pose));
-  DOUBLES_EQUAL(0.4925, pose.x_m, 0.0015);
+  DOUBLES_EQUAL(0.49, pose.x_m, 0.0015);
   DOUBLES_EQUAL(0.0, pose.y_m, 0.0015);
   protocol::EstimatedTwist twist;
   CHECK_TRUE(h.last_sent(twist));

@@ -237,6 +237,7 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
       std::fprintf(stderr, "kiwi-fw: poll: %s\n", std::strerror(errno));
       return 1;
     }
+    app.update_pose();  // the main loop's odometry, from the ticks of the last pass
     if (hil) {
       app.poll_can();
       while (hil_board.sample_pending()) {

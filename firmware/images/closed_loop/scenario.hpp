@@ -272,6 +272,7 @@ RunResult run(Controller& controller, const hal::MonotonicClock& clock, std::uin
       }
     }
     simulated.advance_plant();
+    app.update_pose();  // the main loop's odometry, outside the tick and the CAN poll
 
     if (app.state() == protocol::DriveState::operation_enabled && enabled_at_tick == 0) {
       enabled_at_tick = tick;

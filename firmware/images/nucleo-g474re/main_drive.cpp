@@ -4,13 +4,13 @@
 // Drive image: sensors and bridges are the board's peripherals. TIM1's update
 // interrupt (20 kHz, the PWM period) runs the control tick and then the CAN
 // poll, so the two never preempt each other (docs/firmware.md); the main loop
-// only sleeps. Gains: ethon-realistic at 20 kHz.
+// integrates the odometry between interrupts and sleeps. Gains: ethon-realistic at 20 kHz.
 //
 // HIL image (KIWI_G474_HIL): the same application on the HIL board
 // (boards/hil) over FDCAN1: sensors from HilSensor* frames, duties out as
 // HilActuator, in lock-step with kiwi-plant: the main loop polls CAN and runs
-// one tick per complete sensor sample, so the bridges stay in coast and no
-// motor is needed. Gains:
+// one tick per complete sensor sample and integrates the odometry, so the
+// bridges stay in coast and no motor is needed. Gains:
 // ethon-realistic at 1 kHz, kiwi-plant's default exchange rate.
 //
 // The robot and each image's configuration: configuration.hpp.
@@ -81,6 +81,7 @@ int main() {
       hil.on_tick();
       app.poll_can();
     }
+    app.update_pose();
   }
 #else
   const kiwi::firmware::AppConfig config = kiwi::images::nucleo_g474re::drive_configuration();
@@ -89,6 +90,7 @@ int main() {
   app.begin();
   board.tick.start(config.tick_period_us, tick);
   for (;;) {
+    app.update_pose();  // the odometry: the main loop's, preempted by the tick
     asm volatile("wfi");
   }
 #endif

@@ -6,6 +6,7 @@
 //   motion command       command frames, timeout, reference ramp (motion_command.hpp)
 //   telemetry scheduler  periodic frames, heartbeat on change (telemetry_scheduler.hpp)
 //   parameter server     parameters over CAN and flash (parameter_server.hpp)
+//   odometry             the pose from the tick's encoder totals, in the main loop (odometry.hpp)
 // and the CiA 402 state machine (state_machine.hpp). The controller is any
 // DriveControllerContract (drive_controller_contract.hpp).
 //
@@ -13,7 +14,10 @@
 // preempt each other. Call both from one context: e.g. the tick interrupt runs
 // on_tick() then poll_can(), or a main loop runs poll_can() and calls on_tick()
 // when the tick is due (a host process does that; a HIL board calls on_tick()
-// once per sensor sample).
+// once per sensor sample). update_pose() is the main loop's: it shares nothing
+// with the other two but the lock-free slots (spsc_slot.hpp) of the encoder
+// totals (from the tick) and of the pose report (to the telemetry), so the
+// tick and the CAN poll may preempt it.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,7 +30,9 @@
 #include "kiwi/firmware/frame_dispatcher.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
 #include "kiwi/firmware/motion_command.hpp"
+#include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
+#include "kiwi/firmware/spsc_slot.hpp"
 #include "kiwi/firmware/state_machine.hpp"
 #include "kiwi/firmware/stop_supervisor.hpp"
 #include "kiwi/firmware/telemetry_scheduler.hpp"
@@ -55,7 +61,12 @@ class DriveApplication final : public hal::TickHandler {
         stops_(state_machine_),
         telemetry_(parameters_.parameters(), config.tick_period_us),
         tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_}),
-        wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)) {}
+        wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
+        odometry_(config.geometry,
+                  config.encoder_counts_per_wheel_rev > 0.0F
+                      ? 6.283185307179586 / static_cast<double>(config.encoder_counts_per_wheel_rev)
+                      : 0.0,
+                  kOdometryBatchUs / (config.tick_period_us == 0 ? 1U : config.tick_period_us)) {}
 
   // Loads the parameters, programs the CAN filters, puts the outputs in a safe
   // state and finishes initialisation (state switch on disabled). Does not
@@ -88,7 +99,20 @@ class DriveApplication final : public hal::TickHandler {
                              parameters_.from_defaults(),      motion_.seen()};
     const BusReport bus{board_.can.state(), board_.can.error_counters(), dispatcher_.bus_off_count(),
                         dispatcher_.received_frames(), sender_.sent_frames()};
-    telemetry_.poll(tick_.tick_count(), status, tick_.report(), tick_.pose(), bad_input_, bus, sender_);
+    if (pose_reports_.take()) {
+      pose_report_ = pose_reports_.readable();
+    }
+    telemetry_.poll(tick_.tick_count(), status, tick_.report(), pose_report_, bad_input_, bus, sender_);
+  }
+
+  // The main loop's work: integrates the pose from the encoder totals the
+  // tick published (double precision, off the tick and the CAN poll) and
+  // hands the telemetry its float copy after each integrated batch.
+  void update_pose() {
+    if (tick_.encoder_totals().take() && odometry_.update(tick_.encoder_totals().readable())) {
+      pose_reports_.writable() = odometry_.report();
+      pose_reports_.publish();
+    }
   }
 
   [[nodiscard]] DriveState state() const { return state_machine_.state(); }
@@ -101,7 +125,8 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] std::uint64_t tick_count() const { return tick_.tick_count(); }
   [[nodiscard]] std::uint32_t overrun_count() const { return tick_.report().overrun_count; }
   [[nodiscard]] float last_tick_time_us() const { return tick_.report().last_tick_time_us; }
-  [[nodiscard]] Pose pose() const { return tick_.pose(); }
+  // As of the last update_pose() (main loop).
+  [[nodiscard]] Pose pose() const { return odometry_.pose(); }
   [[nodiscard]] const Vector3f& applied_voltage_v() const { return tick_.report().applied_voltage_v; }
   [[nodiscard]] const Vector3f& wheel_speed_estimate_rad_s() const {
     return tick_.report().wheel_speed_rad_s;
@@ -210,8 +235,13 @@ class DriveApplication final : public hal::TickHandler {
   MotionCommand motion_;
   TelemetryScheduler telemetry_;
   DriveTick<Controller> tick_;
+  static constexpr std::uint32_t kOdometryBatchUs = 10000;
+
   Eigen::Matrix3f wheel_from_twist_;
   hal::SensorLinkCounters link_seen_{};
+  Odometry odometry_;                  // the main loop's
+  SpscSlot<PoseReport> pose_reports_;  // main loop -> CAN poll
+  PoseReport pose_report_;             // the CAN poll's copy
 };
 
 }  // namespace kiwi::firmware

@@ -2,9 +2,10 @@
 // increments from wrapping counters, offset-corrected currents, bus voltage),
 // steps the controller (or passes voltages through in open loop), turns
 // voltages into duties, runs the safety checks on what the tick saw, learns
-// the current-sense offsets, writes the bridges and keeps the estimates,
-// odometry and tick timing. On a board whose sensors come over a link, a tick
-// without a new sample only counts towards the sensor-loss fault.
+// the current-sense offsets, writes the bridges and keeps the estimates, the
+// encoder totals (published for the main loop's odometry) and tick timing.
+// On a board whose sensors come over a link, a tick without a new sample only
+// counts towards the sensor-loss fault.
 #pragma once
 
 #include <Eigen/Core>
@@ -20,6 +21,7 @@
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
 #include "kiwi/firmware/safety_monitor.hpp"
+#include "kiwi/firmware/spsc_slot.hpp"
 #include "kiwi/firmware/state_machine.hpp"
 #include "kiwi/firmware/stop_supervisor.hpp"
 #include "kiwi/firmware/tick_report.hpp"
@@ -54,11 +56,6 @@ class DriveTick {
         motion_(parts.motion),
         parameters_(parts.parameters),
         twist_from_wheel_(model::robot_twist_from_wheels_matrix<float>(config.geometry)),
-        odometry_(config.geometry,
-                  config.encoder_counts_per_wheel_rev > 0.0F
-                      ? 6.283185307179586 / static_cast<double>(config.encoder_counts_per_wheel_rev)
-                      : 0.0,
-                  kOdometryBatchUs / (config.tick_period_us == 0 ? 1U : config.tick_period_us)),
         tick_period_s_(static_cast<float>(config.tick_period_us) * 1e-6F),
         rad_per_count_(config.encoder_counts_per_wheel_rev > 0.0F
                            ? 6.28318530717958647692F / config.encoder_counts_per_wheel_rev
@@ -100,7 +97,9 @@ class DriveTick {
   [[nodiscard]] std::uint64_t tick_count() const { return tick_count_; }
   [[nodiscard]] TickReport& report() { return report_; }
   [[nodiscard]] const TickReport& report() const { return report_; }
-  [[nodiscard]] Pose pose() const { return odometry_.pose(); }
+  // The encoder totals, published every tick with a sample; the odometry
+  // (main loop) takes them.
+  [[nodiscard]] SpscSlot<EncoderTotals>& encoder_totals() { return encoder_totals_; }
   [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
     return current_offset_;
   }
@@ -245,7 +244,7 @@ class DriveTick {
     }
     write_outputs(duty, still_driving ? hal::BridgeMode::drive : stops_.resting_bridge_mode());
 
-    // Telemetry values and odometry.
+    // Telemetry values and the odometry's counts.
     report_.applied_voltage_v = applied_v;
     report_.voltage_saturated = saturated && still_driving;
     if (speed_rad_s.allFinite()) {
@@ -253,7 +252,7 @@ class DriveTick {
       report_.twist_estimate = twist_from_wheel_ * speed_rad_s;
     }
     report_.motor_current_a = sensors.currents_valid ? current_a : estimated_current_a;
-    odometry_.add(delta_counts);
+    publish_encoder_totals(delta_counts);
 
     const bool at_rest = motion_.reference().isZero(0.0F) && speed_rad_s.allFinite() &&
                          speed_rad_s.cwiseAbs().maxCoeff() < limits.standstill_speed;
@@ -312,6 +311,15 @@ class DriveTick {
     }
   }
 
+  void publish_encoder_totals(const std::array<std::int16_t, 3>& delta_counts) {
+    for (std::size_t w = 0; w < 3; ++w) {
+      totals_.counts[w] += static_cast<std::uint32_t>(static_cast<std::int32_t>(delta_counts[w]));
+    }
+    ++totals_.ticks;
+    encoder_totals_.writable() = totals_;
+    encoder_totals_.publish();
+  }
+
   void write_outputs(const std::array<float, 3>& duty, hal::BridgeMode bridge) {
     last_bridge_ = bridge;
     board_.pwm.set_duties(duty);
@@ -338,7 +346,6 @@ class DriveTick {
   }
 
   static constexpr float kMinimumBusVoltageV = 0.5F;
-  static constexpr std::uint32_t kOdometryBatchUs = 10000;
 
   hal::Board board_;
   const hal::SensorLink* link_;
@@ -351,7 +358,8 @@ class DriveTick {
   SafetyMonitor safety_;
   control::CurrentOffsetEstimator<float> current_offset_;
   Eigen::Matrix3f twist_from_wheel_;
-  Odometry odometry_;
+  EncoderTotals totals_;
+  SpscSlot<EncoderTotals> encoder_totals_;
   float tick_period_s_;
   float rad_per_count_;
 

@@ -62,7 +62,7 @@ class TelemetryScheduler {
 
   // At most one round per tick: sends what is due, then the heartbeat if the
   // state or faults changed since the last one.
-  void poll(std::uint64_t tick, const DriveStatus& status, TickReport& report, const Pose& pose,
+  void poll(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& pose,
             const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
     if (tick != last_round_tick_) {
       last_round_tick_ = tick;
@@ -75,10 +75,14 @@ class TelemetryScheduler {
 
  private:
   // Whether the period of Message's telemetry slot (protocol.json) has
-  // elapsed, in ticks; a zero period sends nothing.
+  // elapsed, in ticks; a zero period sends nothing. The period's division
+  // runs only when the slot is due (most rounds compare one number per slot).
   template <typename Message>
   bool due(std::uint64_t tick) {
     constexpr std::size_t slot = Message::kTelemetrySlot;
+    if (tick < next_send_tick_[slot]) {
+      return false;
+    }
     const std::uint32_t period_ms = parameters_.whole(Message::kPeriodParameter);
     if (period_ms == 0) {
       return false;
@@ -87,14 +91,11 @@ class TelemetryScheduler {
     if (period_ticks == 0) {
       period_ticks = 1;
     }
-    if (tick < next_send_tick_[slot]) {
-      return false;
-    }
     next_send_tick_[slot] = tick + period_ticks;
     return true;
   }
 
-  void send_due(std::uint64_t tick, const DriveStatus& status, TickReport& report, const Pose& now,
+  void send_due(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& now,
                 const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
     if (due<protocol::Heartbeat>(tick)) {
       send_heartbeat(tick, status, bad_input, out);
@@ -129,9 +130,9 @@ class TelemetryScheduler {
     }
     if (due<protocol::OdometryPose>(tick)) {
       protocol::OdometryPose pose;
-      pose.x_m = static_cast<float>(now.x_m);
-      pose.y_m = static_cast<float>(now.y_m);
-      pose.heading_rad = static_cast<float>(now.heading_rad);
+      pose.x_m = now.x_m;
+      pose.y_m = now.y_m;
+      pose.heading_rad = now.heading_rad;
       out.send(pose);
     }
     if (due<protocol::BusTiming>(tick)) {
