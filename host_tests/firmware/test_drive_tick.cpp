@@ -124,6 +124,17 @@ TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
   LONGS_EQUAL(0, h.app().faults());
 }
 
+TEST(DriveTick, BusTimingReportsTheMeanAndTheLongestTickSinceTheLastFrame) {
+  for (int i = 0; i < 250; ++i) {  // BusTiming every 100 ticks: 50 of each since the last
+    h.fake.clock.set_cycles_per_read(i % 2 == 0 ? 300 : 500);
+    h.tick();
+  }
+  protocol::BusTiming timing;
+  CHECK_TRUE(h.last_sent(timing));
+  DOUBLES_EQUAL(400.0, timing.tick_time_us, 0.05);
+  DOUBLES_EQUAL(500.0, timing.tick_time_max_us, 0.05);
+}
+
 TEST(DriveTick, BusOverVoltageInAnyState) {
   h.fake.analog.sample().bus_voltage_v = 31.0F;
   h.tick(10);

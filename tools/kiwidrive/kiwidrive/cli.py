@@ -73,7 +73,7 @@ def cmd_status(args, network, drive):
     timing = t.bus_timing
     if timing:
         print(f"  bus       {timing['bus_voltage_v']:.2f} V")
-        print(f"  tick      {timing['tick_time_us']:.1f} us, max {timing['tick_time_max_us']:.1f} us, "
+        print(f"  tick      mean {timing['tick_time_us']:.1f} us, max {timing['tick_time_max_us']:.1f} us, "
               f"overruns {timing['overrun_count']}")
     print(f"  twist     {_fmt(t.twist)}  (xi m/s, eta m/s, omega rad/s)")
     print(f"  wheels    {_fmt(t.wheel_speeds_rad_s, 2)} rad/s")

@@ -36,18 +36,22 @@ class ReferenceShaper {
     command_.setZero();
     twist_.setZero();
     twist_accel_.setZero();
+    last_command_.setZero();
+    last_limited_ = false;
   }
 
   // Returns true when the command had to be scaled to respect the wheel-speed limit.
+  // The same twist as last time (a tick sets it every period) changes nothing.
   bool set_command(const Vector& twist) {
+    if (twist == last_command_) {
+      return last_limited_;
+    }
+    last_command_ = twist;
     const Vector wheels = wheel_speeds_from_twist_ * twist;
     const Scalar fastest = wheels.cwiseAbs().maxCoeff();
-    if (fastest > wheel_speed_limit_rad_s_) {
-      command_ = twist * (wheel_speed_limit_rad_s_ / fastest);
-      return true;
-    }
-    command_ = twist;
-    return false;
+    last_limited_ = fastest > wheel_speed_limit_rad_s_;
+    command_ = last_limited_ ? Vector(twist * (wheel_speed_limit_rad_s_ / fastest)) : twist;
+    return last_limited_;
   }
 
   // One tick. The shaped twist approaches the command with a bounded
@@ -101,6 +105,8 @@ class ReferenceShaper {
   Vector command_ = Vector::Zero();
   Vector twist_ = Vector::Zero();
   Vector twist_accel_ = Vector::Zero();
+  Vector last_command_ = Vector::Zero();
+  bool last_limited_ = false;
 };
 
 }  // namespace kiwi::control

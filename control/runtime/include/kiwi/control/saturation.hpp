@@ -69,6 +69,18 @@ SaturationResult<Scalar> limit_keeping_torque_direction(const Eigen::Matrix<Scal
                                                         const Eigen::Matrix<Scalar, 3, 1>& hold_drive_v,
                                                         const Eigen::Matrix<Scalar, 3, 1>& drive_limit_v,
                                                         Scalar bus_v) {
+  // Nothing to limit (most ticks): every wheel's demand within the bus, its
+  // drive part within the current limit and the hold current too, which is
+  // s = 1 and no scaling below.
+  bool within = true;
+  for (int k = 0; k < 3; ++k) {
+    within = within && std::fabs(demand_v(k)) <= bus_v &&
+             std::fabs(demand_v(k) - back_emf_v(k)) <= drive_limit_v(k) &&
+             std::fabs(hold_drive_v(k)) <= drive_limit_v(k);
+  }
+  if (within) {
+    return {demand_v, Scalar(1), false};
+  }
   Scalar hold_scale(1);
   for (int k = 0; k < 3; ++k) {
     const Scalar magnitude = std::fabs(hold_drive_v(k));

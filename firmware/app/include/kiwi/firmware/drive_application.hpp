@@ -59,7 +59,7 @@ class DriveApplication final : public hal::TickHandler {
         sender_(board.can, bad_input_),
         dispatcher_(board.can, bad_input_),
         stops_(state_machine_),
-        telemetry_(parameters_.parameters(), config.tick_period_us),
+        telemetry_(parameters_.parameters(), config.tick_period_us, config.cycles_per_us),
         tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_}),
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
         odometry_(config.geometry,
@@ -124,7 +124,10 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] std::uint8_t node_id() const { return sender_.node_id(); }
   [[nodiscard]] std::uint64_t tick_count() const { return tick_.tick_count(); }
   [[nodiscard]] std::uint32_t overrun_count() const { return tick_.report().overrun_count; }
-  [[nodiscard]] float last_tick_time_us() const { return tick_.report().last_tick_time_us; }
+  [[nodiscard]] float last_tick_time_us() const {
+    return static_cast<float>(tick_.report().last_tick_cycles) /
+           static_cast<float>(config_.cycles_per_us == 0 ? 1U : config_.cycles_per_us);
+  }
   // As of the last update_pose() (main loop).
   [[nodiscard]] Pose pose() const { return odometry_.pose(); }
   [[nodiscard]] const Vector3f& applied_voltage_v() const { return tick_.report().applied_voltage_v; }

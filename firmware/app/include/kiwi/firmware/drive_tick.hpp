@@ -31,6 +31,14 @@
 
 namespace kiwi::firmware {
 
+// Whether every entry is finite, without a branch per entry: x·0 is ±0 for a
+// finite x (never an overflow, unlike a plain sum) and NaN for ±inf or NaN.
+template <typename... Vectors>
+[[nodiscard]] bool all_finite(const Vectors&... vectors) {
+  const float zero_when_finite = (0.0F + ... + (vectors.array() * 0.0F).sum());
+  return zero_when_finite == 0.0F;
+}
+
 template <DriveControllerContract Controller>
 class DriveTick {
   using Input = typename Controller::Input;
@@ -57,9 +65,12 @@ class DriveTick {
         parameters_(parts.parameters),
         twist_from_wheel_(model::robot_twist_from_wheels_matrix<float>(config.geometry)),
         tick_period_s_(static_cast<float>(config.tick_period_us) * 1e-6F),
+        wheel_radius_m_(static_cast<float>(config.geometry.wheel_radius_m)),
         rad_per_count_(config.encoder_counts_per_wheel_rev > 0.0F
                            ? 6.28318530717958647692F / config.encoder_counts_per_wheel_rev
-                           : 0.0F) {}
+                           : 0.0F),
+        have_motor_constants_(config.motor_back_emf_v_per_rad_s > 0.0F &&
+                              config.motor_resistance_ohm > 0.0F) {}
 
   // Outputs in a safe state; on pins, the first counts are the reference.
   void begin() {
@@ -160,7 +171,8 @@ class DriveTick {
     const DriveLimits& limits = parameters_.limits();
 
     std::uint16_t tripped = 0;
-    if (!sensors.current_a.allFinite() || !std::isfinite(sensors.bus_voltage_v)) {
+    const bool currents_finite = all_finite(sensors.current_a);
+    if (!currents_finite || !std::isfinite(sensors.bus_voltage_v)) {
       tripped |= protocol::fault::non_finite;
     }
     // Command timeout: only while following commands.
@@ -177,8 +189,7 @@ class DriveTick {
     current_offset_.correct(current_a);
 
     motion_.update_reference(state_machine_.power_stage_on(), stops_.ramping_down(),
-                             stops_.at_quick_stop_rate(), limits,
-                             static_cast<float>(config_.geometry.wheel_radius_m), tick_period_s_);
+                             stops_.at_quick_stop_rate(), limits, wheel_radius_m_, tick_period_s_);
     const Vector3f& reference = motion_.reference();
 
     // Controller or open loop, while the power stage is on.
@@ -188,9 +199,13 @@ class DriveTick {
     Vector3f innovation_rad = Vector3f::Zero();
     bool stepped = false;
     bool saturated = false;
+    // Speeds from counts are finite; what the controller returns is checked.
+    bool estimates_finite = true;
+    bool speed_finite = true;
     const bool drive_motors = stops_.driving();
     if (drive_motors && motion_.mode() == protocol::DriveMode::open_loop_voltage) {
       voltage_v = reference;
+      estimates_finite = all_finite(voltage_v);
     } else if (drive_motors) {
       const Vector3f twist = motion_.mode() == protocol::DriveMode::wheel_speed
                                  ? Vector3f(twist_from_wheel_ * reference)
@@ -208,8 +223,9 @@ class DriveTick {
       innovation_rad = output.angle_innovation_rad.template cast<float>();
       saturated = output.voltage_saturated;
       stepped = true;
-      if (!voltage_v.allFinite() || !speed_rad_s.allFinite() || !estimated_current_a.allFinite() ||
-          !innovation_rad.allFinite()) {
+      speed_finite = all_finite(speed_rad_s);
+      estimates_finite = speed_finite && all_finite(voltage_v, estimated_current_a, innovation_rad);
+      if (!estimates_finite) {
         tripped |= protocol::fault::non_finite;
       }
     }
@@ -217,7 +233,7 @@ class DriveTick {
     // Duties from the measured bus voltage.
     std::array<float, 3> duty{};
     Vector3f applied_v = Vector3f::Zero();
-    if (drive_motors && sensors.bus_voltage_v > kMinimumBusVoltageV && voltage_v.allFinite()) {
+    if (drive_motors && sensors.bus_voltage_v > kMinimumBusVoltageV && estimates_finite) {
       for (int w = 0; w < 3; ++w) {
         float d = voltage_v(w) / sensors.bus_voltage_v;
         if (d > 1.0F || d < -1.0F) {
@@ -229,9 +245,9 @@ class DriveTick {
       }
     }
 
-    const SafetySample sample =
-        safety_sample(sensors, have_counts_before, increment_rad, speed_rad_s, estimated_current_a,
-                      innovation_rad, applied_v, stepped, drive_motors);
+    fill_safety_sample(sensors, currents_finite, have_counts_before, increment_rad, speed_rad_s,
+                       estimated_current_a, innovation_rad, applied_v, stepped, drive_motors);
+    const SafetySample& sample = safety_sample_;
     tripped |= safety_.check(sample, limits.safety);
     stops_.raise(tripped);
     learn_current_offsets(sample, sensors);
@@ -247,26 +263,28 @@ class DriveTick {
     // Telemetry values and the odometry's counts.
     report_.applied_voltage_v = applied_v;
     report_.voltage_saturated = saturated && still_driving;
-    if (speed_rad_s.allFinite()) {
+    if (speed_finite) {
       report_.wheel_speed_rad_s = speed_rad_s;
       report_.twist_estimate = twist_from_wheel_ * speed_rad_s;
     }
     report_.motor_current_a = sensors.currents_valid ? current_a : estimated_current_a;
     publish_encoder_totals(delta_counts);
 
-    const bool at_rest = motion_.reference().isZero(0.0F) && speed_rad_s.allFinite() &&
+    const bool at_rest = motion_.reference().isZero(0.0F) && speed_finite &&
                          speed_rad_s.cwiseAbs().maxCoeff() < limits.standstill_speed;
     stops_.complete(at_rest, limits.stop_limit_ticks);
   }
 
-  // What this tick saw, for the safety checks. The current this tick measured
-  // flowed during the previous period, under the bridge mode and voltages
-  // written last tick and the period's mean speed (the encoder increment).
-  SafetySample safety_sample(const Sensors& sensors, bool encoders_valid, const Vector3f& increment_rad,
-                             const Vector3f& speed_rad_s, const Vector3f& estimated_current_a,
-                             const Vector3f& innovation_rad, const Vector3f& applied_v, bool stepped,
-                             bool drive_motors) const {
-    SafetySample sample;
+  // What this tick saw, for the safety checks, in safety_sample_ (every
+  // field written each tick; a member, so no tick clears a new one first).
+  // The current this tick measured flowed during the previous period, under
+  // the bridge mode and voltages written last tick and the period's mean
+  // speed (the encoder increment).
+  void fill_safety_sample(const Sensors& sensors, bool currents_finite, bool encoders_valid,
+                          const Vector3f& increment_rad, const Vector3f& speed_rad_s,
+                          const Vector3f& estimated_current_a, const Vector3f& innovation_rad,
+                          const Vector3f& applied_v, bool stepped, bool drive_motors) {
+    SafetySample& sample = safety_sample_;
     const Vector3f current_for_checks = sensors.currents_valid ? sensors.current_a : estimated_current_a;
     for (int w = 0; w < 3; ++w) {
       const auto i = static_cast<std::size_t>(w);
@@ -281,8 +299,7 @@ class DriveTick {
     sample.tick_overran = last_tick_overran_;
     sample.driver_fault = sensors.driver_fault;
     sample.currents_measured = sensors.currents_valid;
-    sample.winding_valid =
-        last_bridge_ == hal::BridgeMode::drive && have_motor_constants() && sensors.current_a.allFinite();
+    sample.winding_valid = last_bridge_ == hal::BridgeMode::drive && have_motor_constants_ && currents_finite;
     sample.encoders_valid = encoders_valid;
     const float standstill_speed = parameters_.limits().standstill_speed;
     for (int w = 0; w < 3; ++w) {
@@ -293,11 +310,10 @@ class DriveTick {
       sample.winding_voltage_v[i] = report_.applied_voltage_v(w) - back_emf_v;
       sample.winding_drop_v[i] = config_.motor_resistance_ohm * sensors.current_a(w);
       // Without motor constants only a wheel at rest is known to be currentless.
-      const bool diodes_block = have_motor_constants() ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
-                                                       : std::fabs(encoder_speed_rad_s) < standstill_speed;
+      const bool diodes_block = have_motor_constants_ ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
+                                                      : std::fabs(encoder_speed_rad_s) < standstill_speed;
       sample.currentless[i] = last_bridge_ == hal::BridgeMode::coast && diodes_block;
     }
-    return sample;
   }
 
   void learn_current_offsets(const SafetySample& sample, const Sensors& sensors) {
@@ -331,18 +347,14 @@ class DriveTick {
 
   void finish(std::uint32_t start_cycles) {
     const std::uint32_t cycles = board_.clock.cycle_count() - start_cycles;
-    report_.last_tick_time_us = static_cast<float>(cycles) / static_cast<float>(config_.cycles_per_us);
-    if (report_.last_tick_time_us > report_.max_tick_time_us) {
-      report_.max_tick_time_us = report_.last_tick_time_us;
-    }
+    report_.last_tick_cycles = cycles;
+    report_.max_tick_cycles = cycles > report_.max_tick_cycles ? cycles : report_.max_tick_cycles;
+    report_.sum_tick_cycles += cycles;
+    ++report_.timed_ticks;
     last_tick_overran_ = cycles > config_.tick_period_us * config_.cycles_per_us;
     if (last_tick_overran_) {
       ++report_.overrun_count;
     }
-  }
-
-  [[nodiscard]] bool have_motor_constants() const {
-    return config_.motor_back_emf_v_per_rad_s > 0.0F && config_.motor_resistance_ohm > 0.0F;
   }
 
   static constexpr float kMinimumBusVoltageV = 0.5F;
@@ -356,12 +368,15 @@ class DriveTick {
   MotionCommand& motion_;
   const ParameterServer& parameters_;
   SafetyMonitor safety_;
+  SafetySample safety_sample_;
   control::CurrentOffsetEstimator<float> current_offset_;
   Eigen::Matrix3f twist_from_wheel_;
   EncoderTotals totals_;
   SpscSlot<EncoderTotals> encoder_totals_;
   float tick_period_s_;
+  float wheel_radius_m_;  // the geometry's double, converted once
   float rad_per_count_;
+  bool have_motor_constants_;  // the winding checks run
 
   std::array<std::uint16_t, 3> previous_counts_{};
   bool have_previous_counts_ = false;

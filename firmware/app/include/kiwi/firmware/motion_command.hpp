@@ -83,6 +83,9 @@ class MotionCommand {
       return;
     }
     const Vector3f target = stopping ? Vector3f::Zero() : target_;
+    if (reference_ == target) {
+      return;  // every ramp below leaves a reference at its target
+    }
     switch (mode_) {
       case protocol::DriveMode::twist:
         reference_ =

@@ -50,8 +50,10 @@ constexpr std::array<std::uint64_t, protocol::kTelemetrySlotCount> staggered_tel
 
 class TelemetryScheduler {
  public:
-  TelemetryScheduler(const Parameters& parameters, std::uint32_t tick_period_us)
-      : parameters_(parameters), tick_period_us_(tick_period_us) {}
+  TelemetryScheduler(const Parameters& parameters, std::uint32_t tick_period_us, std::uint32_t cycles_per_us)
+      : parameters_(parameters),
+        tick_period_us_(tick_period_us),
+        us_per_cycle_(1.0F / static_cast<float>(cycles_per_us == 0 ? 1U : cycles_per_us)) {}
 
   // A changed period applies now, not after the old one ran out.
   void restart(std::uint64_t tick) {
@@ -138,11 +140,15 @@ class TelemetryScheduler {
     if (due<protocol::BusTiming>(tick)) {
       protocol::BusTiming timing;
       timing.bus_voltage_v = report.bus_voltage_v;
-      timing.tick_time_us = report.last_tick_time_us;
-      timing.tick_time_max_us = report.max_tick_time_us;
+      const std::uint32_t ticks = report.timed_ticks == 0 ? 1U : report.timed_ticks;
+      timing.tick_time_us =
+          static_cast<float>(report.sum_tick_cycles) / static_cast<float>(ticks) * us_per_cycle_;
+      timing.tick_time_max_us = static_cast<float>(report.max_tick_cycles) * us_per_cycle_;
       timing.overrun_count = static_cast<std::uint16_t>(report.overrun_count);
       out.send(timing);
-      report.max_tick_time_us = 0.0F;
+      report.max_tick_cycles = 0;
+      report.sum_tick_cycles = 0;
+      report.timed_ticks = 0;
     }
     if (due<protocol::DiagnosticsInput>(tick)) {
       send_diagnostics(bad_input, bus, out);
@@ -216,6 +222,7 @@ class TelemetryScheduler {
 
   const Parameters& parameters_;
   std::uint32_t tick_period_us_;
+  float us_per_cycle_;
   std::array<std::uint64_t, protocol::kTelemetrySlotCount> next_send_tick_ = staggered_telemetry_schedule();
   std::uint64_t last_round_tick_ = ~std::uint64_t{0};
   std::uint8_t alive_ = 0;

@@ -15,8 +15,13 @@ struct TickReport {
   Vector3f motor_current_a = Vector3f::Zero();
   Vector3f twist_estimate = Vector3f::Zero();
   bool voltage_saturated = false;
-  float last_tick_time_us = 0.0F;
-  float max_tick_time_us = 0.0F;  // since the last BusTiming frame
+  // Tick times in the board's clock cycles (MonotonicClock::cycle_count: DWT
+  // CYCCNT on the G474), kept as integers so the tick converts nothing: the
+  // last tick's, and the largest, sum and count since the last BusTiming frame.
+  std::uint32_t last_tick_cycles = 0;
+  std::uint32_t max_tick_cycles = 0;
+  std::uint64_t sum_tick_cycles = 0;
+  std::uint32_t timed_ticks = 0;
   std::uint32_t overrun_count = 0;
 };
 

@@ -29,24 +29,34 @@ enum class DecodeStatus : std::uint8_t { ok, wrong_length, out_of_range };
 
 using Payload = std::array<std::uint8_t, 8>;
 
+// Little-endian (Intel) signals, a byte (or the part of one the signal
+// covers) at a time: bit start_bit + i of the payload is bit i of the raw value.
 constexpr void put_raw(Payload& data, const SignalSpec& spec, std::int64_t raw) {
   auto bits = static_cast<std::uint64_t>(raw);
-  for (unsigned i = 0; i < spec.bit_length; ++i) {
-    const unsigned bit = spec.start_bit + i;
-    const auto mask = static_cast<std::uint8_t>(1U << (bit % 8U));
-    if (((bits >> i) & 1U) != 0U) {
-      data[bit / 8U] = static_cast<std::uint8_t>(data[bit / 8U] | mask);
-    } else {
-      data[bit / 8U] = static_cast<std::uint8_t>(data[bit / 8U] & ~mask);
-    }
+  unsigned bit = spec.start_bit;
+  for (unsigned left = spec.bit_length; left > 0U;) {
+    const unsigned offset = bit % 8U;
+    const unsigned take = 8U - offset < left ? 8U - offset : left;
+    const auto mask = static_cast<std::uint8_t>(((1U << take) - 1U) << offset);
+    const auto part = static_cast<std::uint8_t>((static_cast<unsigned>(bits & 0xFFU) << offset) & mask);
+    data[bit / 8U] = static_cast<std::uint8_t>((data[bit / 8U] & ~mask) | part);
+    bits >>= take;
+    bit += take;
+    left -= take;
   }
 }
 
 constexpr std::int64_t get_raw(const Payload& data, const SignalSpec& spec) {
   std::uint64_t bits = 0;
-  for (unsigned i = 0; i < spec.bit_length; ++i) {
-    const unsigned bit = spec.start_bit + i;
-    bits |= static_cast<std::uint64_t>((data[bit / 8U] >> (bit % 8U)) & 1U) << i;
+  unsigned bit = spec.start_bit;
+  for (unsigned done = 0; done < spec.bit_length;) {
+    const unsigned offset = bit % 8U;
+    const unsigned left = spec.bit_length - done;
+    const unsigned take = 8U - offset < left ? 8U - offset : left;
+    const unsigned part = (static_cast<unsigned>(data[bit / 8U]) >> offset) & ((1U << take) - 1U);
+    bits |= static_cast<std::uint64_t>(part) << done;
+    bit += take;
+    done += take;
   }
   // The width guard keeps both shifts defined whatever the table says.
   if (spec.is_signed && spec.bit_length > 0U && spec.bit_length < 64U &&
