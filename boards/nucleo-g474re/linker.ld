@@ -1,10 +1,16 @@
 /* STM32G474RE: 512 KiB flash in two 256 KiB banks (the image stays in bank 1,
- * parameter pages at the end of bank 2); SRAM1 80 KiB + SRAM2 16 KiB + CCM SRAM
- * 32 KiB (aliased at 0x20018000) are contiguous: 128 KiB from 0x20000000. */
+ * parameter pages at the end of bank 2); SRAM1 80 KiB + SRAM2 16 KiB from
+ * 0x20000000, and CCM SRAM 32 KiB at 0x10000000 (on the core's instruction
+ * and data buses, no wait state, no DMA; also aliased at 0x20018000, so RAM
+ * stops short of it). The control tick runs from CCM SRAM (.ccmram below:
+ * its code, copied there at reset) with the stack there too (the
+ * application and controller objects live on main's stack: the tick's hot
+ * data). */
 MEMORY
 {
-  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 256K
-  RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
+  FLASH  (rx)  : ORIGIN = 0x08000000, LENGTH = 256K
+  CCMRAM (rwx) : ORIGIN = 0x10000000, LENGTH = 32K
+  RAM    (rwx) : ORIGIN = 0x20000000, LENGTH = 96K
 }
 
 __stack_size = 16K;
@@ -17,6 +23,38 @@ SECTIONS
     KEEP(*(.isr_vector.core))
     KEEP(*(.isr_vector.device))
   } > FLASH
+
+  /* The control tick's code, by (mangled) function name: the drive tick,
+   * the controller's observe and control halves and their saturation, the
+   * safety checks, the state machine's fault entry points, and the board's
+   * tick interrupt, the drive image's run_tick (its handler, which then runs
+   * the CAN poll, stays in flash) and the peripherals the tick reads and writes.
+   * firmware/images/tick_placement_check.py fails if anything the tick
+   * calls stays in flash. */
+  .ccmram : ALIGN(4)
+  {
+    __ccmram_start = .;
+    *(.text.TIM1_UP_TIM16_IRQHandler)
+    *(.text._ZN4kiwi5board7PwmTick12on_interruptEv)
+    *(.text._ZN12_GLOBAL__N_18run_tick*)
+    *(.text._ZN*4kiwi5board10DriveStage*)
+    *(.text._ZN*4kiwi5board13EncoderTimers*)
+    *(.text._ZN*4kiwi5board12CurrentSense*)
+    *(.text._ZN*4kiwi5board19IndependentWatchdog4kickEv)
+    *(.text._ZN*4kiwi5board10CycleClock*)
+    *(.text._ZN*4kiwi8firmware16DriveApplication*7on_tickEv)
+    *(.text._ZN*4kiwi8firmware9DriveTick*)
+    *(.text._ZN*4kiwi8firmware13SafetyMonitor5check*)
+    *(.text._ZN*4kiwi8firmware17DriveStateMachine*)
+    *(.text._ZN*4kiwi7control15DriveControllerIfE7observe*)
+    *(.text._ZN*4kiwi7control15DriveControllerIfE17observe_symmetric*)
+    *(.text._ZN*4kiwi7control15DriveControllerIfE7control*)
+    *(.text._ZN*4kiwi7control*limit_keeping_torque_direction*)
+    *(.text._ZN*4kiwi7control*saturate_keeping_direction*)
+    . = ALIGN(4);
+    __ccmram_end = .;
+  } > CCMRAM AT > FLASH
+  __ccmram_load_start = LOADADDR(.ccmram);
 
   .text : ALIGN(4)
   {
@@ -58,7 +96,7 @@ SECTIONS
   {
     . = . + __stack_size;
     __stack_top = .;
-  } > RAM
+  } > CCMRAM
 
   /DISCARD/ : { *(.fini_array*) *(.comment) }
 }

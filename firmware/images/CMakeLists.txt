@@ -147,6 +147,27 @@ if(KIWI_BOARD STREQUAL "nucleo-g474re" AND TARGET kiwi_firmware_app AND TARGET k
   endforeach()
   add_custom_target(flash)
   add_dependencies(flash flash-drive)
+
+  # The drive image's tick runs from CCM SRAM (boards/nucleo-g474re/linker.ld):
+  # the tick interrupt, run_tick and everything they call, and the board's
+  # peripherals the tick reaches through the HAL (virtual calls: roots of their own).
+  set(drive_elf $<TARGET_FILE:kiwidrive-nucleo-g474re-drive>)
+  set(placement ${KIWI_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tick_placement_check.py --objdump ${KIWI_ARM_OBJDUMP}
+                --elf ${drive_elf} --region 0x10000000:0x10008000)
+  add_test(NAME kiwidrive-nucleo-g474re-drive.tick_in_ccm_sram
+           COMMAND ${placement} --root TIM1_UP_TIM16_IRQHandler --root "(anonymous namespace)::run_tick("
+                   --root "kiwi::firmware::DriveApplication<kiwi::control::DriveController<float> >::on_tick("
+                   --root "kiwi::board::DriveStage::set_duties(" --root "kiwi::board::DriveStage::set_mode("
+                   --root "kiwi::board::DriveStage::mode(" --root "kiwi::board::DriveStage::set_enable("
+                   --root "kiwi::board::DriveStage::fault_asserted(" --root "kiwi::board::EncoderTimers::counts("
+                   --root "kiwi::board::CurrentSense::latest(" --root "kiwi::board::IndependentWatchdog::kick("
+                   --root "kiwi::board::CycleClock::cycle_count(")
+  # The handler that runs the tick and then the CAN poll stays in flash: the
+  # same check must find it outside.
+  add_test(NAME kiwidrive-nucleo-g474re-drive.flash_code_is_detected
+           COMMAND ${placement} --root "(anonymous namespace)::TickThenCan::on_tick(" --expect-outside)
+  set_tests_properties(kiwidrive-nucleo-g474re-drive.tick_in_ccm_sram kiwidrive-nucleo-g474re-drive.flash_code_is_detected
+                       PROPERTIES LABELS "target")
 endif()
 if(DEFINED KIWI_BOARD_OPENOCD_CONFIG AND NOT TARGET flash)
   add_custom_target(flash)

@@ -1,6 +1,7 @@
-/* Reset handler shared by the Cortex-M boards: copy .data, zero .bss, enable
- * the FPU (when built for one), run static constructors, call main(). In C
- * because ISO C++ forbids calling main(). */
+/* Reset handler shared by the Cortex-M boards: copy .data (and the code a
+ * board runs from RAM, .ccmram: none unless its linker script has one), zero
+ * .bss, enable the FPU (when built for one), run static constructors, call
+ * main(). In C because ISO C++ forbids calling main(). */
 #include <stdint.h>
 
 /* Linker-script symbols (boards/<name>/linker.ld). */
@@ -9,6 +10,10 @@ extern uint32_t __data_start;
 extern uint32_t __data_end;
 extern uint32_t __bss_start;
 extern uint32_t __bss_end;
+/* Weak: a board without a .ccmram section leaves them 0 (nothing to copy). */
+extern uint32_t __ccmram_load_start __attribute__((weak));
+extern uint32_t __ccmram_start __attribute__((weak));
+extern uint32_t __ccmram_end __attribute__((weak));
 extern void (*__init_array_start[])(void);
 extern void (*__init_array_end[])(void);
 
@@ -19,6 +24,10 @@ __attribute__((noreturn)) void Reset_Handler(void) {
   const uint32_t* source = &__data_load_start;
   for (uint32_t* destination = &__data_start; destination < &__data_end;) {
     *destination++ = *source++;
+  }
+  const uint32_t* code = &__ccmram_load_start;
+  for (uint32_t* destination = &__ccmram_start; destination < &__ccmram_end;) {
+    *destination++ = *code++;
   }
   for (uint32_t* destination = &__bss_start; destination < &__bss_end;) {
     *destination++ = 0;

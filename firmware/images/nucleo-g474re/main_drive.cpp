@@ -40,12 +40,18 @@ constexpr std::uint32_t kTickPeriodUs = kiwi::images::nucleo_g474re::kHilTickPer
 namespace gains = kiwi::control::gains::ethon_realistic_20khz;
 constexpr std::uint32_t kTickPeriodUs = kiwi::board::g474::kPwmPeriodUs;
 
+// The control tick, out of line: the board's linker script runs it from CCM
+// SRAM by this name (the CAN poll after it stays in flash).
+[[gnu::noinline]] void run_tick(Application& app) {
+  app.on_tick();
+}
+
 // The tick handler the board's TIM1 interrupt calls.
 class TickThenCan final : public kiwi::hal::TickHandler {
  public:
   explicit TickThenCan(Application& app) : app_(app) {}
   void on_tick() override {
-    app_.on_tick();
+    run_tick(app_);
     app_.poll_can();
   }
 
