@@ -50,8 +50,10 @@ constexpr std::array<std::uint64_t, protocol::kTelemetrySlotCount> staggered_tel
 
 class TelemetryScheduler {
  public:
-  TelemetryScheduler(const Parameters& parameters, std::uint32_t tick_period_us)
-      : parameters_(parameters), tick_period_us_(tick_period_us) {}
+  TelemetryScheduler(const Parameters& parameters, std::uint32_t tick_period_us, std::uint32_t cycles_per_us)
+      : parameters_(parameters),
+        tick_period_us_(tick_period_us),
+        us_per_cycle_(1.0F / static_cast<float>(cycles_per_us == 0 ? 1U : cycles_per_us)) {}
 
   // A changed period applies now, not after the old one ran out.
   void restart(std::uint64_t tick) {
@@ -62,7 +64,7 @@ class TelemetryScheduler {
 
   // At most one round per tick: sends what is due, then the heartbeat if the
   // state or faults changed since the last one.
-  void poll(std::uint64_t tick, const DriveStatus& status, TickReport& report, const Pose& pose,
+  void poll(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& pose,
             const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
     if (tick != last_round_tick_) {
       last_round_tick_ = tick;
@@ -75,10 +77,14 @@ class TelemetryScheduler {
 
  private:
   // Whether the period of Message's telemetry slot (protocol.json) has
-  // elapsed, in ticks; a zero period sends nothing.
+  // elapsed, in ticks; a zero period sends nothing. The period's division
+  // runs only when the slot is due (most rounds compare one number per slot).
   template <typename Message>
   bool due(std::uint64_t tick) {
     constexpr std::size_t slot = Message::kTelemetrySlot;
+    if (tick < next_send_tick_[slot]) {
+      return false;
+    }
     const std::uint32_t period_ms = parameters_.whole(Message::kPeriodParameter);
     if (period_ms == 0) {
       return false;
@@ -87,14 +93,11 @@ class TelemetryScheduler {
     if (period_ticks == 0) {
       period_ticks = 1;
     }
-    if (tick < next_send_tick_[slot]) {
-      return false;
-    }
     next_send_tick_[slot] = tick + period_ticks;
     return true;
   }
 
-  void send_due(std::uint64_t tick, const DriveStatus& status, TickReport& report, const Pose& now,
+  void send_due(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& now,
                 const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
     if (due<protocol::Heartbeat>(tick)) {
       send_heartbeat(tick, status, bad_input, out);
@@ -129,19 +132,23 @@ class TelemetryScheduler {
     }
     if (due<protocol::OdometryPose>(tick)) {
       protocol::OdometryPose pose;
-      pose.x_m = static_cast<float>(now.x_m);
-      pose.y_m = static_cast<float>(now.y_m);
-      pose.heading_rad = static_cast<float>(now.heading_rad);
+      pose.x_m = now.x_m;
+      pose.y_m = now.y_m;
+      pose.heading_rad = now.heading_rad;
       out.send(pose);
     }
     if (due<protocol::BusTiming>(tick)) {
       protocol::BusTiming timing;
       timing.bus_voltage_v = report.bus_voltage_v;
-      timing.tick_time_us = report.last_tick_time_us;
-      timing.tick_time_max_us = report.max_tick_time_us;
+      const std::uint32_t ticks = report.timed_ticks == 0 ? 1U : report.timed_ticks;
+      timing.tick_time_us =
+          static_cast<float>(report.sum_tick_cycles) / static_cast<float>(ticks) * us_per_cycle_;
+      timing.tick_time_max_us = static_cast<float>(report.max_tick_cycles) * us_per_cycle_;
       timing.overrun_count = static_cast<std::uint16_t>(report.overrun_count);
       out.send(timing);
-      report.max_tick_time_us = 0.0F;
+      report.max_tick_cycles = 0;
+      report.sum_tick_cycles = 0;
+      report.timed_ticks = 0;
     }
     if (due<protocol::DiagnosticsInput>(tick)) {
       send_diagnostics(bad_input, bus, out);
@@ -215,6 +222,7 @@ class TelemetryScheduler {
 
   const Parameters& parameters_;
   std::uint32_t tick_period_us_;
+  float us_per_cycle_;
   std::array<std::uint64_t, protocol::kTelemetrySlotCount> next_send_tick_ = staggered_telemetry_schedule();
   std::uint64_t last_round_tick_ = ~std::uint64_t{0};
   std::uint8_t alive_ = 0;
