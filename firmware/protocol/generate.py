@@ -99,6 +99,9 @@ def load_table(path):
     for parameter in table["parameters"]:
         if not parameter["min"] <= parameter["default"] <= parameter["max"]:
             raise TableError(f"parameter {parameter['name']}: default outside [min, max]")
+        if parameter.get("sign", False) and (parameter["min"], parameter["max"], abs(parameter["default"]),
+                                             parameter.get("integer", False)) != (-1, 1, 1, True):
+            raise TableError(f"parameter {parameter['name']}: a sign parameter is an integer in [-1, 1], default +-1")
     return table
 
 
@@ -382,6 +385,7 @@ def cpp_parameters(table):
     out.append("  std::int32_t max_milli;")
     out.append("  std::int32_t default_milli;")
     out.append("  bool integer;  // whole units only")
+    out.append("  bool sign;     // -1 or +1 only")
     out.append("};")
     out.append("")
     out.append("enum class ParameterIndex : std::uint8_t {")
@@ -395,7 +399,8 @@ def cpp_parameters(table):
     for parameter in table["parameters"]:
         out.append(f"    {{\"{parameter['name']}\", \"{parameter['unit']}\", {milli(parameter['min'])}, "
                    f"{milli(parameter['max'])}, {milli(parameter['default'])}, "
-                   f"{'true' if parameter.get('integer', False) else 'false'}}},")
+                   f"{'true' if parameter.get('integer', False) else 'false'}, "
+                   f"{'true' if parameter.get('sign', False) else 'false'}}},")
     out.append("};")
     out.append("")
     out.append("// Identifies the table layout in stored records: changes when parameters change.")
@@ -452,7 +457,7 @@ def markdown(table):
     for parameter in table["parameters"]:
         out.append(f"| {parameter['index']} | `{parameter['name']}` | {parameter['unit']} | "
                    f"{number(parameter['min'])} | {number(parameter['max'])} | {number(parameter['default'])} | "
-                   f"{parameter.get('comment', '')} |")
+                   f"{'-1 or +1 only. ' if parameter.get('sign', False) else ''}{parameter.get('comment', '')} |")
     out += ["", "### Default bus load (one drive, 1 Mbit/s, worst-case bit stuffing)", "",
             "| frame | dlc | bits/frame | rate | bit/s |", "|---|---|---|---|---|"]
     total = 0.0

@@ -101,6 +101,7 @@ def python_table(protocol):
         "max": p["max"],
         "default": p["default"],
         "integer": bool(p.get("integer", False)),
+        "sign": bool(p.get("sign", False)),
         "comment": p.get("comment", ""),
     } for p in protocol["parameters"]]
     if [p["index"] for p in parameters] != list(range(len(parameters))):

@@ -69,8 +69,10 @@ class SimulatedRobot {
     std::array<bool, 3> encoder_frozen{};                 // counter stops (cable off): counts hold
     std::array<std::int32_t, 3> encoder_offset_counts{};  // added to the counter (glitches: steps of it)
     std::array<bool, 3> motor_open{};                     // no current path: a lead is off
-    std::array<double, 3> current_offset_a{};             // added to the measured current
-    double supply_v = 0.0;                                // > 0: the supply sags to this voltage
+    std::array<bool, 3> motor_reversed{};      // leads swapped: bridge voltage and sensed current reversed
+    std::array<bool, 3> encoder_reversed{};    // A and B swapped: the counter runs backwards
+    std::array<double, 3> current_offset_a{};  // added to the measured current
+    double supply_v = 0.0;                     // > 0: the supply sags to this voltage
     // A brake on the wheel (needs PlantEffects::disturbance): torque -c*w at the
     // wheel, never driving it; a large c locks the wheel.
     std::array<double, 3> wheel_brake_nm_s_per_rad{};
@@ -188,7 +190,8 @@ class SimulatedRobot {
     std::array<bool, 3> open{};
     for (std::size_t w = 0; w < 3; ++w) {
       if (mode == hal::BridgeMode::drive) {
-        duty_eff(static_cast<Eigen::Index>(w)) = static_cast<double>(duty[w]) * supply_scale;
+        duty_eff(static_cast<Eigen::Index>(w)) =
+            static_cast<double>(duty[w]) * supply_scale * (inject.motor_reversed[w] ? -1.0 : 1.0);
       }
       open[w] = mode == hal::BridgeMode::coast || inject.motor_open[w];  // an open lead: no current path
     }
@@ -216,12 +219,16 @@ class SimulatedRobot {
       } else {
         reported[w] = static_cast<std::uint16_t>(counts[w] +
                                                  static_cast<std::uint32_t>(inject.encoder_offset_counts[w]));
+        if (inject.encoder_reversed[w]) {
+          reported[w] = static_cast<std::uint16_t>(0U - reported[w]);
+        }
       }
     }
     const Eigen::Vector3d current = plant.measured_currents_a();
     for (std::size_t w = 0; w < 3; ++w) {
       h.fake.analog.sample().motor_current_a[w] =
-          static_cast<float>(current(static_cast<Eigen::Index>(w)) + inject.current_offset_a[w]);
+          static_cast<float>((inject.motor_reversed[w] ? -1.0 : 1.0) * current(static_cast<Eigen::Index>(w)) +
+                             inject.current_offset_a[w]);
     }
     h.fake.analog.sample().bus_voltage_v =
         static_cast<float>(inject.supply_v > 0.0 ? inject.supply_v : plant.bus_voltage_v());

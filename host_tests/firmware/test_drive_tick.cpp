@@ -55,6 +55,45 @@ TEST(DriveTick, ControllerSeesEncoderIncrementsCurrentsAndBusVoltage) {
   DOUBLES_EQUAL(23.0, h.controller.last_input.bus_voltage_v, 0.0);
 }
 
+TEST(DriveTick, ChannelWiringIsUndoneAtTheHardwareBoundary) {
+  CHECK_EQUAL(
+      static_cast<int>(Status::ok),
+      static_cast<int>(h.parameter(Operation::write, ParameterIndex::motor_2_polarity, -1000).status));
+  CHECK_EQUAL(
+      static_cast<int>(Status::ok),
+      static_cast<int>(h.parameter(Operation::write, ParameterIndex::encoder_3_direction, -1000).status));
+  h.controller.voltage_offset_v = Vector3f(12.0F, -6.0F, 6.0F);
+  h.enable();
+  h.fake.encoders.advance({100, -50, 40});
+  h.fake.analog.sample().motor_current_a = {1.0F, -2.0F, 0.5F};
+  h.fake.analog.sample().bus_voltage_v = 24.0F;
+  h.tick();
+  const float rad_per_count =
+      6.2831853F / static_cast<float>(kiwi::test::test_config().encoder_counts_per_wheel_rev);
+  // The controller sees the motors' currents and the wheels' increments ...
+  CHECK_MATRIX_NEAR(Vector3f(100 * rad_per_count, -50 * rad_per_count, -40 * rad_per_count),
+                    h.controller.last_input.wheel_angle_increment_rad, 1e-6);
+  CHECK_MATRIX_NEAR(Vector3f(1.0F, 2.0F, 0.5F), h.controller.last_input.motor_current_a, 0.0);
+  // ... the bridge of the reversed motor drives the opposite duty, and the
+  // telemetry reports the motor's voltage.
+  DOUBLES_EQUAL(0.5, h.fake.pwm.duty()[0], 1e-6);
+  DOUBLES_EQUAL(0.25, h.fake.pwm.duty()[1], 1e-6);
+  DOUBLES_EQUAL(0.25, h.fake.pwm.duty()[2], 1e-6);
+  CHECK_MATRIX_NEAR(Vector3f(12.0F, -6.0F, 6.0F), h.app().applied_voltage_v(), 1e-5);
+}
+
+TEST(DriveTick, ChangingAnEncoderDirectionIsNoJumpInTheOdometry) {
+  h.fake.encoders.counts_ref() = {30000, 0, 0};
+  h.restart();
+  h.tick();
+  CHECK_EQUAL(
+      static_cast<int>(Status::ok),
+      static_cast<int>(h.parameter(Operation::write, ParameterIndex::encoder_1_direction, -1000).status));
+  h.tick(20);
+  DOUBLES_EQUAL(0.0, h.app().pose().x_m, 0.0);
+  DOUBLES_EQUAL(0.0, h.app().pose().heading_rad, 0.0);
+}
+
 TEST(DriveTick, DutiesAreTheControllerVoltagesOverTheBusVoltage) {
   h.controller.voltage_offset_v = Vector3f(12.0F, -6.0F, 0.0F);
   h.enable();

@@ -73,6 +73,19 @@ TEST(Parameters, IntegerParametersRefuseFractions) {
         ParameterStatus::out_of_range);
 }
 
+TEST(Parameters, PolarityAndDirectionTakeMinusOneOrPlusOneOnly) {
+  Parameters parameters;
+  LONGS_EQUAL(1, parameters.sign(ParameterIndex::motor_2_polarity));
+  CHECK(parameters.write(index_of(ParameterIndex::motor_2_polarity), 0) == ParameterStatus::out_of_range);
+  CHECK(parameters.write(index_of(ParameterIndex::encoder_3_direction), 500) ==
+        ParameterStatus::out_of_range);
+  CHECK(parameters.write(index_of(ParameterIndex::motor_2_polarity), -1000) == ParameterStatus::ok);
+  CHECK(parameters.write(index_of(ParameterIndex::encoder_3_direction), -1000) == ParameterStatus::ok);
+  LONGS_EQUAL(-1, parameters.sign(ParameterIndex::motor_2_polarity));
+  LONGS_EQUAL(-1, parameters.sign(ParameterIndex::encoder_3_direction));
+  LONGS_EQUAL(1, parameters.sign(ParameterIndex::encoder_2_direction));
+}
+
 TEST(Parameters, UnknownIndexIsRefused) {
   Parameters parameters;
   CHECK(parameters.write(kiwi::firmware::kParameterCount, 0) == ParameterStatus::unknown_index);
@@ -128,6 +141,23 @@ TEST(ParameterStore, SavedParametersLoadAfterRestart) {
   const auto result = restarted.load(loaded);
   CHECK_TRUE(result.loaded);
   LONGS_EQUAL(250, timeout_ms_of(loaded));
+}
+
+TEST(ParameterStore, PolarityAndDirectionSurviveARestart) {
+  {
+    ParameterStore store(flash);
+    Parameters parameters;
+    store.load(parameters);
+    CHECK(parameters.write(index_of(ParameterIndex::motor_3_polarity), -1000) == ParameterStatus::ok);
+    CHECK(parameters.write(index_of(ParameterIndex::encoder_1_direction), -1000) == ParameterStatus::ok);
+    CHECK_TRUE(store.save(parameters));
+  }
+  ParameterStore restarted(flash);
+  Parameters loaded;
+  CHECK_TRUE(restarted.load(loaded).loaded);
+  LONGS_EQUAL(-1, loaded.sign(ParameterIndex::motor_3_polarity));
+  LONGS_EQUAL(-1, loaded.sign(ParameterIndex::encoder_1_direction));
+  LONGS_EQUAL(1, loaded.sign(ParameterIndex::motor_1_polarity));
 }
 
 TEST(ParameterStore, SavesAlternatePagesAndTheNewestWins) {

@@ -63,8 +63,10 @@ TEST(Commissioning, FindsAReversedMotorAndSaysHowToFixIt) {
   hil::WiringFaults faults;
   faults.motor_reversed[2] = true;
   const auto report = commission(ident_test::realistic(), faults);
-  STRCMP_EQUAL("motor 3 runs backwards: swap its leads or set `motor_3_polarity = -1`",
-               report.findings.at(0).message.c_str());
+  STRCMP_EQUAL(
+      "motor 3 runs backwards: swap its leads or set `motor_3_polarity = -1` "
+      "(`kiwidrive params set motor_3_polarity -1`, then `kiwidrive params save`)",
+      report.findings.at(0).message.c_str());
 }
 
 TEST(Commissioning, FindsAReversedEncoder) {

@@ -6,12 +6,27 @@
 
 #include "kiwi/ident/fit.hpp"
 #include "kiwi/ident/model_simulator.hpp"
+#include "kiwi/protocol/parameter_table.hpp"
 
 namespace kiwi::ident {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+
+// The drive's parameter that corrects a channel's wiring, by its name in the
+// drive's own table (a renamed parameter fails the build here).
+static_assert(static_cast<int>(protocol::ParameterIndex::motor_3_polarity) ==
+                  static_cast<int>(protocol::ParameterIndex::motor_1_polarity) + 2 &&
+              static_cast<int>(protocol::ParameterIndex::encoder_3_direction) ==
+                  static_cast<int>(protocol::ParameterIndex::encoder_1_direction) + 2);
+std::string drive_parameter(protocol::ParameterIndex first_channel, std::size_t channel) {
+  return protocol::kParameterSpecs[static_cast<std::size_t>(first_channel) + channel].name;
+}
+
+std::string how_to_set(const std::string& name) {
+  return " (`kiwidrive params set " + name + " -1`, then `kiwidrive params save`)";
+}
 
 std::string number(double value, int precision = 3) {
   std::ostringstream out;
@@ -302,17 +317,18 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   } else {
     for (std::size_t c = 0; c < 3; ++c) {
       if (best_p[c] < 0) {
+        const std::string name = drive_parameter(protocol::ParameterIndex::motor_1_polarity, c);
         add(WiringFault::motor_reversed, c,
-            "motor " + std::to_string(c + 1) + " runs backwards: swap its leads or set `motor_" +
-                std::to_string(c + 1) + "_polarity = -1`");
+            "motor " + std::to_string(c + 1) + " runs backwards: swap its leads or set `" + name + " = -1`" +
+                how_to_set(name));
       }
     }
     for (std::size_t j = 0; j < 3; ++j) {
       if (best_s[j] < 0) {
+        const std::string name = drive_parameter(protocol::ParameterIndex::encoder_1_direction, j);
         add(WiringFault::encoder_reversed, j,
-            "encoder " + std::to_string(j + 1) +
-                " counts backwards: swap its A and B lines or set `encoder_" + std::to_string(j + 1) +
-                "_direction = -1`");
+            "encoder " + std::to_string(j + 1) + " counts backwards: swap its A and B lines or set `" + name +
+                " = -1`" + how_to_set(name));
       }
     }
   }

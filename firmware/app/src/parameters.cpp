@@ -19,6 +19,9 @@ ParameterStatus Parameters::check(std::uint8_t index, std::int32_t value_milli) 
   if (spec.integer && value_milli % 1000 != 0) {
     return ParameterStatus::out_of_range;
   }
+  if (spec.sign && value_milli != 1000 && value_milli != -1000) {
+    return ParameterStatus::out_of_range;
+  }
   return ParameterStatus::ok;
 }
 

@@ -1,10 +1,11 @@
 // The drive tick: one control period. Assembles the sensors (encoder
-// increments from wrapping counters, offset-corrected currents, bus voltage),
-// steps the controller (or passes voltages through in open loop), turns
-// voltages into duties, runs the safety checks on what the tick saw, learns
-// the current-sense offsets, writes the bridges and keeps the estimates,
-// odometry and tick timing. On a board whose sensors come over a link, a tick
-// without a new sample only counts towards the sensor-loss fault.
+// increments from wrapping counters, offset-corrected currents, bus voltage,
+// each channel's wiring applied), steps the controller (or passes voltages
+// through in open loop), turns voltages into duties, runs the safety checks on
+// what the tick saw, learns the current-sense offsets, writes the bridges and
+// keeps the estimates, odometry and tick timing. On a board whose sensors come
+// over a link, a tick without a new sample only counts towards the sensor-loss
+// fault.
 #pragma once
 
 #include <Eigen/Core>
@@ -137,6 +138,7 @@ class DriveTick {
     const hal::AnalogSample analog = board_.analog.latest();
     sensors.current_a =
         Vector3f(analog.motor_current_a[0], analog.motor_current_a[1], analog.motor_current_a[2]);
+    parameters_.wiring().currents_to_motor(sensors.current_a);
     sensors.currents_valid = analog.current_sensing_available;
     sensors.bus_voltage_v = analog.bus_voltage_v;
     sensors.driver_fault = board_.driver.fault_asserted();
@@ -150,8 +152,9 @@ class DriveTick {
     const bool have_counts_before = have_previous_counts_;
     if (have_previous_counts_) {
       for (std::size_t w = 0; w < 3; ++w) {
-        delta_counts[w] =
-            static_cast<std::int16_t>(static_cast<std::uint16_t>(sensors.counts[w] - previous_counts_[w]));
+        delta_counts[w] = parameters_.wiring().wheel_increment(
+            w,
+            static_cast<std::int16_t>(static_cast<std::uint16_t>(sensors.counts[w] - previous_counts_[w])));
         increment_rad(static_cast<Eigen::Index>(w)) = static_cast<float>(delta_counts[w]) * rad_per_count_;
       }
     }
@@ -314,7 +317,7 @@ class DriveTick {
 
   void write_outputs(const std::array<float, 3>& duty, hal::BridgeMode bridge) {
     last_bridge_ = bridge;
-    board_.pwm.set_duties(duty);
+    board_.pwm.set_duties(parameters_.wiring().duties_to_bridge(duty));
     if (board_.pwm.mode() != bridge) {
       board_.pwm.set_mode(bridge);
     }

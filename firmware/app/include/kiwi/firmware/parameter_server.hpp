@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "kiwi/firmware/channel_wiring.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
 #include "kiwi/firmware/parameter_store.hpp"
 #include "kiwi/firmware/parameters.hpp"
@@ -78,6 +79,7 @@ class ParameterServer {
   [[nodiscard]] const Parameters& parameters() const { return parameters_; }
   [[nodiscard]] bool from_defaults() const { return from_defaults_; }
   [[nodiscard]] const DriveLimits& limits() const { return limits_; }
+  [[nodiscard]] const ChannelWiring& wiring() const { return wiring_; }
 
   // A period parameter in ticks, at least one.
   [[nodiscard]] std::uint32_t ticks_for_ms(ParameterIndex index) const {
@@ -142,6 +144,7 @@ class ParameterServer {
     const float ramp_s = (linear_s > wheel_s ? linear_s : wheel_s) + 1.0F;
     const float tick_period_s = static_cast<float>(tick_period_us_) * 1e-6F;
     l.stop_limit_ticks = static_cast<std::uint32_t>(ramp_s / tick_period_s);
+    wiring_ = ChannelWiring(p);
   }
 
   Parameters parameters_;
@@ -149,6 +152,7 @@ class ParameterServer {
   std::uint32_t tick_period_us_;
   bool from_defaults_ = true;
   DriveLimits limits_;
+  ChannelWiring wiring_;
 };
 
 }  // namespace kiwi::firmware

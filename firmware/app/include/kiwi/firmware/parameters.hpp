@@ -27,10 +27,12 @@ class Parameters {
     return values_[static_cast<std::size_t>(index)];
   }
   [[nodiscard]] float value(ParameterIndex index) const { return static_cast<float>(milli(index)) * 0.001F; }
-  // Whole units of an integer parameter (all of them are non-negative).
+  // Whole units of a non-negative integer parameter.
   [[nodiscard]] std::uint32_t whole(ParameterIndex index) const {
     return static_cast<std::uint32_t>(milli(index) / 1000);
   }
+  // A sign parameter: -1 or +1.
+  [[nodiscard]] int sign(ParameterIndex index) const { return milli(index) < 0 ? -1 : 1; }
 
   // Range (and whole-unit) check of one value, without the cross checks.
   [[nodiscard]] static ParameterStatus check(std::uint8_t index, std::int32_t value_milli);
