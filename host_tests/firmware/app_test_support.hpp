@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -84,10 +85,10 @@ class AppHarness {
       board::HilBoard& hil = *hil_;
       const hal::Board board{hil, hil,           hil,        hil, fake.clock,
                              hil, fake.watchdog, fake.flash, hil, fake.console};
-      app_.emplace(board, controller, config_, &hil);
+      app_.emplace(board, controller, config_, &hil, capture_storage);
       app_->start();  // the HIL board's tick: on_tick() runs the application's
     } else {
-      app_.emplace(fake.board(), controller, config_);
+      app_.emplace(fake.board(), controller, config_, nullptr, capture_storage);
       app_->begin();
     }
   }
@@ -214,6 +215,8 @@ class AppHarness {
 
   fakes::FakeBoard fake;
   Controller controller;
+  // The test board's capture buffer (a board's size is its composition root's).
+  std::array<firmware::CaptureSample, 600> capture_storage{};
 
  private:
   firmware::AppConfig config_;

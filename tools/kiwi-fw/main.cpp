@@ -32,6 +32,7 @@
 #include <time.h>
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -198,7 +199,9 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   const kiwi::firmware::AppConfig config =
       hil ? kiwi::images::host::hil_configuration(parameters, period_us)
           : kiwi::images::host::simulated_plant_configuration(parameters, period_us);
-  kiwi::firmware::DriveApplication<Controller> app{board, controller, config, hil ? &hil_board : nullptr};
+  static std::array<kiwi::firmware::CaptureSample, kiwi::images::host::kCaptureSamples> capture_storage;
+  kiwi::firmware::DriveApplication<Controller> app{board, controller, config, hil ? &hil_board : nullptr,
+                                                   capture_storage};
 
   kiwi::hil::DrivetrainPlant plant{parameters, 1.0 / options.rate_hz, kiwi::hil::realistic_effects(1)};
   auto copy_plant_sensors = [&] {

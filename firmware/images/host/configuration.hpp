@@ -2,12 +2,17 @@
 // the application configuration for each plant it runs against.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "kiwi/firmware/app_config.hpp"
 #include "kiwi/model/parameters.hpp"
 
 namespace kiwi::images::host {
+
+// The capture buffer: 21845 samples (384 KiB), the most the download's
+// 16-bit frame index reaches (three frames a sample): 21.8 s at 1 kHz.
+inline constexpr std::size_t kCaptureSamples = 21845;
 
 // --plant sim: a real-time timerfd tick; the tick cost is thread CPU time in ns.
 inline firmware::AppConfig simulated_plant_configuration(const model::Parameters& robot,

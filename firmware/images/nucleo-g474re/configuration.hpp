@@ -2,6 +2,7 @@
 // and each image's application configuration.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "kiwi/firmware/app_config.hpp"
@@ -19,6 +20,10 @@ inline model::Parameters robot() {
 inline constexpr std::uint32_t kCyclesPerUs = board::g474::kSysclkHz / 1'000'000U;
 // kiwi-plant's default exchange rate: the HIL image ticks once per sample.
 inline constexpr std::uint32_t kHilTickPeriodUs = 1000;
+
+// The capture buffer of both images: 2048 samples of 18 bytes (36 KiB of the
+// 128 KiB SRAM): 0.1 s at the 20 kHz tick, 2 s decimated to 1 kHz.
+inline constexpr std::size_t kCaptureSamples = 2048;
 
 // The drive image: TIM1's 20 kHz update is the tick; the watchdog is kicked every tick.
 inline firmware::AppConfig drive_configuration() {

@@ -14,6 +14,8 @@
 // ethon-realistic at 1 kHz, kiwi-plant's default exchange rate.
 //
 // The robot and each image's configuration: configuration.hpp.
+#include <array>
+
 #include "board.hpp"
 #include "board_config.hpp"
 #include "kiwi/control/drive_controller.hpp"
@@ -57,6 +59,9 @@ static_assert(gains::kControlPeriodS > kTickPeriodUs * 1e-6 - 1e-12 &&
                   gains::kControlPeriodS < kTickPeriodUs * 1e-6 + 1e-12,
               "the gain set is designed for this tick");
 
+// The capture buffer in .bss, its size this board's (configuration.hpp).
+std::array<kiwi::firmware::CaptureSample, kiwi::images::nucleo_g474re::kCaptureSamples> capture_storage;
+
 }  // namespace
 
 int main() {
@@ -73,7 +78,7 @@ int main() {
   const kiwi::hal::Board over_can{hil,         hil, hil,          hil, board.clock, hil, board.watchdog,
                                   board.flash, hil, board.console};
   const kiwi::firmware::AppConfig config = kiwi::images::nucleo_g474re::hil_configuration();
-  Application app(over_can, controller, config, &hil);
+  Application app(over_can, controller, config, &hil, capture_storage);
   app.start();  // the HIL board's tick: runs when the loop below calls it
   for (;;) {
     app.poll_can();
@@ -84,7 +89,7 @@ int main() {
   }
 #else
   const kiwi::firmware::AppConfig config = kiwi::images::nucleo_g474re::drive_configuration();
-  Application app(board, controller, config);
+  Application app(board, controller, config, nullptr, capture_storage);
   TickThenCan tick(app);
   app.begin();
   board.tick.start(config.tick_period_us, tick);

@@ -6,6 +6,7 @@
 //   motion command       command frames, timeout, reference ramp (motion_command.hpp)
 //   telemetry scheduler  periodic frames, heartbeat on change (telemetry_scheduler.hpp)
 //   parameter server     parameters over CAN and flash (parameter_server.hpp)
+//   capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
 // and the CiA 402 state machine (state_machine.hpp). The controller is any
 // DriveControllerContract (drive_controller_contract.hpp).
 //
@@ -19,8 +20,10 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 
 #include "kiwi/firmware/app_config.hpp"
+#include "kiwi/firmware/capture_recorder.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
 #include "kiwi/firmware/drive_tick.hpp"
 #include "kiwi/firmware/frame_dispatcher.hpp"
@@ -43,8 +46,10 @@ class DriveApplication final : public hal::TickHandler {
   using Vector = Eigen::Matrix<Scalar, 3, 1>;
 
   // `link`: the board's sensor link when its sensors arrive over one (HIL).
+  // `capture_storage`: the capture buffer, sized and owned by the composition
+  // root (empty: this image records nothing).
   DriveApplication(const hal::Board& board, Controller& controller, const AppConfig& config,
-                   hal::SensorLink* link = nullptr)
+                   hal::SensorLink* link = nullptr, std::span<CaptureSample> capture_storage = {})
       : board_(board),
         link_(link),
         controller_(controller),
@@ -54,7 +59,8 @@ class DriveApplication final : public hal::TickHandler {
         dispatcher_(board.can, bad_input_),
         stops_(state_machine_),
         telemetry_(parameters_.parameters(), config.tick_period_us),
-        tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_}),
+        capture_(capture_storage),
+        tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, capture_}),
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)) {}
 
   // Loads the parameters, programs the CAN filters, puts the outputs in a safe
@@ -111,6 +117,7 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
     return tick_.current_offset();
   }
+  [[nodiscard]] CaptureRecorder& capture() { return capture_; }
 
   // What the frame dispatcher hands over (FrameReceiver).
   void on_emergency_stop() { stops_.raise(protocol::fault::emergency_stop); }
@@ -209,6 +216,7 @@ class DriveApplication final : public hal::TickHandler {
   StopSupervisor stops_;
   MotionCommand motion_;
   TelemetryScheduler telemetry_;
+  CaptureRecorder capture_;
   DriveTick<Controller> tick_;
   Eigen::Matrix3f wheel_from_twist_;
   hal::SensorLinkCounters link_seen_{};
