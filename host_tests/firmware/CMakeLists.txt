@@ -5,6 +5,7 @@ kiwi_add_test_program(firmware_tests
           test_motion_limits.cpp test_odometry.cpp test_drive_application.cpp test_drive_tick.cpp
           test_motion_command.cpp test_stop_supervisor.cpp test_frame_dispatcher.cpp test_telemetry_scheduler.cpp
           test_parameter_server.cpp test_hil_board.cpp test_protocol_tables.cpp test_capture_recorder.cpp
+          test_capture_download.cpp
   LIBRARIES kiwi_firmware_app kiwi_board_hil
   LABELS firmware)
 target_include_directories(firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
@@ -19,14 +20,14 @@ target_include_directories(firmware_composition_root_tests PRIVATE ${PROJECT_SOU
 # The application with the real controllers on the simulated drivetrain.
 if(TARGET kiwi_control_design)
   kiwi_add_test_program(firmware_closed_loop_tests
-    SOURCES test_closed_loop.cpp test_fault_injection.cpp test_channel_wiring.cpp
+    SOURCES test_closed_loop.cpp test_fault_injection.cpp test_channel_wiring.cpp test_excitation_run.cpp
     LIBRARIES kiwi_firmware_app kiwi_board_hil kiwi_control_design kiwi_control_sim
     LABELS firmware)
   target_include_directories(firmware_closed_loop_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)
   target_compile_definitions(firmware_closed_loop_tests PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
   # The plant simulation and the controllers are header-only Eigen code: -O0
   # makes this program 10x slower for no debugging benefit.
-  set_source_files_properties(test_closed_loop.cpp test_fault_injection.cpp test_channel_wiring.cpp PROPERTIES COMPILE_OPTIONS "${KIWI_NUMERIC_OPT}")
+  set_source_files_properties(test_closed_loop.cpp test_fault_injection.cpp test_channel_wiring.cpp test_excitation_run.cpp PROPERTIES COMPILE_OPTIONS "${KIWI_NUMERIC_OPT}")
 
   # A simulated hour of driving: prints the estimate errors and the
   # memory at the start and the end, fails on drift or growth (3.6 million

@@ -216,7 +216,7 @@ class AppHarness {
   fakes::FakeBoard fake;
   Controller controller;
   // The test board's capture buffer (a board's size is its composition root's).
-  std::array<firmware::CaptureSample, 600> capture_storage{};
+  std::array<firmware::CaptureSample, 4000> capture_storage{};
 
  private:
   firmware::AppConfig config_;

@@ -163,7 +163,8 @@ TEST(Codec, UnusedIdentifierBlocksAreUnknown) {
 // device transmits on it (docs/protocol.md, "Coexistence with CANopen").
 TEST(Codec, EveryMessageLivesInCanOpenRestrictedIdentifiers) {
   const auto restricted = [](unsigned id) {
-    return (id >= 0x001 && id <= 0x07F) || (id >= 0x101 && id <= 0x180) || (id >= 0x780 && id <= 0x7DF);
+    return (id >= 0x001 && id <= 0x07F) || (id >= 0x101 && id <= 0x180) || (id >= 0x6E0 && id <= 0x6FF) ||
+           (id >= 0x780 && id <= 0x7DF);
   };
   const auto check = [&](auto prototype) {
     using Message = decltype(prototype);

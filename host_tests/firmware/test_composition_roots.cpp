@@ -1,11 +1,13 @@
 // Every shipped image's configuration, built by its board's composition root:
 // no safety check may be switched off by a constant left at zero.
 #include <cmath>
+#include <cstddef>
 #include <string>
 #include <vector>
 
 #include "host/configuration.hpp"
 #include "kiwi/firmware/app_config.hpp"
+#include "kiwi/firmware/capture_download.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "nucleo-g474re/configuration.hpp"
 
@@ -92,4 +94,15 @@ TEST(CompositionRoot, TheG474DriveImageTicksAtThePwmRateOnTheCoreClock) {
   LONGS_EQUAL(170, config.cycles_per_us);
   LONGS_EQUAL(kiwi::images::nucleo_g474re::kHilTickPeriodUs,
               kiwi::images::nucleo_g474re::hil_configuration().tick_period_us);
+}
+
+TEST(CompositionRoot, EveryCaptureBufferIsReachableByTheDownloadsFrameIndex) {
+  // CaptureData counts frames in 16 bits: the header's, then three a sample.
+  constexpr std::size_t kFrameIndexes = 65536;
+  for (const std::size_t samples :
+       {kiwi::images::host::kCaptureSamples, kiwi::images::nucleo_g474re::kCaptureSamples}) {
+    CHECK(samples > 0);
+    CHECK(kiwi::firmware::kCaptureHeaderFrames + samples * kiwi::firmware::kCaptureFramesPerSample <=
+          kFrameIndexes);
+  }
 }

@@ -29,7 +29,7 @@ TEST_GROUP(DriveApplication) {
 TEST(DriveApplication, BeginMakesTheOutputsSafeAndProgramsTheFilters) {
   CHECK(h.app().state() == DriveState::switch_on_disabled);
   check_outputs_off(h, BridgeMode::coast);
-  LONGS_EQUAL(3, h.fake.can.filters().size());
+  LONGS_EQUAL(4, h.fake.can.filters().size());
   CHECK_TRUE(h.app().parameters_from_defaults());
   LONGS_EQUAL(1, h.app().node_id());
 }

@@ -12,8 +12,10 @@ emergency stop; the estimated twist follows the commanded one at once.
 
 import importlib.util
 import json
+import struct
 import threading
 import time
+import zlib
 from pathlib import Path
 
 import can
@@ -67,6 +69,12 @@ class FakeDrive:
         self.last_motion_s = 0.0
         self.quick_stop_until = 0.0
         self.received = []  # (message name, values) of every frame for this node
+        # The capture buffer: samples of nine int16 (voltage mV, current mA, increments),
+        # CaptureData frames to lose (by index, once each) and a CRC to report instead.
+        self.capture_samples = []
+        self.capture_id = 0
+        self.lose_frames = set()
+        self.reported_crc = None
         self.lock = threading.Lock()
         self.running = True
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -137,6 +145,8 @@ class FakeDrive:
                 self._fault("emergency_stop")
             elif message.name == "ParameterRequest":
                 self._parameter(int(values["operation"]), int(values["index"]), values["value"])
+            elif message.name == "CaptureRequest":
+                self._capture_request(values)
 
     def _state_command(self, command, mode, now):
         if self.ignore_state_commands:
@@ -171,6 +181,37 @@ class FakeDrive:
         self.last_motion_s = now
         if name == "TwistCommand":
             self.twist = (values["xi_dot_m_s"], values["eta_dot_m_s"], values["omega_rad_s"])
+
+    def record(self, samples):
+        """A new complete capture of these samples (tuples of nine ints)."""
+        with self.lock:
+            self.capture_samples = list(samples)
+            self.capture_id = self.capture_id % 255 + 1
+
+    def _capture_bytes(self):
+        return b"".join(struct.pack("<9h", *sample) for sample in self.capture_samples)
+
+    def _send_frame(self, index, chunk):
+        self.send("CaptureData", frame_index=index, **{f"byte_{i}": chunk[i] for i in range(6)})
+
+    def _capture_request(self, values):
+        data = self._capture_bytes()
+        crc = zlib.crc32(data) if self.reported_crc is None else self.reported_crc
+        header = struct.pack("<6BHI", 2 if self.capture_id else 0, 1 if self.capture_id else 0, 0,
+                             self.capture_id, 1, 0, len(self.capture_samples), crc)
+        operation = int(values["operation"])
+        if operation == 0:
+            self._send_frame(0, header[:6])
+            self._send_frame(1, header[6:])
+            return
+        first = int(values["first_frame"])
+        if operation != 1 or int(values["capture_id"]) != self.capture_id or first >= 2 + len(data) // 6:
+            return  # counted and ignored, as the firmware does
+        for index in range(max(first, 2), 2 + len(data) // 6):
+            if index in self.lose_frames:
+                self.lose_frames.discard(index)
+                continue
+            self._send_frame(index, data[(index - 2) * 6:(index - 1) * 6])
 
     def _parameter(self, operation, index, value):
         status = "ok"

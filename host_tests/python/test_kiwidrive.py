@@ -261,6 +261,57 @@ class Parameters(WithFake):
             self.drive.params.read("speed")
 
 
+class Capture(WithFake):
+    """drive.capture against the fake drive's capture buffer (fake_drive.py)."""
+
+    SAMPLES = [(1000 + k, -2000, 3, k * 7 - 500, 250, -125, k % 5, -(k % 3), 32767 - k) for k in range(300)]
+
+    def test_download_reassembles_every_sample(self):
+        self.fake.record(self.SAMPLES)
+        capture = self.drive.capture.download()
+        self.assertEqual(300, len(capture))
+        voltage, current, increment = capture.samples[10]
+        self.assertEqual([1.010, -2.0, 0.003], voltage)
+        self.assertEqual([-0.43, 0.25, -0.125], current)
+        self.assertEqual([0, -1, 32757], increment)
+        self.assertEqual(0, self.drive.capture.ignored_frames)
+
+    def test_a_lost_frame_is_asked_for_again_from_where_it_was_lost(self):
+        self.fake.record(self.SAMPLES)
+        self.fake.lose_frames = {5, 6, 400, 901}
+        capture = self.drive.capture.download()
+        self.assertEqual(self.SAMPLES[1][0] / 1000.0, capture.samples[1][0][0])
+        self.assertEqual(self.SAMPLES[299][8], capture.samples[299][2][2])
+        # All four lost in the first pass: one more request, from the first of them on.
+        self.assertEqual(2, self.drive.capture.requests)
+        self.assertGreater(self.drive.capture.ignored_frames, 0)  # the resent frames it already held
+        self.assertFalse(self.fake.lose_frames)
+
+    def test_a_crc_mismatch_is_refused(self):
+        self.fake.record(self.SAMPLES[:20])
+        self.fake.reported_crc = 0x12345678
+        with self.assertRaisesRegex(kiwidrive.CaptureError, "CRC"):
+            self.drive.capture.download()
+
+    def test_no_capture_says_so(self):
+        with self.assertRaisesRegex(kiwidrive.CaptureError, "no capture"):
+            self.drive.capture.download()
+
+    def test_the_capture_is_written_as_kiwi_ident_reads_it(self):
+        self.fake.record(self.SAMPLES[:3])
+        capture = self.drive.capture.download()
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "capture.csv")
+            capture.write_csv(path, "electrical", 50e-6, comments=["downloaded"])
+            capture.write_csv(path, "blocks", 1e-3, append=True)
+            lines = Path(path).read_text().splitlines()
+        self.assertEqual("# downloaded", lines[0])
+        self.assertEqual(kiwidrive.capture.CSV_HEADER, lines[1])
+        self.assertEqual("electrical,5e-05,1,-2,0.003,-0.5,0.25,-0.125,0,0,32767", lines[2])
+        self.assertTrue(lines[5].startswith("blocks,0.001,1,-2,"))
+        self.assertEqual(8, len(lines))
+
+
 class Errors(unittest.TestCase):
     def test_no_heartbeat_asks_the_three_questions(self):
         channel = "kiwidrive-test-" + uuid.uuid4().hex

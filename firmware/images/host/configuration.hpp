@@ -10,9 +10,10 @@
 
 namespace kiwi::images::host {
 
-// The capture buffer: 21845 samples (384 KiB), the most the download's
-// 16-bit frame index reaches (three frames a sample): 21.8 s at 1 kHz.
-inline constexpr std::size_t kCaptureSamples = 21845;
+// The capture buffer: 21844 samples (384 KiB), the most the download's
+// 16-bit frame index reaches (a two-frame header, three frames a sample):
+// 21.8 s at 1 kHz.
+inline constexpr std::size_t kCaptureSamples = 21844;
 
 // --plant sim: a real-time timerfd tick; the tick cost is thread CPU time in ns.
 inline firmware::AppConfig simulated_plant_configuration(const model::Parameters& robot,

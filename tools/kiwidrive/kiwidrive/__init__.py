@@ -7,11 +7,14 @@
         print(drive.telemetry.twist, drive.faults)
 """
 
+from . import capture
+from .capture import Capture, CaptureError, CaptureReader
 from .drive import Drive, Frame, Network, Telemetry
 from .errors import BusError, KiwidriveError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
 from .protocol import ProtocolError
 from .recorder import Recorder
 
 __all__ = ["Drive", "Network", "Frame", "Telemetry", "Recorder", "KiwidriveError", "NoHeartbeat",
-           "TransitionRefused", "ParameterRefused", "NoResponse", "BusError", "ProtocolError"]
+           "TransitionRefused", "ParameterRefused", "NoResponse", "BusError", "ProtocolError", "Capture",
+           "CaptureError", "CaptureReader"]
 __version__ = "0.1.0"

@@ -12,6 +12,7 @@ import sys
 import time
 
 from . import protocol
+from .capture import PHASES, CaptureError
 from .drive import Network
 from .errors import BusError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
 from .protocol import ProtocolError
@@ -124,6 +125,40 @@ def cmd_params(args, network, drive):
     return EXIT_OK
 
 
+def cmd_capture(args, network, drive):
+    drive.wait_heartbeat()
+    if args.action == "status":
+        values = drive.capture.status()
+        print(f"capture {values['capture_id']}: {values['state']}, {values['sample_count']} samples of "
+              f"{values['ticks_per_sample']} tick(s), last excitation {values['excitation']}"
+              + (f", CRC {values['crc32']:#010x}" if values["crc_ready"] else ""))
+        return EXIT_OK
+    if args.action == "excite":
+        # The drive runs the waveform; the stream of zero voltages keeps the command alive.
+        drive.enable("open_loop_voltage")
+        try:
+            drive.voltages(0.0, 0.0, 0.0)
+            drive.capture.excite(args.waveform, args.target, args.amplitude, args.duration_ms, args.ticks_per_sample)
+            deadline = time.monotonic() + args.duration_ms / 1000.0 + args.wait
+            values = drive.capture.status()
+            while values["excitation"] in ("running", "none") and time.monotonic() < deadline:
+                time.sleep(0.1)
+                values = drive.capture.status()
+        finally:
+            drive.disable()
+        print(f"excitation {args.waveform}: {values['excitation']}, capture {values['capture_id']} "
+              f"{values['state']} with {values['sample_count']} samples")
+        return EXIT_OK if values["excitation"] == "done" else EXIT_REFUSED
+    capture = drive.capture.download(timeout_s=args.wait)
+    period_s = args.period_s
+    capture.write_csv(args.out, args.phase, period_s, append=args.append,
+                      comments=[] if args.append else [f"Downloaded from node {drive.node_id} on {args.can} "
+                                                       f"(capture {capture.capture_id})"])
+    print(f"capture {capture.capture_id}: {len(capture)} samples written to {args.out} as phase {args.phase} "
+          f"({drive.capture.requests} requests, {drive.capture.ignored_frames} frames ignored)")
+    return EXIT_OK
+
+
 def cmd_drive(args, network, drive):
     mode, values = next((m, v) for m, v in (("twist", args.twist), ("wheel_speed", args.wheel_speeds),
                                             ("open_loop_voltage", args.voltages)) if v is not None)
@@ -199,6 +234,26 @@ def parser():
     psub.add_parser("restore", help="restore the defaults (in RAM; save keeps them)")
     p.set_defaults(run=cmd_params)
 
+    p = sub.add_parser("capture", help="the drive's capture: status, an excitation the drive runs, the download")
+    csub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
+    csub.add_parser("status", help="state, length and CRC of the capture")
+    q = csub.add_parser("excite", help="enable in open_loop_voltage, let the drive run a waveform while it records, disable")
+    q.add_argument("--waveform", required=True,
+                   choices=list(protocol.VALUE_TABLES["ExcitationWaveform"].values()))
+    q.add_argument("--target", type=int, default=0, help="motor 0..2 or 3 (all); motion: body axis 0 xi, 1 eta, 2 zeta")
+    q.add_argument("--amplitude", type=float, required=True, metavar="V")
+    q.add_argument("--duration-ms", type=float, required=True, metavar="MS", help="20 quiet samples included")
+    q.add_argument("--ticks-per-sample", type=int, default=1, metavar="N")
+    q.add_argument("--wait", type=float, default=30.0, metavar="S", help="beyond the duration (default %(default)s)")
+    q = csub.add_parser("download", help="download (CRC-checked, resuming lost frames) and write a CSV")
+    q.add_argument("--out", required=True, metavar="CSV")
+    q.add_argument("--phase", required=True, choices=PHASES, help="the procedure step the capture belongs to")
+    q.add_argument("--period-s", type=float, required=True, metavar="S",
+                   help="the capture's sample period: the drive's tick x its ticks per sample")
+    q.add_argument("--append", action="store_true", help="add to an existing capture file (another phase)")
+    q.add_argument("--wait", type=float, default=30.0, metavar="S", help="for the capture to complete (default %(default)s)")
+    p.set_defaults(run=cmd_capture)
+
     p = sub.add_parser("drive", help="enable, command a motion for S seconds, then stop")
     motion = p.add_mutually_exclusive_group(required=True)
     motion.add_argument("--twist", nargs=3, type=float, metavar=("XI", "ETA", "OMEGA"), help="m/s m/s rad/s")
@@ -236,7 +291,7 @@ def main(argv=None):
     try:
         network, drive = _open(args)
         return args.run(args, network, drive)
-    except (TransitionRefused, ParameterRefused) as error:
+    except (TransitionRefused, ParameterRefused, CaptureError) as error:
         print(f"kiwidrive: {error}", file=sys.stderr)
         return EXIT_REFUSED
     except (NoHeartbeat, NoResponse) as error:

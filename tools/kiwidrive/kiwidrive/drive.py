@@ -16,6 +16,7 @@ import time
 import can
 
 from . import protocol
+from .capture import CaptureReader
 from .errors import BusError, KiwidriveError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
 from .protocol import MESSAGES, ProtocolError
 
@@ -313,6 +314,7 @@ class Drive:
         self._stream_thread = None
         self._closed = False
         self.params = Parameters(self)
+        self.capture = CaptureReader(self)
         self.network = network or Network(channel, interface=interface, **bus_options)
         self.network._attach(self)
 

@@ -7,6 +7,8 @@
 //   telemetry scheduler  periodic frames, heartbeat on change (telemetry_scheduler.hpp)
 //   parameter server     parameters over CAN and flash (parameter_server.hpp)
 //   capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
+//   capture download     the capture over CAN, by frame, CRC-checked (capture_download.hpp)
+//   excitation run       excitations the drive runs itself, bounded (excitation_run.hpp)
 // and the CiA 402 state machine (state_machine.hpp). The controller is any
 // DriveControllerContract (drive_controller_contract.hpp).
 //
@@ -23,9 +25,11 @@
 #include <span>
 
 #include "kiwi/firmware/app_config.hpp"
+#include "kiwi/firmware/capture_download.hpp"
 #include "kiwi/firmware/capture_recorder.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
 #include "kiwi/firmware/drive_tick.hpp"
+#include "kiwi/firmware/excitation_run.hpp"
 #include "kiwi/firmware/frame_dispatcher.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
 #include "kiwi/firmware/motion_command.hpp"
@@ -60,8 +64,11 @@ class DriveApplication final : public hal::TickHandler {
         stops_(state_machine_),
         telemetry_(parameters_.parameters(), config.tick_period_us),
         capture_(capture_storage),
-        tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, capture_}),
-        wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)) {}
+        download_(capture_),
+        wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
+        excitation_(capture_, motion_, wheel_from_twist_, config.tick_period_us),
+        tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, excitation_}) {
+  }
 
   // Loads the parameters, programs the CAN filters, puts the outputs in a safe
   // state and finishes initialisation (state switch on disabled). Does not
@@ -95,6 +102,7 @@ class DriveApplication final : public hal::TickHandler {
     const BusReport bus{board_.can.state(), board_.can.error_counters(), dispatcher_.bus_off_count(),
                         dispatcher_.received_frames(), sender_.sent_frames()};
     telemetry_.poll(tick_.tick_count(), status, tick_.report(), tick_.pose(), bad_input_, bus, sender_);
+    download_.poll(excitation_.result(), sender_);
   }
 
   [[nodiscard]] DriveState state() const { return state_machine_.state(); }
@@ -118,6 +126,7 @@ class DriveApplication final : public hal::TickHandler {
     return tick_.current_offset();
   }
   [[nodiscard]] CaptureRecorder& capture() { return capture_; }
+  [[nodiscard]] ExcitationResult excitation_result() const { return excitation_.result(); }
 
   // What the frame dispatcher hands over (FrameReceiver).
   void on_emergency_stop() { stops_.raise(protocol::fault::emergency_stop); }
@@ -154,6 +163,16 @@ class DriveApplication final : public hal::TickHandler {
   bool on_motion_command(protocol::DriveMode mode, const Vector3f& value, std::uint8_t alive) {
     return motion_.accept(mode, value, alive, state_machine_.motion_allowed(), parameters_.limits(),
                           wheel_from_twist_, bad_input_);
+  }
+
+  bool on_capture_request(const protocol::CaptureRequest& message) {
+    const auto operation = static_cast<protocol::CaptureOperation>(message.operation);
+    if (operation == protocol::CaptureOperation::excite || operation == protocol::CaptureOperation::abort) {
+      const bool open_loop_enabled = state_machine_.state() == DriveState::operation_enabled &&
+                                     motion_.mode() == protocol::DriveMode::open_loop_voltage;
+      return excitation_.command(message, open_loop_enabled, parameters_.limits(), bad_input_);
+    }
+    return download_.request(message, bad_input_);
   }
 
   bool on_parameter_request(const protocol::ParameterRequest& message) {
@@ -217,8 +236,10 @@ class DriveApplication final : public hal::TickHandler {
   MotionCommand motion_;
   TelemetryScheduler telemetry_;
   CaptureRecorder capture_;
-  DriveTick<Controller> tick_;
+  CaptureDownload download_;
   Eigen::Matrix3f wheel_from_twist_;
+  ExcitationRun excitation_;
+  DriveTick<Controller> tick_;
   hal::SensorLinkCounters link_seen_{};
 };
 

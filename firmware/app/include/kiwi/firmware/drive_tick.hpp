@@ -3,9 +3,9 @@
 // each channel's wiring applied), steps the controller (or passes voltages
 // through in open loop), turns voltages into duties, runs the safety checks on
 // what the tick saw, learns the current-sense offsets, writes the bridges,
-// hands the tick to the capture and keeps the estimates, odometry and tick
-// timing. On a board whose sensors come over a link, a tick without a new
-// sample only counts towards the sensor-loss fault.
+// hands the tick to the excitation run and its capture, and keeps the
+// estimates, odometry and tick timing. On a board whose sensors come over a
+// link, a tick without a new sample only counts towards the sensor-loss fault.
 #pragma once
 
 #include <Eigen/Core>
@@ -16,8 +16,8 @@
 
 #include "kiwi/control/current_offset.hpp"
 #include "kiwi/firmware/app_config.hpp"
-#include "kiwi/firmware/capture_recorder.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
+#include "kiwi/firmware/excitation_run.hpp"
 #include "kiwi/firmware/motion_command.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
@@ -43,7 +43,7 @@ class DriveTick {
     StopSupervisor& stops;
     MotionCommand& motion;
     const ParameterServer& parameters;
-    CaptureRecorder& capture;
+    ExcitationRun& excitation;
   };
 
   DriveTick(const hal::Board& board, const hal::SensorLink* link, Controller& controller,
@@ -56,7 +56,7 @@ class DriveTick {
         stops_(parts.stops),
         motion_(parts.motion),
         parameters_(parts.parameters),
-        capture_(parts.capture),
+        excitation_(parts.excitation),
         twist_from_wheel_(model::robot_twist_from_wheels_matrix<float>(config.geometry)),
         odometry_(config.geometry,
                   config.encoder_counts_per_wheel_rev > 0.0F
@@ -250,7 +250,8 @@ class DriveTick {
       applied_v.setZero();
     }
     write_outputs(duty, still_driving ? hal::BridgeMode::drive : stops_.resting_bridge_mode());
-    capture_.record(delta_counts, sensors.current_a, applied_v);
+    excitation_.tick({delta_counts, sensors.current_a, applied_v, still_driving && !stops_.ramping_down(),
+                      odometry_.pose()});
 
     // Telemetry values and odometry.
     report_.applied_voltage_v = applied_v;
@@ -355,7 +356,7 @@ class DriveTick {
   StopSupervisor& stops_;
   MotionCommand& motion_;
   const ParameterServer& parameters_;
-  CaptureRecorder& capture_;
+  ExcitationRun& excitation_;
   SafetyMonitor safety_;
   control::CurrentOffsetEstimator<float> current_offset_;
   Eigen::Matrix3f twist_from_wheel_;

@@ -20,11 +20,13 @@ namespace kiwi::firmware {
 template <typename R>
 concept FrameReceiver = requires(R& r, const protocol::StateCommand& state,
                                  const protocol::ParameterRequest& request, protocol::DriveMode mode,
-                                 const Vector3f& value, std::uint8_t alive) {
+                                 const Vector3f& value, std::uint8_t alive,
+                                 const protocol::CaptureRequest& capture) {
   r.on_emergency_stop();
   { r.on_state_command(state) } -> std::same_as<bool>;
   { r.on_motion_command(mode, value, alive) } -> std::same_as<bool>;
   { r.on_parameter_request(request) } -> std::same_as<bool>;
+  { r.on_capture_request(capture) } -> std::same_as<bool>;
 };
 
 class FrameDispatcher {
@@ -111,6 +113,9 @@ class FrameDispatcher {
       case protocol::MessageKind::parameter_request:
         return receive<protocol::ParameterRequest>(
             frame, [&](const auto& m) { return receiver.on_parameter_request(m); });
+      case protocol::MessageKind::capture_request:
+        return receive<protocol::CaptureRequest>(
+            frame, [&](const auto& m) { return receiver.on_capture_request(m); });
       default:
         // A frame only drives send, with our node id: another drive shares it.
         count(bad_input_.other_node);

@@ -41,6 +41,19 @@ class FrameSender {
   // Frames a sensor link sent on the drive's behalf.
   void add_sent(std::uint16_t frames) { sent_frames_ = static_cast<std::uint16_t>(sent_frames_ + frames); }
 
+  // Sends now or not at all, without counting a full queue as a drop: for
+  // bulk frames that wait for room (the capture download).
+  template <typename Message>
+  bool try_send(const Message& message) {
+    hal::CanFrame frame;
+    protocol::encode(message, node_id_, frame);
+    if (!can_.send(frame)) {
+      return false;
+    }
+    sent_frames_ = static_cast<std::uint16_t>(sent_frames_ + 1U);
+    return true;
+  }
+
   template <typename Message>
   void send(const Message& message) {
     hal::CanFrame frame;

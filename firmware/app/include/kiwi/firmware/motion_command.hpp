@@ -1,7 +1,9 @@
 // The motion command and the reference that follows it: accepts twist,
 // wheel-speed and voltage frames (alive counter, limits), watches for the
 // command timeout, and ramps the reference towards the command (or to zero
-// during a stop) at the acceleration limits.
+// during a stop) at the acceleration limits. An excitation the drive runs
+// itself (excitation_run.hpp) sets the open-loop voltage in place of the
+// frames', which then only keep the command alive.
 #pragma once
 
 #include <Eigen/Core>
@@ -29,6 +31,17 @@ class MotionCommand {
   void stop() {
     reference_.setZero();
     target_.setZero();
+    end_excitation();
+  }
+
+  // The open-loop voltage of an excitation the drive runs, from the next tick on.
+  void excite(const Vector3f& voltage_v) {
+    excitation_v_ = voltage_v;
+    excited_ = true;
+  }
+  void end_excitation() {
+    excitation_v_.setZero();
+    excited_ = false;
   }
 
   // A motion frame; false when refused (and counted).
@@ -98,7 +111,8 @@ class MotionCommand {
         break;
       }
       case protocol::DriveMode::open_loop_voltage:
-        reference_ = target;  // identification wants steps; stops are immediate
+        // Identification wants steps; stops are immediate.
+        reference_ = stopping ? Vector3f::Zero() : (excited_ ? excitation_v_ : target);
         break;
     }
   }
@@ -114,6 +128,8 @@ class MotionCommand {
   protocol::DriveMode mode_ = protocol::DriveMode::twist;
   Vector3f target_ = Vector3f::Zero();
   Vector3f reference_ = Vector3f::Zero();
+  Vector3f excitation_v_ = Vector3f::Zero();
+  bool excited_ = false;
   bool have_alive_ = false;
   std::uint8_t last_alive_ = 0;
   bool seen_ = false;

@@ -1,0 +1,193 @@
+// The excitation the drive runs itself, and the tick's one hook into the
+// capture. A CaptureRequest `excite` starts a run in operation enabled,
+// open-loop voltage mode: the capture starts, and every tick the runner sets the next
+// voltage (excitation.hpp) as the open-loop reference. The run is bounded:
+//   - a current above over_current_a ends it at the tick that reads it,
+//   - any fault or stop (the drive no longer driving) ends it in its tick,
+//   - a robot more than 0.5 m or 1 rad (odometry) from its start ends it,
+//   - the command timeout still applies: the host keeps sending
+//     VoltageCommand frames (their voltages are ignored during the run,
+//     except for the host waveform, which only records).
+// An ended run leaves 0 V and the capture complete (what it recorded so far).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include "kiwi/firmware/capture_recorder.hpp"
+#include "kiwi/firmware/excitation.hpp"
+#include "kiwi/firmware/frame_sender.hpp"
+#include "kiwi/firmware/motion_command.hpp"
+#include "kiwi/firmware/odometry.hpp"
+#include "kiwi/firmware/parameter_server.hpp"
+#include "kiwi/model/odometry.hpp"
+#include "kiwi/protocol/frames.hpp"
+
+namespace kiwi::firmware {
+
+// What a tick hands the capture and the runner.
+struct TickSignals {
+  const std::array<std::int16_t, 3>& encoder_increment;
+  const Eigen::Vector3f& current_a;
+  const Eigen::Vector3f& applied_v;
+  bool driving;
+  Pose pose;
+};
+
+class ExcitationRun {
+ public:
+  static constexpr float kMaxDistanceM = 0.5F;
+  static constexpr float kMaxHeadingRad = 1.0F;
+
+  ExcitationRun(CaptureRecorder& capture, MotionCommand& motion, const Eigen::Matrix3f& wheel_from_twist,
+                std::uint32_t tick_period_us)
+      : capture_(capture),
+        motion_(motion),
+        wheel_from_twist_(wheel_from_twist),
+        tick_period_us_(tick_period_us) {}
+
+  // An excite or abort request (CaptureRequest); false when refused (and counted).
+  bool command(const protocol::CaptureRequest& message, bool open_loop_enabled, const DriveLimits& limits,
+               BadInputCounters& bad_input) {
+    if (static_cast<protocol::CaptureOperation>(message.operation) == protocol::CaptureOperation::abort) {
+      if (running_) {
+        end(ExcitationResult::stopped_by_host);
+      }
+      return true;
+    }
+    if (!open_loop_enabled || running_) {
+      count(bad_input.wrong_state);
+      return false;
+    }
+    if (message.ticks_per_sample == 0) {
+      count(bad_input.out_of_range);
+      return false;
+    }
+    ExcitationShape shape;
+    shape.waveform = static_cast<ExcitationWaveform>(message.waveform);
+    shape.target = message.target;
+    shape.amplitude_v = message.amplitude_v;
+    const std::uint64_t sample_us = static_cast<std::uint64_t>(tick_period_us_) * message.ticks_per_sample;
+    shape.samples = static_cast<std::uint32_t>(static_cast<std::uint64_t>(std::lround(message.duration_ms)) *
+                                               1000U / sample_us);
+    shape.sample_period_s = static_cast<float>(sample_us) * 1e-6F;
+    if (shape.amplitude_v > limits.max_motor_voltage || shape.samples <= kQuietSamples ||
+        shape.samples > capture_.capacity() ||
+        (shape.waveform == ExcitationWaveform::motion && shape.target > 2)) {
+      count(bad_input.out_of_range);
+      return false;
+    }
+    if (!capture_.start(message.ticks_per_sample)) {
+      count(bad_input.wrong_state);  // this image has no capture buffer
+      return false;
+    }
+    shape_ = shape;
+    pattern_ = motion_pattern(wheel_from_twist_, shape.target);
+    prbs_ = Prbs15{};
+    prbs_level_ = 0.0F;
+    ticks_per_sample_ = message.ticks_per_sample;
+    over_current_a_ = limits.safety.over_current_a;
+    next_tick_ = 0;
+    have_start_pose_ = false;
+    running_ = true;
+    result_ = ExcitationResult::running;
+    excite(0);
+    return true;
+  }
+
+  // The tick's hook: records, then checks the bounds and sets the next voltage.
+  void tick(const TickSignals& signals) {
+    capture_.record(signals.encoder_increment, signals.current_a, signals.applied_v);
+    if (!running_) {
+      return;
+    }
+    if (!signals.driving) {
+      end(ExcitationResult::fault);
+      return;
+    }
+    if (signals.current_a.cwiseAbs().maxCoeff() > over_current_a_ || !signals.current_a.allFinite()) {
+      end(ExcitationResult::over_current);
+      return;
+    }
+    if (!have_start_pose_) {
+      start_pose_ = signals.pose;
+      have_start_pose_ = true;
+    }
+    // In float and squared: the target has no double FPU, and the pose moves
+    // millimetres per batch.
+    const auto dx = static_cast<float>(signals.pose.x_m - start_pose_.x_m);
+    const auto dy = static_cast<float>(signals.pose.y_m - start_pose_.y_m);
+    const auto dheading =
+        static_cast<float>(model::wrap_angle(signals.pose.heading_rad - start_pose_.heading_rad));
+    if (dx * dx + dy * dy > kMaxDistanceM * kMaxDistanceM || std::fabs(dheading) > kMaxHeadingRad) {
+      end(ExcitationResult::excursion);
+      return;
+    }
+    ++next_tick_;
+    const std::uint32_t sample = next_tick_ / ticks_per_sample_;
+    if (sample >= shape_.samples || capture_.state() != CaptureRecorder::State::recording) {
+      end(ExcitationResult::done);
+      return;
+    }
+    if (next_tick_ % ticks_per_sample_ == 0) {
+      excite(sample);
+    }
+  }
+
+  [[nodiscard]] bool running() const { return running_; }
+  [[nodiscard]] ExcitationResult result() const { return result_; }
+
+ private:
+  void excite(std::uint32_t sample) {
+    if (shape_.waveform == ExcitationWaveform::host) {
+      return;  // the host's own voltage frames drive
+    }
+    Eigen::Vector3f voltage_v = Eigen::Vector3f::Zero();
+    if (shape_.waveform == ExcitationWaveform::motion) {
+      voltage_v = shape_.amplitude_v * excitation_value(shape_, sample) * pattern_;
+    } else if (shape_.waveform == ExcitationWaveform::pulses) {
+      voltage_v(pulse_motor(shape_, sample)) = shape_.amplitude_v * excitation_value(shape_, sample);
+    } else {
+      float value = excitation_value(shape_, sample);
+      if (shape_.waveform == ExcitationWaveform::prbs && sample >= kQuietSamples) {
+        if ((sample - kQuietSamples) % kPrbsSamplesPerBit == 0) {
+          prbs_level_ = prbs_.next_bit() ? 1.0F : -1.0F;
+        }
+        value = prbs_level_;
+      }
+      for (Eigen::Index c = 0; c < 3; ++c) {
+        if (shape_.target == 3 || shape_.target == c) {
+          voltage_v(c) = shape_.amplitude_v * value;
+        }
+      }
+    }
+    motion_.excite(voltage_v);
+  }
+
+  void end(ExcitationResult result) {
+    running_ = false;
+    result_ = result;
+    motion_.end_excitation();
+    capture_.finish();
+  }
+
+  CaptureRecorder& capture_;
+  MotionCommand& motion_;
+  const Eigen::Matrix3f& wheel_from_twist_;
+  std::uint32_t tick_period_us_;
+  ExcitationShape shape_;
+  Eigen::Vector3f pattern_ = Eigen::Vector3f::Zero();
+  Prbs15 prbs_;
+  float prbs_level_ = 0.0F;
+  float over_current_a_ = 0.0F;
+  std::uint32_t ticks_per_sample_ = 1;
+  std::uint32_t next_tick_ = 0;
+  Pose start_pose_{};
+  bool have_start_pose_ = false;
+  bool running_ = false;
+  ExcitationResult result_ = ExcitationResult::none;
+};
+
+}  // namespace kiwi::firmware
