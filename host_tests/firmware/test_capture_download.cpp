@@ -170,6 +170,19 @@ TEST(CaptureDownload, AReadSendsEverySampleFrameAFewPerPoll) {
   LONGS_EQUAL(kCaptureHeaderFrames + 29, frames.back().frame_index);
 }
 
+TEST(CaptureDownload, AReadSendsOneWindowOfFrames) {
+  record(100);
+  h.tick(30);
+  collect();
+  deliver(request(Operation::read, 1, kCaptureHeaderFrames));
+  const auto window = collect();
+  LONGS_EQUAL(CaptureDownload::kReadWindowFrames, window.size());
+  deliver(request(Operation::read, 1, static_cast<std::uint16_t>(window.back().frame_index + 1)));
+  const auto next = collect();
+  LONGS_EQUAL(CaptureDownload::kReadWindowFrames, next.size());
+  LONGS_EQUAL(window.back().frame_index + 1, next.front().frame_index);
+}
+
 TEST(CaptureDownload, AHostResumesFromTheFirstFrameItMissed) {
   record(10);
   h.tick(5);

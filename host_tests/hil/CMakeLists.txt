@@ -65,6 +65,17 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3)
   endforeach()
 endif()
 
+# Commissioning over CAN: the drive runs the pulses and records, the kiwidrive
+# library downloads the capture, kiwi-ident commission finds the plant's
+# reversed motor; motor_3_polarity = -1 corrects it.
+if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
+  add_test(NAME hil.ident-commissioning
+           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ident_hil.py
+                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(hil.ident-commissioning PROPERTIES LABELS "hil;python;ident" TIMEOUT 300
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
+
 # The web console (`kiwidrive ui`) in Debian's headless Chromium against kiwi-fw +
 # kiwi-plant inside user-mode-linux, reached over the slcan bridge of with-vcan --slcan.
 if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3 AND EXISTS /usr/bin/chromium)

@@ -207,7 +207,7 @@ class FakeDrive:
         first = int(values["first_frame"])
         if operation != 1 or int(values["capture_id"]) != self.capture_id or first >= 2 + len(data) // 6:
             return  # counted and ignored, as the firmware does
-        for index in range(max(first, 2), 2 + len(data) // 6):
+        for index in range(max(first, 2), min(max(first, 2) + 64, 2 + len(data) // 6)):
             if index in self.lose_frames:
                 self.lose_frames.discard(index)
                 continue

@@ -282,8 +282,9 @@ class Capture(WithFake):
         capture = self.drive.capture.download()
         self.assertEqual(self.SAMPLES[1][0] / 1000.0, capture.samples[1][0][0])
         self.assertEqual(self.SAMPLES[299][8], capture.samples[299][2][2])
-        # All four lost in the first pass: one more request, from the first of them on.
-        self.assertEqual(2, self.drive.capture.requests)
+        # 900 frames in windows of 64: 15 requests without a loss, at most one more for each lost frame.
+        self.assertGreater(self.drive.capture.requests, 15)
+        self.assertLessEqual(self.drive.capture.requests, 15 + 4)
         self.assertGreater(self.drive.capture.ignored_frames, 0)  # the resent frames it already held
         self.assertFalse(self.fake.lose_frames)
 

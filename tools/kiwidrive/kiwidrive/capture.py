@@ -4,7 +4,7 @@ The drive's capture image is a 12-byte header (CaptureData frames 0 and 1:
 state, CRC ready, excitation result, capture id, ticks per sample, sample
 count, CRC-32 of the samples) followed by 18 bytes a sample, six bytes a
 frame. drive.capture.download() asks for the header, then for the samples
-from the first frame it lacks: the drive sends from there to the end, and a
+from the first frame it lacks: the drive sends the next 64 frames, and a
 frame that does not arrive is asked for again from where it was lost. The
 reassembled samples must match the header's CRC-32. Frames of another
 capture, beyond its end or already held are counted (ignored_frames) and
@@ -28,6 +28,7 @@ SAMPLE_BYTES = 18
 FRAME_BYTES = 6
 FRAMES_PER_SAMPLE = SAMPLE_BYTES // FRAME_BYTES
 HEADER_FRAMES = 2
+READ_WINDOW_FRAMES = 64  # what one read sends (firmware capture_download.hpp)
 STATES = {0: "idle", 1: "recording", 2: "complete"}
 RESULTS = {0: "none", 1: "running", 2: "done", 3: "fault", 4: "over_current", 5: "excursion",
            6: "stopped_by_host"}
@@ -145,6 +146,7 @@ class CaptureReader:
     def download(self, timeout_s=30.0):
         """The complete capture, CRC-checked; CaptureError when it cannot be had intact."""
         status = self.wait_complete(timeout_s)
+        self.requests = self.ignored_frames = 0  # this download's
         capture_id = status["capture_id"]
         end = HEADER_FRAMES + status["sample_count"] * FRAMES_PER_SAMPLE
         data = bytearray((end - HEADER_FRAMES) * FRAME_BYTES)
@@ -171,7 +173,7 @@ class CaptureReader:
                 arrived.notify_all()
 
         remove = self._drive.on_frame(on_frame)
-        limit = self.max_requests if self.max_requests is not None else 20 + (end // 64)
+        limit = self.max_requests if self.max_requests is not None else 20 + 2 * (end // READ_WINDOW_FRAMES)
         try:
             first_missing = HEADER_FRAMES
             while first_missing < end:
@@ -181,11 +183,12 @@ class CaptureReader:
                                        f"is the bus overloaded?)")
                 self._send("read", capture_id=capture_id, first_frame=first_missing)
                 self.requests += 1
+                window_end = min(first_missing + READ_WINDOW_FRAMES, end)
                 with arrived:
-                    # The drive streams to the end; wait while frames keep coming.
+                    # The drive sends one window; wait while its frames keep coming.
                     while True:
                         seen = progress["frames"]
-                        done = arrived.wait_for(lambda: all(have[first_missing:end]), self.window_timeout_s)
+                        done = arrived.wait_for(lambda: all(have[first_missing:window_end]), self.window_timeout_s)
                         if done or progress["frames"] == seen:
                             break
                     while first_missing < end and have[first_missing]:

@@ -6,9 +6,10 @@
 // CRC-32 over the sample bytes, which the host checks after reassembly; the
 // drive sends it on a status request and whenever the capture or the
 // excitation changes state. The CRC follows the recording a few samples per
-// poll, so no poll costs more than that. A read of another capture, beyond
-// its end or before it is complete is counted and ignored; a new read
-// replaces the one being served. Data frames go out a few per poll and wait
+// poll, so no poll costs more than that. A read sends the next 64 frames from
+// the one asked for; a read of another capture, beyond its end or before it
+// is complete is counted and ignored; a new read replaces the one being
+// served. Data frames go out a few per poll and wait
 // while the transmit queue is full, so the download never crowds out the
 // drive's own frames and drops none.
 #pragma once
@@ -35,6 +36,10 @@ inline constexpr std::uint32_t kCaptureHeaderFrames = kCaptureHeaderBytes / kCap
 class CaptureDownload {
  public:
   static constexpr std::uint32_t kDataFramesPerPoll = 4;
+  // A read sends at most this many frames: the host asks window by window,
+  // which paces the drive to what the host takes in (a lost frame costs a
+  // window, not the rest of the capture).
+  static constexpr std::uint32_t kReadWindowFrames = 64;
   static constexpr std::size_t kCrcSamplesPerPoll =
       4;  // > 1: the CRC keeps up with a recording at the tick rate
 
@@ -57,7 +62,8 @@ class CaptureDownload {
     // The header's frames are sent fresh, whatever was asked of them.
     header_due_ = header_due_ || message.first_frame < kCaptureHeaderFrames;
     next_frame_ = message.first_frame < kCaptureHeaderFrames ? kCaptureHeaderFrames : message.first_frame;
-    end_frame_ = image_frames();
+    end_frame_ =
+        next_frame_ + kReadWindowFrames < image_frames() ? next_frame_ + kReadWindowFrames : image_frames();
     return true;
   }
 
