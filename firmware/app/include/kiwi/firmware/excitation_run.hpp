@@ -32,8 +32,8 @@ struct TickSignals {
   const std::array<std::int16_t, 3>& encoder_increment;
   const Eigen::Vector3f& current_a;
   const Eigen::Vector3f& applied_v;
-  bool driving;
-  Pose pose;
+  bool driving = false;  // the drive drives this tick and is not stopping
+  Pose pose{};
 };
 
 class ExcitationRun {
