@@ -2,12 +2,18 @@
 // the application configuration for each plant it runs against.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "kiwi/firmware/app_config.hpp"
 #include "kiwi/model/parameters.hpp"
 
 namespace kiwi::images::host {
+
+// The capture buffer: 21844 samples (384 KiB), the most the download's
+// 16-bit frame index reaches (a two-frame header, three frames a sample):
+// 21.8 s at 1 kHz.
+inline constexpr std::size_t kCaptureSamples = 21844;
 
 // --plant sim: a real-time timerfd tick; the tick cost is thread CPU time in ns.
 inline firmware::AppConfig simulated_plant_configuration(const model::Parameters& robot,

@@ -7,6 +7,9 @@
 //   telemetry scheduler  periodic frames, heartbeat on change (telemetry_scheduler.hpp)
 //   parameter server     parameters over CAN and flash (parameter_server.hpp)
 //   odometry             the pose from the tick's encoder totals, in the main loop (odometry.hpp)
+//   capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
+//   capture download     the capture over CAN, by frame, CRC-checked (capture_download.hpp)
+//   excitation run       excitations the drive runs itself, bounded (excitation_run.hpp)
 // and the CiA 402 state machine (state_machine.hpp). The controller is any
 // DriveControllerContract (drive_controller_contract.hpp).
 //
@@ -23,10 +26,14 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 
 #include "kiwi/firmware/app_config.hpp"
+#include "kiwi/firmware/capture_download.hpp"
+#include "kiwi/firmware/capture_recorder.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
 #include "kiwi/firmware/drive_tick.hpp"
+#include "kiwi/firmware/excitation_run.hpp"
 #include "kiwi/firmware/frame_dispatcher.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
 #include "kiwi/firmware/motion_command.hpp"
@@ -49,8 +56,10 @@ class DriveApplication final : public hal::TickHandler {
   using Vector = Eigen::Matrix<Scalar, 3, 1>;
 
   // `link`: the board's sensor link when its sensors arrive over one (HIL).
+  // `capture_storage`: the capture buffer, sized and owned by the composition
+  // root (empty: this image records nothing).
   DriveApplication(const hal::Board& board, Controller& controller, const AppConfig& config,
-                   hal::SensorLink* link = nullptr)
+                   hal::SensorLink* link = nullptr, std::span<CaptureSample> capture_storage = {})
       : board_(board),
         link_(link),
         controller_(controller),
@@ -60,8 +69,11 @@ class DriveApplication final : public hal::TickHandler {
         dispatcher_(board.can, bad_input_),
         stops_(state_machine_),
         telemetry_(parameters_.parameters(), config.tick_period_us, config.cycles_per_us),
-        tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_}),
+        capture_(capture_storage),
+        download_(capture_),
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
+        excitation_(capture_, motion_, wheel_from_twist_, config.tick_period_us),
+        tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, excitation_}),
         odometry_(config.geometry,
                   config.encoder_counts_per_wheel_rev > 0.0F
                       ? 6.283185307179586 / static_cast<double>(config.encoder_counts_per_wheel_rev)
@@ -103,6 +115,7 @@ class DriveApplication final : public hal::TickHandler {
       pose_report_ = pose_reports_.readable();
     }
     telemetry_.poll(tick_.tick_count(), status, tick_.report(), pose_report_, bad_input_, bus, sender_);
+    download_.poll(excitation_.result(), sender_);
   }
 
   // The main loop's work: integrates the pose from the encoder totals the
@@ -112,6 +125,7 @@ class DriveApplication final : public hal::TickHandler {
     if (tick_.encoder_totals().take() && odometry_.update(tick_.encoder_totals().readable())) {
       pose_reports_.writable() = odometry_.report();
       pose_reports_.publish();
+      excitation_.check_excursion(odometry_.pose());
     }
   }
 
@@ -139,6 +153,8 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
     return tick_.current_offset();
   }
+  [[nodiscard]] CaptureRecorder& capture() { return capture_; }
+  [[nodiscard]] ExcitationResult excitation_result() const { return excitation_.result(); }
 
   // What the frame dispatcher hands over (FrameReceiver).
   void on_emergency_stop() { stops_.raise(protocol::fault::emergency_stop); }
@@ -175,6 +191,16 @@ class DriveApplication final : public hal::TickHandler {
   bool on_motion_command(protocol::DriveMode mode, const Vector3f& value, std::uint8_t alive) {
     return motion_.accept(mode, value, alive, state_machine_.motion_allowed(), parameters_.limits(),
                           wheel_from_twist_, bad_input_);
+  }
+
+  bool on_capture_request(const protocol::CaptureRequest& message) {
+    const auto operation = static_cast<protocol::CaptureOperation>(message.operation);
+    if (operation == protocol::CaptureOperation::excite || operation == protocol::CaptureOperation::abort) {
+      const bool open_loop_enabled = state_machine_.state() == DriveState::operation_enabled &&
+                                     motion_.mode() == protocol::DriveMode::open_loop_voltage;
+      return excitation_.command(message, open_loop_enabled, parameters_.limits(), bad_input_);
+    }
+    return download_.request(message, bad_input_);
   }
 
   bool on_parameter_request(const protocol::ParameterRequest& message) {
@@ -237,11 +263,13 @@ class DriveApplication final : public hal::TickHandler {
   StopSupervisor stops_;
   MotionCommand motion_;
   TelemetryScheduler telemetry_;
-  DriveTick<Controller> tick_;
-  static constexpr std::uint32_t kOdometryBatchUs = 10000;
-
+  CaptureRecorder capture_;
+  CaptureDownload download_;
   Eigen::Matrix3f wheel_from_twist_;
+  ExcitationRun excitation_;
+  DriveTick<Controller> tick_;
   hal::SensorLinkCounters link_seen_{};
+  static constexpr std::uint32_t kOdometryBatchUs = 10000;
   Odometry odometry_;                  // the main loop's
   SpscSlot<PoseReport> pose_reports_;  // main loop -> CAN poll
   PoseReport pose_report_;             // the CAN poll's copy

@@ -1,11 +1,12 @@
 // The drive tick: one control period. Assembles the sensors (encoder
-// increments from wrapping counters, offset-corrected currents, bus voltage),
-// steps the controller (or passes voltages through in open loop), turns
-// voltages into duties, runs the safety checks on what the tick saw, learns
-// the current-sense offsets, writes the bridges and keeps the estimates, the
-// encoder totals (published for the main loop's odometry) and tick timing.
-// On a board whose sensors come over a link, a tick without a new sample only
-// counts towards the sensor-loss fault.
+// increments from wrapping counters, offset-corrected currents, bus voltage,
+// each channel's wiring applied), steps the controller (or passes voltages
+// through in open loop), turns voltages into duties, runs the safety checks on
+// what the tick saw, learns the current-sense offsets, writes the bridges,
+// hands the tick to the excitation run and its capture, and keeps the
+// estimates, the encoder totals (published for the main loop's odometry) and
+// tick timing. On a board whose sensors come over a link, a tick without a new
+// sample only counts towards the sensor-loss fault.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,6 +18,7 @@
 #include "kiwi/control/current_offset.hpp"
 #include "kiwi/firmware/app_config.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
+#include "kiwi/firmware/excitation_run.hpp"
 #include "kiwi/firmware/motion_command.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
@@ -51,6 +53,7 @@ class DriveTick {
     StopSupervisor& stops;
     MotionCommand& motion;
     const ParameterServer& parameters;
+    ExcitationRun& excitation;
   };
 
   DriveTick(const hal::Board& board, const hal::SensorLink* link, Controller& controller,
@@ -63,6 +66,7 @@ class DriveTick {
         stops_(parts.stops),
         motion_(parts.motion),
         parameters_(parts.parameters),
+        excitation_(parts.excitation),
         twist_from_wheel_(model::robot_twist_from_wheels_matrix<float>(config.geometry)),
         tick_period_s_(static_cast<float>(config.tick_period_us) * 1e-6F),
         wheel_radius_m_(static_cast<float>(config.geometry.wheel_radius_m)),
@@ -147,6 +151,7 @@ class DriveTick {
     const hal::AnalogSample analog = board_.analog.latest();
     sensors.current_a =
         Vector3f(analog.motor_current_a[0], analog.motor_current_a[1], analog.motor_current_a[2]);
+    parameters_.wiring().currents_to_motor(sensors.current_a);
     sensors.currents_valid = analog.current_sensing_available;
     sensors.bus_voltage_v = analog.bus_voltage_v;
     sensors.driver_fault = board_.driver.fault_asserted();
@@ -160,8 +165,9 @@ class DriveTick {
     const bool have_counts_before = have_previous_counts_;
     if (have_previous_counts_) {
       for (std::size_t w = 0; w < 3; ++w) {
-        delta_counts[w] =
-            static_cast<std::int16_t>(static_cast<std::uint16_t>(sensors.counts[w] - previous_counts_[w]));
+        delta_counts[w] = parameters_.wiring().wheel_increment(
+            w,
+            static_cast<std::int16_t>(static_cast<std::uint16_t>(sensors.counts[w] - previous_counts_[w])));
         increment_rad(static_cast<Eigen::Index>(w)) = static_cast<float>(delta_counts[w]) * rad_per_count_;
       }
     }
@@ -259,6 +265,7 @@ class DriveTick {
       applied_v.setZero();
     }
     write_outputs(duty, still_driving ? hal::BridgeMode::drive : stops_.resting_bridge_mode());
+    excitation_.tick({delta_counts, sensors.current_a, applied_v, still_driving && !stops_.ramping_down()});
 
     // Telemetry values and the odometry's counts.
     report_.applied_voltage_v = applied_v;
@@ -338,7 +345,7 @@ class DriveTick {
 
   void write_outputs(const std::array<float, 3>& duty, hal::BridgeMode bridge) {
     last_bridge_ = bridge;
-    board_.pwm.set_duties(duty);
+    board_.pwm.set_duties(parameters_.wiring().duties_to_bridge(duty));
     if (board_.pwm.mode() != bridge) {
       board_.pwm.set_mode(bridge);
     }
@@ -367,6 +374,7 @@ class DriveTick {
   StopSupervisor& stops_;
   MotionCommand& motion_;
   const ParameterServer& parameters_;
+  ExcitationRun& excitation_;
   SafetyMonitor safety_;
   SafetySample safety_sample_;
   control::CurrentOffsetEstimator<float> current_offset_;
