@@ -5,6 +5,12 @@
 # with CppUTest's strict group filter (-sg), so ctest reports each group.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CPPUTEST REQUIRED IMPORTED_TARGET cpputest)
+# Under clang's ASan, its leak checker replaces CppUTest's (both would define
+# operator new); CppUTest's header refuses to build otherwise.
+if(KIWI_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set_property(TARGET PkgConfig::CPPUTEST APPEND PROPERTY INTERFACE_COMPILE_DEFINITIONS
+               CPPUTEST_MEM_LEAK_DETECTION_DISABLED)
+endif()
 
 function(kiwi_add_test_program name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;LABELS" ${ARGN})

@@ -200,6 +200,9 @@ def cpp_frames(table):
     out.append(f"inline constexpr std::uint8_t kNodeIdMin = {node['min']};")
     out.append(f"inline constexpr std::uint8_t kNodeIdMax = {node['max']};")
     out.append(f"inline constexpr std::uint8_t kDefaultNodeId = {node['default']};")
+    node_bits = int(node["max"]).bit_length()
+    out.append("// An identifier is base + node id: the mask keeps the base (the message's block).")
+    out.append(f"inline constexpr std::uint16_t kBaseIdMask = {0x7FF & ~((1 << node_bits) - 1):#05x};")
     out.append(f"inline constexpr std::uint32_t kBitrateBitPerS = {table['bitrate_bit_s']};")
     out.append("")
     for name, entries in table["value_tables"].items():
@@ -263,7 +266,7 @@ def cpp_frames(table):
     out.append("")
     out.append("// The message kind whose identifier block (base .. base + 15) holds id.")
     out.append("constexpr bool kind_from_id(std::uint16_t id, MessageKind& kind) {")
-    out.append("  switch (id & 0x7F0U) {")
+    out.append("  switch (id & kBaseIdMask) {")
     for message in table["messages"]:
         out.append(f"    case {message['base_id']:#05x}:")
         out.append(f"      kind = MessageKind::{kind_name(message)};")

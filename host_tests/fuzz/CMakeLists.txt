@@ -8,6 +8,13 @@
 #    gcc too.
 option(KIWI_FUZZ "Link the fuzz targets with libFuzzer (clang only)" OFF)
 add_custom_target(kiwi_fuzzers)
+# libFuzzer's coverage feedback on the code under test: the fuzz targets' own
+# sources (with the header-only codec and application) and the compiled part
+# of the firmware application. Only there: the same build runs the unit tests
+# under ASan, and edge counters would slow the simulations for nothing.
+if(KIWI_FUZZ AND TARGET kiwi_firmware_app)
+  target_compile_options(kiwi_firmware_app PRIVATE -fsanitize=fuzzer-no-link)
+endif()
 
 function(kiwi_add_fuzz_target name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
@@ -19,6 +26,7 @@ function(kiwi_add_fuzz_target name)
   target_link_libraries(fuzz_${name} PRIVATE kiwi_warnings ${ARG_LIBRARIES})
   target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(KIWI_FUZZ)
+    target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer-no-link)
     target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   else()
     target_sources(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)

@@ -24,7 +24,7 @@ TEST_GROUP(DrivetrainPlant) {
   kiwi::model::Parameters parameters = kiwi::model::ethon_paper_parameters();
   kiwi::hil::DrivetrainPlant plant{parameters, 0.001, kiwi::control::PlantEffects{}};  // the linear model
 
-  void run(const kiwi::hil::ActuatorCommand& command, int steps) {
+  void step_for(const kiwi::hil::ActuatorCommand& command, int steps) {
     for (int i = 0; i < steps; ++i) {
       plant.step(command);
     }
@@ -32,7 +32,7 @@ TEST_GROUP(DrivetrainPlant) {
 };
 
 TEST(DrivetrainPlant, SteadyStateSatisfiesBothMotorEquations) {
-  run(drive_with(0.5F, -0.2F, 0.3F), 5000);
+  step_for(drive_with(0.5F, -0.2F, 0.3F), 5000);
   const auto& motor = parameters.motors[0];
   const Eigen::Vector3d speed = plant.wheel_speed_rad_s();
   const Eigen::Vector3d current = plant.motor_current_a();
@@ -64,7 +64,7 @@ TEST(DrivetrainPlant, RealisticEffectsStillDriveTheWheels) {
 }
 
 TEST(DrivetrainPlant, EqualDutiesTurnTheRobotOnTheSpot) {
-  run(drive_with(0.2F, 0.2F, 0.2F), 3000);
+  step_for(drive_with(0.2F, 0.2F, 0.2F), 3000);
   const Eigen::Vector3d twist = plant.body_twist();
   DOUBLES_EQUAL(0.0, twist(0), 1e-9);
   DOUBLES_EQUAL(0.0, twist(1), 1e-9);
@@ -76,9 +76,9 @@ TEST(DrivetrainPlant, EqualDutiesTurnTheRobotOnTheSpot) {
 }
 
 TEST(DrivetrainPlant, EncoderCountsFollowTheWheelAngleAndWrap) {
-  run(drive_with(1.0F, 1.0F, 1.0F), 2000);
+  step_for(drive_with(1.0F, 1.0F, 1.0F), 2000);
   const auto first = plant.sample();
-  run(drive_with(1.0F, 1.0F, 1.0F), 1000);
+  step_for(drive_with(1.0F, 1.0F, 1.0F), 1000);
   const auto second = plant.sample();
   // Increment over 1 s at the (steady) wheel speed, in counts.
   const double counts_per_rad = parameters.encoder_counts_per_wheel_rev() / (2.0 * 3.14159265358979323846);
@@ -90,11 +90,11 @@ TEST(DrivetrainPlant, EncoderCountsFollowTheWheelAngleAndWrap) {
 }
 
 TEST(DrivetrainPlant, CoastingDropsTheCurrentAndTheWheelsSlowDown) {
-  run(drive_with(0.5F, 0.5F, 0.5F), 1000);
+  step_for(drive_with(0.5F, 0.5F, 0.5F), 1000);
   const double speed_driven = plant.wheel_speed_rad_s()(0);
   kiwi::hil::ActuatorCommand coast;
   coast.mode = kiwi::hal::BridgeMode::coast;
-  run(coast, 200);
+  step_for(coast, 200);
   DOUBLES_EQUAL(0.0, plant.motor_current_a().norm(), 1e-3);
   CHECK(std::fabs(plant.wheel_speed_rad_s()(0)) < std::fabs(speed_driven));
   CHECK(plant.wheel_speed_rad_s()(0) * speed_driven > 0.0);  // still rolling the same way

@@ -272,7 +272,7 @@ class Session {
 
  private:
   void handle(const kiwi::hal::CanFrame& frame) {
-    const std::uint16_t base = frame.id & 0x7F0;
+    const std::uint16_t base = frame.id & kiwi::protocol::kBaseIdMask;
     using namespace kiwi::protocol;
     if (base == Heartbeat::kBaseId && decode(frame, heartbeat_) == DecodeStatus::ok) {
       have_heartbeat_ = true;
@@ -601,7 +601,6 @@ int run_main(int argc, char** argv) {
       ok = session.wait_for_state(DriveState::switch_on_disabled, kSilentDriveS);
     } else if (command == "estop") {
       kiwi::protocol::EmergencyStop stop;
-      stop.confirm = 23294;  // 0x5AFE, as the protocol demands
       stop.source = 1;
       session.send(stop);
       session.pump_for(0.2);

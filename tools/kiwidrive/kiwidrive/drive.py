@@ -80,7 +80,7 @@ class Network:
                 # The lock-step HIL exchange (3 frames per millisecond) is for the plant; the
                 # kernel (or python-can) drops it before it costs this process any time.
                 options.setdefault("can_filters", [
-                    {"can_id": m.base, "can_mask": 0x7F0, "extended": False} for m in MESSAGES.values()
+                    {"can_id": m.base, "can_mask": protocol.BASE_ID_MASK, "extended": False} for m in MESSAGES.values()
                     if m.sender != "Plant" and m.name != "HilActuator"])
             if interface == "slcan":
                 options.setdefault("ttyBaudrate", tty_baudrate)

@@ -10,6 +10,9 @@ from . import protocol_table as table
 NODE_ID_MIN = table.NODE_ID["min"]
 NODE_ID_MAX = table.NODE_ID["max"]
 DEFAULT_NODE_ID = table.NODE_ID["default"]
+# An identifier is base + node id: the mask keeps the base (the message's block).
+NODE_ID_MASK = (1 << NODE_ID_MAX.bit_length()) - 1
+BASE_ID_MASK = 0x7FF & ~NODE_ID_MASK
 VALUE_TABLES = table.VALUE_TABLES
 FAULT_BITS = table.FAULT_BITS
 PARAMETERS = table.PARAMETERS
@@ -131,10 +134,10 @@ _BY_BASE = {message.base: message for message in MESSAGES.values()}
 
 def identify(arbitration_id):
     """(Message, node id) of a kiwidrive identifier, or (None, None)."""
-    message = _BY_BASE.get(arbitration_id & ~0xF)
-    if message is None or (arbitration_id & 0xF) > NODE_ID_MAX:
+    message = _BY_BASE.get(arbitration_id & BASE_ID_MASK)
+    if message is None or (arbitration_id & NODE_ID_MASK) > NODE_ID_MAX:
         return None, None
-    return message, arbitration_id & 0xF
+    return message, arbitration_id & NODE_ID_MASK
 
 
 def parameter(name_or_index):
