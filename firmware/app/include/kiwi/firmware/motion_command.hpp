@@ -95,7 +95,10 @@ class MotionCommand {
       reference_.setZero();
       return;
     }
-    const Vector3f target = stopping ? Vector3f::Zero() : target_;
+    Vector3f target = stopping ? Vector3f::Zero() : target_;
+    if (excited_ && !stopping && mode_ == protocol::DriveMode::open_loop_voltage) {
+      target = excitation_v_;  // the drive's own excitation, not the host's voltages
+    }
     if (reference_ == target) {
       return;  // every ramp below leaves a reference at its target
     }
@@ -115,7 +118,7 @@ class MotionCommand {
       }
       case protocol::DriveMode::open_loop_voltage:
         // Identification wants steps; stops are immediate.
-        reference_ = stopping ? Vector3f::Zero() : (excited_ ? excitation_v_ : target);
+        reference_ = target;
         break;
     }
   }
