@@ -13,7 +13,9 @@ MEMORY
   RAM    (rwx) : ORIGIN = 0x20000000, LENGTH = 96K
 }
 
-__stack_size = 16K;
+/* main's frame, with the application, is 4.5 KiB (-fstack-usage), the tick's
+ * deepest chain under 1 KiB: 11 KiB leaves the rest of CCM to the tick's code. */
+__stack_size = 11K;
 ENTRY(Reset_Handler)
 
 SECTIONS
@@ -46,6 +48,19 @@ SECTIONS
     *(.text._ZN*4kiwi8firmware9DriveTick*)
     *(.text._ZN*4kiwi8firmware13SafetyMonitor5check*)
     *(.text._ZN*4kiwi8firmware17DriveStateMachine*)
+    *(.text._ZN*4kiwi8firmware13ExcitationRun*)
+    *(.text._ZN*4kiwi8firmware15CaptureRecorder*)
+    *(.text._ZN*4kiwi8firmware16excitation_value*)
+    /* the excitation's sinf and cosf (newlib's float kernels; their tables stay in flash) */
+    *libm.a:lib_a-sf_sin.o(.text .text.*)
+    *libm.a:lib_a-sf_cos.o(.text .text.*)
+    *libm.a:lib_a-kf_sin.o(.text .text.*)
+    *libm.a:lib_a-kf_cos.o(.text .text.*)
+    *libm.a:lib_a-ef_rem_pio2.o(.text .text.*)
+    *libm.a:lib_a-kf_rem_pio2.o(.text .text.*)
+    *libm.a:lib_a-sf_floor.o(.text .text.*)
+    *libm.a:lib_a-sf_scalbn.o(.text .text.*)
+    *libm.a:lib_a-sf_fabs.o(.text .text.*)
     *(.text._ZN*4kiwi7control15DriveControllerIfE7observe*)
     *(.text._ZN*4kiwi7control15DriveControllerIfE17observe_symmetric*)
     *(.text._ZN*4kiwi7control15DriveControllerIfE7control*)

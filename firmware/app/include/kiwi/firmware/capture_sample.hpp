@@ -38,7 +38,8 @@ inline std::int16_t milli_of(float value) {
   if (milli <= -32768.0F) {
     return -32768;
   }
-  return static_cast<std::int16_t>(std::lround(milli));
+  // Half away from zero, as lround, without its library call in the tick.
+  return static_cast<std::int16_t>(milli >= 0.0F ? milli + 0.5F : milli - 0.5F);
 }
 
 // The sample's bytes on the wire: the nine values little-endian in the order
