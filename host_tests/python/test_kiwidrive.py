@@ -256,6 +256,32 @@ class Parameters(WithFake):
         with self.assertRaisesRegex(kiwidrive.ParameterRefused, r"not_while_enabled \(disable the drive first\)"):
             self.drive.params.write("gain_set", 1)
 
+    def test_a_request_the_adapter_could_not_take_is_sent_again(self):
+        # A full transmit queue (a stalled serial bridge) refuses one write, as
+        # python-can's slcan does with "Could not write to serial device".
+        self.drive.wait_heartbeat()
+        bus, refused = self.drive.network.bus, []
+        original_send = bus.send
+
+        def send_refusing_once(message, timeout=None):
+            if not refused:
+                refused.append(message)
+                raise can.CanOperationError("Could not write to serial device")
+            return original_send(message, timeout)
+        bus.send = send_refusing_once
+        self.assertEqual(100, self.drive.params.read("command_timeout_ms"))
+        self.assertEqual(1, len(refused))
+
+    def test_a_bus_that_takes_no_request_says_so(self):
+        self.drive.wait_heartbeat()
+
+        def send_refusing(message, timeout=None):
+            raise can.CanOperationError("Could not write to serial device")
+        self.drive.network.bus.send = send_refusing
+        self.drive.parameter_timeout_s = 0.05
+        with self.assertRaisesRegex(kiwidrive.BusError, "ParameterRequest to node 1 failed.*is the bus up"):
+            self.drive.params.read("command_timeout_ms")
+
     def test_unknown_name_fails_before_anything_is_sent(self):
         with self.assertRaisesRegex(protocol.ProtocolError, "no parameter 'speed'"):
             self.drive.params.read("speed")

@@ -599,11 +599,20 @@ class Drive:
     # --- parameters
     def _parameter_request(self, operation, index, value=0.0):
         name = protocol.PARAMETERS[index]["name"] if 0 <= index < len(protocol.PARAMETERS) else f"index {index}"
+        op_code = protocol._code("ParameterOperation", operation)
+        send_error = None
         for attempt in range(3):
             with self._condition:
                 self._parameter_responses.clear()
-            self.network.send("ParameterRequest", self.node_id, operation=operation, index=index, value=value)
-            op_code = protocol._code("ParameterOperation", operation)
+            try:
+                self.network.send("ParameterRequest", self.node_id, operation=operation, index=index, value=value)
+            except BusError as error:
+                # The adapter's queue is full (a stalled bus or serial bridge): as a lost
+                # request, tried again once the queue has had time to drain.
+                send_error = error
+                time.sleep(self.parameter_timeout_s)
+                continue
+            send_error = None
 
             def answered():
                 return any(f.values["operation"] == op_code and f.values["index"] == index
@@ -614,6 +623,8 @@ class Drive:
                                     if f.values["operation"] == op_code and f.values["index"] == index)
                     break
         else:
+            if send_error is not None:
+                raise send_error
             self.wait_heartbeat()
             state, faults = self._context()
             raise NoResponse(f"node {self.node_id}: no ParameterResponse to {operation} {name} after 3 tries "
