@@ -89,6 +89,20 @@ class StateMachine(WithFake):
         self.assertEqual(3, len(names))
         self.assertTrue(eventually(lambda: sum(n == "TwistCommand" for n, _ in self.fake.received) >= 5))
 
+    def test_a_state_command_the_adapter_could_not_take_is_sent_again(self):
+        bus, refused = self.drive.network.bus, []
+        original_send = bus.send
+
+        def send_refusing_first_state_command(message, timeout=None):
+            if not refused and protocol.identify(message.arbitration_id)[0].name == "StateCommand":
+                refused.append(message)
+                raise can.CanOperationError("Could not write to serial device")
+            return original_send(message, timeout)
+        bus.send = send_refusing_first_state_command
+        self.drive.enable("twist")
+        self.assertEqual("operation_enabled", self.drive.state)
+        self.assertEqual(1, len(refused))
+
     def test_twist_stream_keeps_the_drive_enabled_past_the_command_timeout(self):
         self.drive.params.write("command_timeout_ms", 100)
         self.drive.enable("twist")

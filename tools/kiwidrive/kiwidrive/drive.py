@@ -433,10 +433,18 @@ class Drive:
         before = self.state
         deadline = time.monotonic() + self.state_timeout_s
         reached = False
+        send_error = None
         while not reached and time.monotonic() < deadline:
             with self._condition:
                 mark = self._heartbeat_count
-            self.network.send("StateCommand", self.node_id, command=command, mode=mode)
+            try:
+                self.network.send("StateCommand", self.node_id, command=command, mode=mode)
+            except BusError as error:
+                # A full transmit queue (a stalled bus or serial bridge): as a lost frame.
+                send_error = error
+                time.sleep(min(0.1, max(0.0, deadline - time.monotonic())))
+                continue
+            send_error = None
             if command == "enable_operation" and STREAM_MOTION_WITH_ENABLE_OPERATION:
                 self._start_stream(mode)
             # A frame lost on a busy bus or in a starved receiver: each command is
@@ -447,6 +455,8 @@ class Drive:
                 break
         if not reached and not self.wait_for_state(wanted, timeout_s=max(0.0, deadline - time.monotonic()),
                                                    after=mark):
+            if send_error is not None:
+                raise send_error
             state, faults = self._context()
             raise TransitionRefused(
                 f"node {self.node_id}: {command} did not reach {wanted} within {self.state_timeout_s:g} s; "
