@@ -28,6 +28,9 @@ DBC_NODE = PROTOCOL["node_id"]["dbc_node_id"]
 STATES = {name: int(code) for code, name in PROTOCOL["value_tables"]["DriveState"].items()}
 COMMANDS = {int(code): name for code, name in PROTOCOL["value_tables"]["StateCommandCode"].items()}
 FAULTS = {entry["name"]: entry["bit"] for entry in PROTOCOL["fault_bits"]}
+PARAMETER_INDEX = {entry["name"]: entry["index"] for entry in PROTOCOL["parameters"]}
+COMMAND_TIMEOUT = PARAMETER_INDEX["command_timeout_ms"]
+FIRST_COMMAND_TIMEOUT = PARAMETER_INDEX["first_command_timeout_ms"]
 STATUS = {name: int(code) for code, name in PROTOCOL["value_tables"]["ParameterStatus"].items()}
 
 # (state, command) -> next state; pairs not listed are refused, "same" leaves the state.
@@ -65,6 +68,7 @@ class FakeDrive:
         self.twist = (0.0, 0.0, 0.0)
         self.last_alive = None
         self.last_motion_s = 0.0
+        self.motion_seen = False  # a motion frame since enable_operation
         self.quick_stop_until = 0.0
         self.received = []  # (message name, values) of every frame for this node
         self.lock = threading.Lock()
@@ -107,7 +111,9 @@ class FakeDrive:
                     next_telemetry = now + self.telemetry_period_s
 
     def _tick(self, now):
-        if self.state == "operation_enabled" and now - self.last_motion_s > self.params[1] / 1000.0:
+        # As the drive: the longer first-command window until the first motion frame.
+        timeout_ms = self.params[COMMAND_TIMEOUT] if self.motion_seen else self.params[FIRST_COMMAND_TIMEOUT]
+        if self.state == "operation_enabled" and now - self.last_motion_s > timeout_ms / 1000.0:
             self._fault("command_timeout")
         if self.state == "quick_stop_active" and now >= self.quick_stop_until:
             self.state = "switch_on_disabled"
@@ -154,6 +160,7 @@ class FakeDrive:
         if target == "operation_enabled":
             self.mode = mode
             self.last_motion_s = now
+            self.motion_seen = False
             self.last_alive = None
         if target == "quick_stop_active":
             self.quick_stop_until = now + 0.1
@@ -169,6 +176,7 @@ class FakeDrive:
             return
         self.last_alive = alive
         self.last_motion_s = now
+        self.motion_seen = True
         if name == "TwistCommand":
             self.twist = (values["xi_dot_m_s"], values["eta_dot_m_s"], values["omega_rad_s"])
 
