@@ -107,9 +107,7 @@ int report_wiring(const ident::CommissioningReport& report) {
   return kWiringFault;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   CLI::App app{"kiwi-ident: identify a Kiwi drivetrain from a capture and validate the result"};
   app.require_subcommand(1);
 
@@ -297,4 +295,19 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 2;
+}
+
+}  // namespace
+
+// Anything the parsers or the libraries throw past run_main ends the program
+// with its message, not with std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kiwi-ident: %s\n", error.what());
+  } catch (...) {
+    std::fprintf(stderr, "kiwi-ident: unexpected error\n");
+  }
+  return 1;
 }
