@@ -17,6 +17,18 @@
 
 #include "simulated_robot.hpp"
 
+// GCC names AddressSanitizer with a macro, clang with a feature test.
+#if defined(__SANITIZE_ADDRESS__)
+#define KIWI_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define KIWI_UNDER_ASAN 1
+#endif
+#endif
+#ifndef KIWI_UNDER_ASAN
+#define KIWI_UNDER_ASAN 0
+#endif
+
 namespace {
 
 using Robot = kiwi::test::SimulatedRobot<kiwi::test::MimoController>;
@@ -169,7 +181,7 @@ int main(int argc, char** argv) {
   require(last.speed_error_rms_rad_s < 1.5 * first.speed_error_rms_rad_s + 0.01,
           "wheel-speed estimate error grew");
   require(last.position_error_m < 0.01 && last.heading_error_rad < 0.002, "odometry drifted");
-#if defined(__SANITIZE_ADDRESS__)
+#if KIWI_UNDER_ASAN
   // ASan keeps freed blocks in a quarantine (up to 256 MB) and its own
   // bookkeeping grows the RSS; a leak is LeakSanitizer's to report at exit.
   std::printf("firmware_endurance: RSS check skipped under AddressSanitizer (LeakSanitizer checks leaks)\n");

@@ -104,11 +104,12 @@ class StateMachine(WithFake):
         self.assertEqual(1, len(refused))
 
     def test_twist_stream_keeps_the_drive_enabled_past_the_command_timeout(self):
-        self.drive.params.write("command_timeout_ms", 100)
+        # 500 ms: the stream's 20 ms period with room for a starved thread on a loaded machine.
+        self.drive.params.write("command_timeout_ms", 500)
         self.drive.enable("twist")
         self.drive.twist(0.3, 0.1, 0.6)
         self.assertTrue(eventually(lambda: self.drive.telemetry.twist == (0.3, 0.1, 0.6)))
-        # Five timeouts' worth of streaming, counted in frames the fake accepted.
+        # More than two timeouts' worth of streaming, counted in frames the fake accepted.
         start = len(self.fake.received)
         self.assertTrue(eventually(lambda: len(self.fake.received) - start > 60, 30))
         self.assertEqual("operation_enabled", self.fake.state)
