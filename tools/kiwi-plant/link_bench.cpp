@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include "command_line.hpp"
@@ -80,9 +81,7 @@ int run_echo_drive(const char* interface_name, std::uint8_t node_id, std::uint64
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   std::string interface_name = "vcan0";
   std::uint64_t exchanges = 20000;
   unsigned node_id = 1;
@@ -141,4 +140,19 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(stats.out_of_order), static_cast<unsigned long long>(stats.undecodable),
       static_cast<unsigned long long>(stats.send_failures));
   return done == exchanges && stats.out_of_order == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+// Anything the parsers or the libraries throw past run_main ends the program
+// with its message, not with std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kiwi-hil-link-bench: %s\n", error.what());
+  } catch (...) {
+    std::fprintf(stderr, "kiwi-hil-link-bench: unexpected error\n");
+  }
+  return 1;
 }

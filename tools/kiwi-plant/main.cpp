@@ -182,9 +182,7 @@ class TruthRecorder {
   std::FILE* file_ = nullptr;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   const Options options = parse(argc, argv);
   kiwi::model::Parameters parameters = kiwi::model::ethon_paper_parameters();
   if (!options.params_path.empty()) {
@@ -330,4 +328,19 @@ int main(int argc, char** argv) {
               plant.pose().x_m, plant.pose().y_m, plant.pose().heading_rad, plant.peak_current_a());
   const bool complete = steps_wanted == 0 || steps == steps_wanted;
   return complete && stats.out_of_order == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+// Anything the parsers or the libraries throw past run_main ends the program
+// with its message, not with std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kiwi-plant: %s\n", error.what());
+  } catch (...) {
+    std::fprintf(stderr, "kiwi-plant: unexpected error\n");
+  }
+  return 1;
 }

@@ -11,6 +11,7 @@
 // --plot runs the scenario with both controllers and plots them side by side.
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -117,9 +118,7 @@ struct CsvWriter {
   }
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   std::string params_path, scenario_name, csv_path, plot_path, gains_path, effects_spec, twist_spec;
   std::string controller_name = "mimo", scalar_name = "double", saturation_name = "direction";
   std::string rotating_ff, shaping, offset_calibration;
@@ -292,4 +291,19 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+// Anything the parsers or the libraries throw past run_main ends the program
+// with its message, not with std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kiwi-sim: %s\n", error.what());
+  } catch (...) {
+    std::fprintf(stderr, "kiwi-sim: unexpected error\n");
+  }
+  return 1;
 }
