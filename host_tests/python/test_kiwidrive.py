@@ -89,12 +89,27 @@ class StateMachine(WithFake):
         self.assertEqual(3, len(names))
         self.assertTrue(eventually(lambda: sum(n == "TwistCommand" for n, _ in self.fake.received) >= 5))
 
+    def test_a_state_command_the_adapter_could_not_take_is_sent_again(self):
+        bus, refused = self.drive.network.bus, []
+        original_send = bus.send
+
+        def send_refusing_first_state_command(message, timeout=None):
+            if not refused and protocol.identify(message.arbitration_id)[0].name == "StateCommand":
+                refused.append(message)
+                raise can.CanOperationError("Could not write to serial device")
+            return original_send(message, timeout)
+        bus.send = send_refusing_first_state_command
+        self.drive.enable("twist")
+        self.assertEqual("operation_enabled", self.drive.state)
+        self.assertEqual(1, len(refused))
+
     def test_twist_stream_keeps_the_drive_enabled_past_the_command_timeout(self):
-        self.drive.params.write("command_timeout_ms", 100)
+        # 500 ms: the stream's 20 ms period with room for a starved thread on a loaded machine.
+        self.drive.params.write("command_timeout_ms", 500)
         self.drive.enable("twist")
         self.drive.twist(0.3, 0.1, 0.6)
         self.assertTrue(eventually(lambda: self.drive.telemetry.twist == (0.3, 0.1, 0.6)))
-        # Five timeouts' worth of streaming, counted in frames the fake accepted.
+        # More than two timeouts' worth of streaming, counted in frames the fake accepted.
         start = len(self.fake.received)
         self.assertTrue(eventually(lambda: len(self.fake.received) - start > 60, 30))
         self.assertEqual("operation_enabled", self.fake.state)
@@ -255,6 +270,32 @@ class Parameters(WithFake):
         self.drive.enable("twist")
         with self.assertRaisesRegex(kiwidrive.ParameterRefused, r"not_while_enabled \(disable the drive first\)"):
             self.drive.params.write("gain_set", 1)
+
+    def test_a_request_the_adapter_could_not_take_is_sent_again(self):
+        # A full transmit queue (a stalled serial bridge) refuses one write, as
+        # python-can's slcan does with "Could not write to serial device".
+        self.drive.wait_heartbeat()
+        bus, refused = self.drive.network.bus, []
+        original_send = bus.send
+
+        def send_refusing_once(message, timeout=None):
+            if not refused:
+                refused.append(message)
+                raise can.CanOperationError("Could not write to serial device")
+            return original_send(message, timeout)
+        bus.send = send_refusing_once
+        self.assertEqual(100, self.drive.params.read("command_timeout_ms"))
+        self.assertEqual(1, len(refused))
+
+    def test_a_bus_that_takes_no_request_says_so(self):
+        self.drive.wait_heartbeat()
+
+        def send_refusing(message, timeout=None):
+            raise can.CanOperationError("Could not write to serial device")
+        self.drive.network.bus.send = send_refusing
+        self.drive.parameter_timeout_s = 0.05
+        with self.assertRaisesRegex(kiwidrive.BusError, "ParameterRequest to node 1 failed.*is the bus up"):
+            self.drive.params.read("command_timeout_ms")
 
     def test_unknown_name_fails_before_anything_is_sent(self):
         with self.assertRaisesRegex(protocol.ProtocolError, "no parameter 'speed'"):

@@ -435,10 +435,18 @@ class Drive:
         before = self.state
         deadline = time.monotonic() + self.state_timeout_s
         reached = False
+        send_error = None
         while not reached and time.monotonic() < deadline:
             with self._condition:
                 mark = self._heartbeat_count
-            self.network.send("StateCommand", self.node_id, command=command, mode=mode)
+            try:
+                self.network.send("StateCommand", self.node_id, command=command, mode=mode)
+            except BusError as error:
+                # A full transmit queue (a stalled bus or serial bridge): as a lost frame.
+                send_error = error
+                time.sleep(min(0.1, max(0.0, deadline - time.monotonic())))
+                continue
+            send_error = None
             if command == "enable_operation" and STREAM_MOTION_WITH_ENABLE_OPERATION:
                 self._start_stream(mode)
             # A frame lost on a busy bus or in a starved receiver: each command is
@@ -449,6 +457,8 @@ class Drive:
                 break
         if not reached and not self.wait_for_state(wanted, timeout_s=max(0.0, deadline - time.monotonic()),
                                                    after=mark):
+            if send_error is not None:
+                raise send_error
             state, faults = self._context()
             raise TransitionRefused(
                 f"node {self.node_id}: {command} did not reach {wanted} within {self.state_timeout_s:g} s; "
@@ -601,11 +611,20 @@ class Drive:
     # --- parameters
     def _parameter_request(self, operation, index, value=0.0):
         name = protocol.PARAMETERS[index]["name"] if 0 <= index < len(protocol.PARAMETERS) else f"index {index}"
+        op_code = protocol._code("ParameterOperation", operation)
+        send_error = None
         for attempt in range(3):
             with self._condition:
                 self._parameter_responses.clear()
-            self.network.send("ParameterRequest", self.node_id, operation=operation, index=index, value=value)
-            op_code = protocol._code("ParameterOperation", operation)
+            try:
+                self.network.send("ParameterRequest", self.node_id, operation=operation, index=index, value=value)
+            except BusError as error:
+                # The adapter's queue is full (a stalled bus or serial bridge): as a lost
+                # request, tried again once the queue has had time to drain.
+                send_error = error
+                time.sleep(self.parameter_timeout_s)
+                continue
+            send_error = None
 
             def answered():
                 return any(f.values["operation"] == op_code and f.values["index"] == index
@@ -616,6 +635,8 @@ class Drive:
                                     if f.values["operation"] == op_code and f.values["index"] == index)
                     break
         else:
+            if send_error is not None:
+                raise send_error
             self.wait_heartbeat()
             state, faults = self._context()
             raise NoResponse(f"node {self.node_id}: no ParameterResponse to {operation} {name} after 3 tries "
