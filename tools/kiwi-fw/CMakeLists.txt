@@ -9,6 +9,6 @@ add_executable(kiwi-fw main.cpp)
 # host/configuration.hpp: the host board's composition root, with the images.
 target_include_directories(kiwi-fw PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/firmware/images)
 target_link_libraries(kiwi-fw PRIVATE kiwi_firmware_app kiwi_control_design kiwi_plant_model kiwi_board kiwi_board_hil kiwi_model_params
-                                      kiwi_warnings)
+                                      kiwi_warnings kiwi_tool_cli)
 # Real-time tick plus the in-process plant: optimised even in a Debug build.
 target_compile_options(kiwi-fw PRIVATE -O2)

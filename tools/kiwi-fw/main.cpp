@@ -42,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "drivetrain_plant.hpp"
 #include "host/configuration.hpp"
 #include "host_power_stage.hpp"
@@ -368,12 +369,5 @@ int run_main(int argc, char** argv) {
 // Anything the parsers or the libraries throw past run_main ends the program
 // with its message, not with std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return run_main(argc, argv);
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "kiwi-fw: %s\n", error.what());
-  } catch (...) {
-    std::fprintf(stderr, "kiwi-fw: unexpected error\n");
-  }
-  return 2;
+  return kiwi::tools::run_reporting_errors("kiwi-fw", run_main, argc, argv, 2);
 }

@@ -16,8 +16,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   set(KIWI_NUMERIC_OPT -O2)
   add_subdirectory(${KIWI_ROOT}/model model)
   add_subdirectory(${KIWI_ROOT}/control control)
+  add_subdirectory(${KIWI_ROOT}/tools/common common)
 endif()
 
-find_package(CLI11 CONFIG REQUIRED)  # Debian libcli11-dev
 add_executable(kiwi-gains main.cpp)
-target_link_libraries(kiwi-gains PRIVATE kiwi_control_design kiwi_model_params kiwi_warnings CLI11::CLI11)
+target_link_libraries(kiwi-gains PRIVATE kiwi_control_design kiwi_model_params kiwi_warnings kiwi_tool_cli)

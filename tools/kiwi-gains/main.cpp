@@ -114,12 +114,5 @@ int run_main(int argc, char** argv) {
 // Anything the parsers or the libraries throw past run_main ends the program
 // with its message, not with std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return run_main(argc, argv);
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "kiwi-gains: %s\n", error.what());
-  } catch (...) {
-    std::fprintf(stderr, "kiwi-gains: unexpected error\n");
-  }
-  return 2;
+  return kiwi::tools::run_reporting_errors("kiwi-gains", run_main, argc, argv, 2);
 }

@@ -7,4 +7,4 @@ target_link_libraries(kiwi_ident_procedure PUBLIC kiwi_ident kiwi_plant_model PR
 target_compile_options(kiwi_ident_procedure PRIVATE ${KIWI_NUMERIC_OPT})
 
 add_executable(kiwi-ident main.cpp)
-target_link_libraries(kiwi-ident PRIVATE kiwi_ident_procedure kiwi_warnings)
+target_link_libraries(kiwi-ident PRIVATE kiwi_ident_procedure kiwi_warnings kiwi_tool_cli)

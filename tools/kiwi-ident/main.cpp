@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "kiwi/ident/capture.hpp"
 #include "kiwi/ident/commissioning.hpp"
 #include "kiwi/ident/fit.hpp"
@@ -302,12 +303,5 @@ int run_main(int argc, char** argv) {
 // Anything the parsers or the libraries throw past run_main ends the program
 // with its message, not with std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return run_main(argc, argv);
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "kiwi-ident: %s\n", error.what());
-  } catch (...) {
-    std::fprintf(stderr, "kiwi-ident: unexpected error\n");
-  }
-  return 1;
+  return kiwi::tools::run_reporting_errors("kiwi-ident", run_main, argc, argv, 1);
 }

@@ -5,11 +5,8 @@ add_library(kiwi_plant_link STATIC plant_link.cpp)
 target_include_directories(kiwi_plant_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kiwi_plant_link PUBLIC kiwi_board kiwi_protocol PRIVATE kiwi_warnings)
 
-find_package(CLI11 CONFIG REQUIRED)  # Debian libcli11-dev
 add_executable(kiwi-hil-link-bench link_bench.cpp)
-target_link_libraries(kiwi-hil-link-bench PRIVATE kiwi_plant_link kiwi_warnings CLI11::CLI11)
-# The command-line convention shared with kiwi-gains.
-target_include_directories(kiwi-hil-link-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../kiwi-gains)
+target_link_libraries(kiwi-hil-link-bench PRIVATE kiwi_plant_link kiwi_warnings kiwi_tool_cli)
 
 # The simulated drivetrain is the control library's PlantSimulator.
 if(NOT EXISTS ${PROJECT_SOURCE_DIR}/control/sim/include/kiwi/control/plant_simulator.hpp)
@@ -20,9 +17,7 @@ add_library(kiwi_plant_model STATIC drivetrain_plant.cpp misbehaviour.cpp)
 target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_sim kiwi_model_core PRIVATE kiwi_warnings)
 
 add_executable(kiwi-plant main.cpp)
-target_link_libraries(kiwi-plant PRIVATE kiwi_plant_model kiwi_model_params kiwi_warnings CLI11::CLI11)
-# The command-line convention shared with kiwi-gains.
-target_include_directories(kiwi-plant PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../kiwi-gains)
+target_link_libraries(kiwi-plant PRIVATE kiwi_plant_model kiwi_model_params kiwi_warnings kiwi_tool_cli)
 
 # The plant integrates ~50 RK4 sub-steps per millisecond: it has to keep up
 # with real time (and the HIL tests) even in a Debug build.

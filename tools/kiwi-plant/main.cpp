@@ -335,12 +335,5 @@ int run_main(int argc, char** argv) {
 // Anything the parsers or the libraries throw past run_main ends the program
 // with its message, not with std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return run_main(argc, argv);
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "kiwi-plant: %s\n", error.what());
-  } catch (...) {
-    std::fprintf(stderr, "kiwi-plant: unexpected error\n");
-  }
-  return 1;
+  return kiwi::tools::run_reporting_errors("kiwi-plant", run_main, argc, argv, 1);
 }

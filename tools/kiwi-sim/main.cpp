@@ -298,12 +298,5 @@ int run_main(int argc, char** argv) {
 // Anything the parsers or the libraries throw past run_main ends the program
 // with its message, not with std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return run_main(argc, argv);
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "kiwi-sim: %s\n", error.what());
-  } catch (...) {
-    std::fprintf(stderr, "kiwi-sim: unexpected error\n");
-  }
-  return 1;
+  return kiwi::tools::run_reporting_errors("kiwi-sim", run_main, argc, argv, 1);
 }
