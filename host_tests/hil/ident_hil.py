@@ -11,10 +11,8 @@ usage: ident_hil.py BUILD_DIR SOURCE_DIR
 """
 
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
 import time
 import unittest
 from pathlib import Path
@@ -22,6 +20,7 @@ from pathlib import Path
 BUILD, SOURCE = Path(sys.argv[1]).resolve(), Path(sys.argv[2]).resolve()
 sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
 import kiwidrive  # noqa: E402
+from hil_processes import Processes  # noqa: E402
 
 IFACE = os.environ.get("KIWI_CAN", "vcan0")
 PARAMS = SOURCE / "model/params/ethon-realistic.csv"
@@ -30,16 +29,10 @@ PLANT = BUILD / "tools/kiwi-plant/kiwi-plant"
 IDENT = BUILD / "tools/kiwi-ident/kiwi-ident"
 WAIT_S = 60.0  # bound on any wait: UML's one CPU runs the drive, the plant and this
 PULSES_MS = 3620  # ident's commissioning schedule at 1 ms a sample (docs/protocol.md)
-work = Path(tempfile.mkdtemp(prefix="ident-hil."))
-processes = []
+hil = Processes("ident-hil.")
+work = hil.work
+start = hil.start
 network = drive = None
-
-
-def start(name, *argv):
-    log = open(work / f"{name}.log", "w+")
-    process = subprocess.Popen([str(a) for a in argv], stdout=log, stderr=subprocess.STDOUT)
-    processes.append((name, process, log))
-    return process, log
 
 
 def setUpModule():
@@ -62,17 +55,7 @@ def setUpModule():
 def tearDownModule():
     if network is not None:
         network.close()
-    for _, process, _ in processes:
-        if process.poll() is None:
-            process.terminate()
-    for name, process, log in processes:
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-        log.seek(0)
-        print(f"--- {name}\n{log.read()}", file=sys.stderr)
-    shutil.rmtree(work, ignore_errors=True)
+    hil.close()
 
 
 def commission(name):

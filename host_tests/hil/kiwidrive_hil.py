@@ -15,10 +15,8 @@ import contextlib
 import io
 import os
 import re
-import shutil
 import subprocess
 import sys
-import tempfile
 import time
 import unittest
 from pathlib import Path
@@ -26,6 +24,7 @@ from pathlib import Path
 BUILD, SOURCE = Path(sys.argv[1]).resolve(), Path(sys.argv[2]).resolve()
 sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
 import kiwidrive  # noqa: E402
+from hil_processes import Processes  # noqa: E402
 from kiwidrive import cli  # noqa: E402
 
 IFACE = os.environ.get("KIWI_CAN", "vcan0")
@@ -33,15 +32,9 @@ PARAMS = SOURCE / "model/params/ethon-realistic.csv"
 FW = BUILD / "tools/kiwi-fw/kiwi-fw"
 PLANT = BUILD / "tools/kiwi-plant/kiwi-plant"
 WAIT_S = 30.0  # bound on any wait for the drive: UML's one CPU runs two drives, a plant and this
-work = Path(tempfile.mkdtemp(prefix="kiwidrive-hil."))
-processes = []
-
-
-def start(name, *argv):
-    log = open(work / f"{name}.log", "w+")
-    process = subprocess.Popen([str(a) for a in argv], stdout=log, stderr=subprocess.STDOUT)
-    processes.append((name, process, log))
-    return process, log
+hil = Processes("kiwidrive-hil.")
+work = hil.work
+start = hil.start
 
 
 def start_drive(name, plant, rate_hz=1000):
@@ -118,17 +111,7 @@ network = None
 def tearDownModule():
     if network is not None:
         network.close()
-    for name, process, log in processes:
-        if process.poll() is None:
-            process.terminate()
-    for name, process, log in processes:
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-        log.seek(0)
-        print(f"--- {name}\n{log.read()}", file=sys.stderr)
-    shutil.rmtree(work, ignore_errors=True)
+    hil.close()
 
 
 def wait_until(predicate, what):

@@ -1,0 +1,36 @@
+"""The processes a Python HIL test starts (kiwi-fw, kiwi-plant): each logs to
+a file in the test's own work directory; close() stops them all and prints
+their logs, so a failing test shows what the drive and the plant said."""
+
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+
+class Processes:
+    def __init__(self, prefix):
+        self.work = Path(tempfile.mkdtemp(prefix=prefix))
+        self._started = []
+
+    def start(self, name, *argv):
+        log = open(self.work / f"{name}.log", "w+")
+        process = subprocess.Popen([str(a) for a in argv], stdout=log, stderr=subprocess.STDOUT)
+        self._started.append((name, process, log))
+        return process, log
+
+    def close(self):
+        for _, process, _ in self._started:
+            if process.poll() is None:
+                process.terminate()
+        for name, process, log in self._started:
+            try:
+                process.wait(10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+            log.seek(0)
+            print(f"--- {name}\n{log.read()}", file=sys.stderr)
+            log.close()
+        self._started.clear()
+        shutil.rmtree(self.work, ignore_errors=True)
