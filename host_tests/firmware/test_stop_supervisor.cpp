@@ -5,23 +5,8 @@
 #include <cstdint>
 #include <limits>
 
-#include "app_test_support.hpp"
+#include "app_test_names.hpp"
 #include "eigen_checks.hpp"
-
-using kiwi::fakes::FakeController;
-using kiwi::fakes::FakeGainSetController;
-using kiwi::hal::BridgeMode;
-using kiwi::test::AppHarness;
-using kiwi::test::DriveState;
-using kiwi::test::ParameterIndex;
-using kiwi::test::StateCommandCode;
-using kiwi::test::Vector3f;
-namespace protocol = kiwi::protocol;
-namespace fault = kiwi::protocol::fault;
-using Operation = kiwi::protocol::ParameterOperation;
-using Status = kiwi::protocol::ParameterStatus;
-using kiwi::test::check_outputs_off;
-using namespace kiwi::test::ticks;
 
 TEST_GROUP(StopSupervisor) {
   AppHarness<> h;
