@@ -85,6 +85,7 @@ def python_table(protocol):
             "base": base,
             "dlc": message["dlc"],
             "sender": message["sender"],
+            "receivers": message["receivers"],
             "period_parameter": message.get("period_parameter"),
             "signals": signals,
         })

@@ -6,8 +6,10 @@ CAN exists only inside user-mode-linux and Chromium only runs on the host:
 vcan0 out as an slcan pseudo-terminal; on the host this process opens that
 as its CAN channel and serves the console from it (console.serve, what
 `kiwidrive ui` runs), and console_browser.cjs drives the page in headless
-Chromium. Telemetry periods are lowered first (the bridge carries about 470
-frames/s out of UML). Every wait is on reported state.
+Chromium. The bridge carries a few hundred frames/s out of UML, so only the
+frames a host receives cross it (KIWI_SLCAN_FILTERS, from the generated
+table), not the lock-step link's three frames a tick, and the telemetry
+periods are lowered first. Every wait is on reported state.
 
 usage: kiwidrive_console_test.py BUILD_DIR SOURCE_DIR SCREENSHOT.png
 """
@@ -26,6 +28,7 @@ SCREENSHOT = Path(sys.argv[3]).resolve()
 sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
 import kiwidrive  # noqa: E402
 from kiwidrive import console  # noqa: E402
+from kiwidrive import protocol  # noqa: E402
 
 WEB = SOURCE / "tools/kiwidrive/web"
 WAIT_S = 120.0
@@ -64,8 +67,10 @@ kill %1 %2; wait
 """)
     inside.chmod(0o755)
     pts_file = work / "pts"
+    host_frames = " ".join(f"{m['base']:03X}:{protocol.BASE_ID_MASK:03X}" for m in protocol.table.MESSAGES
+                           if "Host" in m["receivers"])
     uml = subprocess.Popen([str(SOURCE / "scripts/with-vcan"), "--slcan", str(inside)],
-                           env=dict(os.environ, KIWI_SLCAN_PTS_FILE=str(pts_file)))
+                           env=dict(os.environ, KIWI_SLCAN_PTS_FILE=str(pts_file), KIWI_SLCAN_FILTERS=host_frames))
     network = None
     try:
         wait_for(pts_file, "the slcan bridge", uml)
