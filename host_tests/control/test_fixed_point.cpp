@@ -29,6 +29,26 @@ TEST(FixedPoint, GainsAreQuantisedToWithinAPartPerMillion) {
   CHECK(kiwi::control::worst_quantisation_error(g.mimo, f) < 1e-6);
 }
 
+// A gain set keeps the formats of the model it was designed from when it runs
+// on another plant (kiwi-sim --gains on a hidden robot): a plant with a quarter
+// of the resistance and four times the mass would move the current and force
+// formats by two bits each if they were taken from it.
+TEST(FixedPoint, FormatsComeFromTheDesignModelNotThePlant) {
+  const auto& design = kiwi::test::realistic_parameters();
+  const auto& g = kiwi::test::realistic_gains_20khz();
+  auto plant = design;
+  for (auto& motor : plant.motors) {
+    motor.resistance_ohm /= 4.0;
+  }
+  plant.body.mass_kg *= 4.0;
+  const auto from_design = kiwi::control::choose_fixed_format(g.mimo, design);
+  const auto on_plant = kiwi::control::choose_fixed_format(g.mimo, plant);
+  LONGS_EQUAL(from_design.current_bits, on_plant.current_bits);
+  LONGS_EQUAL(from_design.force_bits, on_plant.force_bits);
+  LONGS_EQUAL(from_design.speed_bits, on_plant.speed_bits);
+  LONGS_EQUAL(from_design.twist_bits, on_plant.twist_bits);
+}
+
 // On the same inputs (the double controller drives the plant, the fixed-point
 // one only listens), 0.3 s of a shaped step. The integer states are rounded to
 // 2^−21 rad/s, 2^−25 A, 2^−28 rad, so each tick's voltage differs by ~1e-5 V;

@@ -128,7 +128,8 @@ int run_main(int argc, char** argv) {
   bool no_current = false;
   bool list = false;
   CLI::App app{"kiwi-sim: closed-loop benchmark of the drive controllers on the plant simulator", "kiwi-sim"};
-  app.add_option("--params", params_path, "parameter file (model/params/*.csv)")->option_text("FILE");
+  app.add_option("--params", params_path, "the plant's parameter file (model/params/*.csv)")
+      ->option_text("FILE");
   app.add_option("--controller", controller_name, "mimo or pi")->option_text("mimo|pi");
   app.add_option("--scenario", scenario_name, "named scenario (see --list)")->option_text("NAME");
   app.add_option("--twist", twist_spec, "a constant twist command")->option_text("VXI,VETA,OMEGA");
@@ -144,7 +145,10 @@ int run_main(int argc, char** argv) {
   app.add_option("--offset-calibration", offset_calibration, "learn the current-sense offset at rest first")
       ->option_text("on|off");
   app.add_flag("--no-current-sensing", no_current, "the board has no shunts");
-  app.add_option("--gains", gains_path, "gain file (kiwi-gains --gain-file)")->option_text("FILE");
+  app.add_option("--gains", gains_path,
+                 "gain file (kiwi-gains --gain-file): controller and observer designed from its own model, "
+                 "run on the --params plant; default: designed from --params")
+      ->option_text("FILE");
   app.add_option("--effects", effects_spec, "plant effects on or off")->option_text("+name,-name,...");
   app.add_flag("--list", list, "print the scenario names");
   kiwi::tools::parse_or_exit(app, argc, argv, usage);

@@ -144,6 +144,9 @@ double from_fixed(std::int32_t raw, int bits) {
   return fixed::from_q<double>(raw, bits);
 }
 
+// The design model's values (R, limits, mass, pitch radius) come from the gains,
+// so a gain set run on another plant keeps its own formats; p supplies only the
+// hardware that identification takes unchanged from the base file (bus, wheel, encoder).
 FixedFormat choose_fixed_format(const DriveGains<double>& g, const model::Parameters& p) {
   FixedFormat f;
   double no_load = 0.0;
@@ -151,18 +154,17 @@ FixedFormat choose_fixed_format(const DriveGains<double>& g, const model::Parame
   for (std::size_t w = 0; w < 3; ++w) {
     no_load =
         std::max(no_load, p.electronics.bus_voltage_v / g.back_emf_v_per_rad_s(static_cast<Eigen::Index>(w)));
-    stall = std::max(stall, p.electronics.bus_voltage_v / p.motors[w].resistance_ohm);
+    stall = std::max(stall, p.electronics.bus_voltage_v / g.resistance_ohm(static_cast<Eigen::Index>(w)));
   }
-  const double speed = std::max(p.electronics.wheel_speed_limit_rad_s, no_load);
+  const double speed = std::max(g.wheel_speed_limit_rad_s, no_load);
   f.speed_bits = bits_for_range(speed);
-  f.current_bits = bits_for_range(std::max(stall, p.electronics.current_limit_a));
+  f.current_bits = bits_for_range(std::max(stall, g.current_limit_a));
   f.voltage_bits = bits_for_range(p.electronics.bus_voltage_v);
   f.angle_bits = bits_for_range(std::max(1.0, speed * g.ts_s));
   f.integrator_bits = bits_for_range(g.integrator_limit_rad);
   const double wheel_travel = speed * p.geometry.wheel_radius_m;
   const bool shaping = g.twist_accel_limit < kUnlimited && g.twist_jerk_limit < kUnlimited;
-  double twist_bound =
-      std::max(wheel_travel, wheel_travel / p.geometry.pitch_radius_m);  // ω command in rad/s
+  double twist_bound = std::max(wheel_travel, wheel_travel / g.pitch_radius_m);  // ω command in rad/s
   if (shaping) {
     twist_bound = std::max({twist_bound, g.twist_accel_limit, g.twist_jerk_limit});
   }
@@ -170,7 +172,7 @@ FixedFormat choose_fixed_format(const DriveGains<double>& g, const model::Parame
   const Eigen::Matrix3d k = matrices(g).weighted_inverse_kinematics;
   const double wheel_accel = shaping ? k.cwiseAbs().rowwise().sum().maxCoeff() * g.twist_accel_limit : 1.0;
   f.wheel_accel_bits = bits_for_range(wheel_accel);
-  f.force_bits = bits_for_range(p.body.mass_kg * wheel_travel * wheel_travel / p.geometry.pitch_radius_m);
+  f.force_bits = bits_for_range(g.body_mass_kg * wheel_travel * wheel_travel / g.pitch_radius_m);
   return f;
 }
 
