@@ -10,3 +10,11 @@ target_compile_definitions(ident_tests PRIVATE KIWI_MODEL_PARAMS_DIR="${KIWI_MOD
 add_test(NAME ident_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:kiwi-ident>
          ${KIWI_MODEL_PARAMS_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(ident_cli PROPERTIES LABELS "unit;ident" TIMEOUT 120)
+
+# Closing the loop: gains from the identified file, run by kiwi-sim on the
+# hidden plant, keep the twist direction within 1 degree; the nominal file's do worse.
+add_test(NAME ident_closed_loop
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop_test.sh $<TARGET_FILE:kiwi-ident>
+                 $<TARGET_FILE:kiwi-gains> $<TARGET_FILE:kiwi-sim> ${KIWI_MODEL_PARAMS_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/closed_loop)
+set_tests_properties(ident_closed_loop PROPERTIES LABELS "unit;ident" TIMEOUT 240)
