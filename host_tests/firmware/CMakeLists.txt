@@ -46,9 +46,11 @@ if(TARGET kiwi_control_design)
   add_test(NAME firmware.endurance_1h COMMAND firmware_endurance --seconds 3600)
   set_tests_properties(firmware.endurance_1h PROPERTIES LABELS "firmware;endurance" TIMEOUT 300)
   # The same checks over two simulated minutes: what the host-asan run
-  # (scripts/asan) takes instead of the hour.
+  # (scripts/asan) takes instead of the hour. Its work is fixed (120 000
+  # ticks, about 75 s of CPU under ASan); the timeout only catches a hang, so
+  # it leaves room for a machine that shares its two cores with three lanes.
   add_test(NAME firmware.endurance_2min COMMAND firmware_endurance --seconds 120)
-  set_tests_properties(firmware.endurance_2min PROPERTIES LABELS "firmware" TIMEOUT 300)
+  set_tests_properties(firmware.endurance_2min PROPERTIES LABELS "firmware" TIMEOUT 900)
 
   # Figures, not a test: what a tick costs on this host (build it in host-release).
   add_executable(firmware_tick_benchmark tick_benchmark.cpp)
