@@ -141,7 +141,7 @@ int run_main(int argc, char** argv) {
   // kiwi-plant's misbehaviour options (tools/kiwi-plant/misbehaviour.hpp), same names and values.
   hil::Misbehaviour misbehaviour;
   for (const char* name : {"--reverse-motor", "--reverse-encoder", "--swap-motors", "--dead-encoder",
-                           "--open-lead", "--wheel-param"}) {
+                           "--open-lead", "--wheel-param", "--wheel-grip"}) {
     simulate
         ->add_option_function<std::vector<std::string>>(
             name,
@@ -154,7 +154,7 @@ int run_main(int argc, char** argv) {
                 }
               }
             },
-            "Wiring fault or wheel override, as kiwi-plant takes it")
+            "Wiring fault, wheel override or wheel grip, as kiwi-plant takes it")
         ->take_all();
   }
 
@@ -206,6 +206,7 @@ int run_main(int argc, char** argv) {
       if (coulomb_nm >= 0.0) {
         robot.effects.coulomb_torque_nm = coulomb_nm;
       }
+      robot.effects = hil::with_grip(robot.effects, misbehaviour, robot.truth);
       ident::ProcedureSettings settings;
       settings.seed = seed;
       const auto outcome = ident::simulate_procedure(robot, ident::procedure_excitations(nominal, settings));

@@ -108,7 +108,8 @@ Options parse(int argc, char** argv) {
                "the linear model only (no friction, PWM steps, bus sag, sensor noise)");
   // Misbehaviour (misbehaviour.hpp): each option may repeat; its parser checks the values.
   const char* const misbehaviour_options[] = {"--reverse-motor", "--reverse-encoder", "--swap-motors",
-                                              "--dead-encoder",  "--open-lead",       "--wheel-param"};
+                                              "--dead-encoder",  "--open-lead",       "--wheel-param",
+                                              "--wheel-grip"};
   std::vector<std::vector<std::string>> misbehaviour_values(std::size(misbehaviour_options));
   for (std::size_t k = 0; k < std::size(misbehaviour_options); ++k) {
     app.add_option(misbehaviour_options[k], misbehaviour_values[k], "a wiring fault or wheel override")
@@ -210,8 +211,9 @@ int run_main(int argc, char** argv) {
   kiwi::board::HostClock wall;
   kiwi::hil::PlantLink link{bus, static_cast<std::uint8_t>(options.node_id), wall};
   link.reserve_round_trips(steps_wanted > 0 ? steps_wanted : 600'000);
-  const kiwi::control::PlantEffects effects =
-      options.ideal ? kiwi::control::PlantEffects{} : kiwi::hil::realistic_effects(options.seed);
+  const kiwi::control::PlantEffects effects = kiwi::hil::with_grip(
+      options.ideal ? kiwi::control::PlantEffects{} : kiwi::hil::realistic_effects(options.seed),
+      options.misbehaviour, parameters);
   kiwi::hil::DrivetrainPlant plant{parameters, period_s, effects, options.misbehaviour.faults};
   TruthRecorder truth{options.csv_path};
   const std::uint64_t record_every =

@@ -8,6 +8,8 @@ namespace kiwi::hil {
 
 namespace {
 
+constexpr double kGravityM_s2 = 9.81;
+
 std::size_t channel(const std::string& option, const std::string& text) {
   if (text == "1" || text == "2" || text == "3") {
     return static_cast<std::size_t>(text[0] - '1');
@@ -60,6 +62,25 @@ bool parse_misbehaviour_option(const std::string& option, const std::string& val
     }
     misbehaviour.overrides.push_back(o);
     apply_overrides(model::Parameters{}, {o});  // rejects an unknown name now, not at start-up
+  } else if (option == "--wheel-grip") {
+    const auto colon = value.find(':');
+    if (colon == std::string::npos) {
+      throw std::invalid_argument("--wheel-grip wants N:MU, not '" + value + "'");
+    }
+    const std::size_t wheel = channel(option, value.substr(0, colon));
+    const std::string number = value.substr(colon + 1);
+    std::size_t used = 0;
+    double mu = 0.0;
+    try {
+      mu = std::stod(number, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != number.size() || !(mu > 0.0) || !std::isfinite(mu)) {
+      throw std::invalid_argument("--wheel-grip wants a positive friction coefficient after ':', not '" + number +
+                                  "'");
+    }
+    misbehaviour.grip_coefficient[wheel] = mu;
   } else {
     return false;
   }
@@ -90,6 +111,20 @@ model::Parameters apply_overrides(const model::Parameters& parameters,
   return p;
 }
 
+control::PlantEffects with_grip(const control::PlantEffects& effects, const Misbehaviour& misbehaviour,
+                                const model::Parameters& parameters) {
+  control::PlantEffects out = effects;
+  const double normal_load_n = parameters.body.mass_kg * kGravityM_s2 / 3.0;
+  for (std::size_t w = 0; w < 3; ++w) {
+    if (std::isfinite(misbehaviour.grip_coefficient[w])) {
+      out.wheel_slip = true;
+      out.traction_limit_nm[w] =
+          misbehaviour.grip_coefficient[w] * normal_load_n * parameters.geometry.wheel_radius_m;
+    }
+  }
+  return out;
+}
+
 std::string describe(const Misbehaviour& misbehaviour) {
   const WiringFaults& f = misbehaviour.faults;
   std::string out;
@@ -110,6 +145,11 @@ std::string describe(const Misbehaviour& misbehaviour) {
     }
     if (f.motor_of_channel[c] > c) {
       add("motors " + n + " and " + std::to_string(f.motor_of_channel[c] + 1) + " swapped");
+    }
+  }
+  for (std::size_t w = 0; w < 3; ++w) {
+    if (std::isfinite(misbehaviour.grip_coefficient[w])) {
+      add("wheel " + std::to_string(w + 1) + " grip mu = " + std::to_string(misbehaviour.grip_coefficient[w]));
     }
   }
   for (const auto& o : misbehaviour.overrides) {

@@ -9,6 +9,10 @@
 //   friction         Coulomb (smoothed sign) + viscous, at the wheel
 //   spread           per-motor R and k_t factors (k_e follows k_t: same constant in SI)
 //   disturbance      an external torque per wheel, set by the caller
+//   wheel slip       the body gets its own twist; the floor's push on each wheel is the
+//                    one that keeps it rolling, bounded by its traction limit μ·N·r: a
+//                    wheel asked for more spins against the floor, braked by the limit,
+//                    until it rolls again (only with a body: mass > 0)
 // Header-only, fixed-size, no heap: the boards also run it on the target.
 // What the H-bridges put across the motors: h_bridge.hpp.
 #pragma once
@@ -44,6 +48,11 @@ struct PlantEffects {
   double friction_smoothing_rad_s = 0.05;  // width of the smoothed sign
   std::array<double, 3> resistance_factor{1.0, 1.0, 1.0};
   std::array<double, 3> torque_constant_factor{1.0, 1.0, 1.0};
+  bool wheel_slip = false;
+  // Largest floor-contact torque at each wheel [N·m]; infinity: the wheel never slips.
+  std::array<double, 3> traction_limit_nm{HUGE_VAL, HUGE_VAL, HUGE_VAL};
+  // A rolling wheel's integration drift from the body decays in this time.
+  double rolling_stabilisation_s = 1e-3;
   std::uint32_t noise_seed = 12345;
 };
 
@@ -77,6 +86,24 @@ class PlantSimulator {
     counts_per_wheel_rad_ = static_cast<Scalar>(p.encoder_counts_per_wheel_rev() / (2.0 * model::kPi));
     nominal_bus_v_ = static_cast<Scalar>(p.electronics.bus_voltage_v);
     current_noise_a_ = static_cast<Scalar>(p.electronics.current_noise_a);
+    slip_ = effects.wheel_slip && p.body.mass_kg > 0.0;
+    if (slip_) {
+      const Eigen::Matrix3d wheels_from_twist = model::wheel_speeds_from_twist_matrix<double>(p.geometry);
+      const Eigen::Vector3d body_inertia(p.body.mass_kg, p.body.mass_kg,
+                                         0.5 * p.body.mass_kg * p.body.radius_m * p.body.radius_m);
+      // Slip acceleration per unit contact torque: the wheel's own (n1/Θ_Σ) and the body's (J D⁻¹ Jᵀ).
+      Eigen::Matrix3d compliance =
+          wheels_from_twist * body_inertia.cwiseInverse().asDiagonal() * wheels_from_twist.transpose();
+      for (int w = 0; w < 3; ++w) {
+        const auto i = static_cast<std::size_t>(w);
+        wheel_inertia_inv_(w) = static_cast<Scalar>(1.0 / p.motors[i].resultant_inertia_kg_m2);
+        traction_limit_nm_(w) = static_cast<Scalar>(effects.traction_limit_nm[i]);
+        compliance(w, w) += p.gear_ratio / p.motors[i].resultant_inertia_kg_m2;
+      }
+      slip_compliance_ = compliance.cast<Scalar>();
+      wheels_from_twist_ = wheels_from_twist.cast<Scalar>();
+      body_inertia_inv_ = body_inertia.cwiseInverse().cast<Scalar>();
+    }
     // RK4 is accurate to ~1e-5 per step at h ≤ τ/6.
     substeps_ = static_cast<int>(std::ceil(control_period_s / (shortest_tau / 6.0)));
     substeps_ = substeps_ < 1 ? 1 : substeps_;
@@ -87,6 +114,7 @@ class PlantSimulator {
   void reset() {
     speed_.setZero();
     current_.setZero();
+    twist_.setZero();
     disturbance_nm_.setZero();
     applied_v_.setZero();
     for (int w = 0; w < 3; ++w) {
@@ -125,18 +153,21 @@ class PlantSimulator {
     exact_increment_rad_.setZero();
     for (int s = 0; s < substeps_; ++s) {
       applied_v_ = duty_ * bus_v_;
-      // Classical RK4 on [ω, i]; the angle uses the same stage speeds.
+      // Classical RK4 on [ω, i] (and the body's twist ν when wheels slip);
+      // the angle uses the same stage speeds.
       Vector k1w, k1i, k2w, k2i, k3w, k3i, k4w, k4i;
-      derivative(speed_, current_, k1w, k1i);
+      Vector k1v = Vector::Zero(), k2v = Vector::Zero(), k3v = Vector::Zero(), k4v = Vector::Zero();
       const Scalar half = h_ / Scalar(2);
-      derivative(speed_ + half * k1w, current_ + half * k1i, k2w, k2i);
-      derivative(speed_ + half * k2w, current_ + half * k2i, k3w, k3i);
-      derivative(speed_ + h_ * k3w, current_ + h_ * k3i, k4w, k4i);
+      derivative(speed_, current_, twist_, k1w, k1i, k1v);
+      derivative(speed_ + half * k1w, current_ + half * k1i, twist_ + half * k1v, k2w, k2i, k2v);
+      derivative(speed_ + half * k2w, current_ + half * k2i, twist_ + half * k2v, k3w, k3i, k3v);
+      derivative(speed_ + h_ * k3w, current_ + h_ * k3i, twist_ + h_ * k3v, k4w, k4i, k4v);
       const Scalar sixth = h_ / Scalar(6);
       const Vector angle_step =
           sixth * (Scalar(6) * speed_ + h_ * (k1w + k2w + k3w));  // ∫ω over the step, RK4 stages
       speed_ += sixth * (k1w + Scalar(2) * k2w + Scalar(2) * k3w + k4w);
       current_ += sixth * (k1i + Scalar(2) * k2i + Scalar(2) * k3i + k4i);
+      twist_ += sixth * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
       exact_increment_rad_ += angle_step;
       if (effects_.bus_sag) {
         const Scalar drawn_a = duty_.dot(current_);
@@ -185,20 +216,72 @@ class PlantSimulator {
   [[nodiscard]] const Vector& wheel_angle_rad() const {
     return angle_rad_;
   }  // for plots; not exact after hours
-  [[nodiscard]] Vector body_twist() const { return t_robot_ * speed_; }
+  // The body's own twist when wheels can slip, else the one the wheels roll it at.
+  [[nodiscard]] Vector body_twist() const { return slip_ ? twist_ : Vector(t_robot_ * speed_); }
   [[nodiscard]] const Vector& back_emf_v_per_rad_s() const { return back_emf_; }  // per wheel rad/s
   [[nodiscard]] int substeps() const { return substeps_; }
   [[nodiscard]] const PlantEffects& effects() const { return effects_; }
 
  private:
-  void derivative(const Vector& w, const Vector& i, Vector& dw, Vector& di) const {
+  void derivative(const Vector& w, const Vector& i, const Vector& nu, Vector& dw, Vector& di,
+                  Vector& dnu) const {
     di = (applied_v_ - resistance_.cwiseProduct(i) - back_emf_.cwiseProduct(w)).cwiseProduct(inductance_inv_);
     Vector load_nm = Vector::Zero();  // torques at the wheel, reflected by n1 to the motor side
+    if (slip_) {
+      Vector friction_nm = Vector::Zero();
+      add_wheel_friction(w, friction_nm);
+      Vector rotating_n = Vector::Zero();  // the rotating frame's apparent force on the body
+      if (effects_.rotating_frame) {
+        rotating_n(0) = mass_ * nu(2) * nu(1);
+        rotating_n(1) = -mass_ * nu(2) * nu(0);
+      }
+      // Slip s = q̇ − J ν accelerates at free − compliance·τ; the contact torque τ
+      // makes it decay (ṡ = −s/t) within each traction limit, at the limit beyond.
+      const Vector free = wheel_inertia_inv_.cwiseProduct(torque_constant_.cwiseProduct(i) - damping_.cwiseProduct(w) -
+                                                          gear_ratio_ * friction_nm) -
+                          wheels_from_twist_ * body_inertia_inv_.cwiseProduct(rotating_n);
+      const Vector wanted = free + (w - wheels_from_twist_ * nu) /
+                                       static_cast<Scalar>(effects_.rolling_stabilisation_s);
+      std::array<bool, 3> at_limit{};
+      Vector contact_nm = Vector::Zero();
+      for (int pass = 0; pass < 3; ++pass) {
+        Matrix system = slip_compliance_;
+        Vector right = wanted;
+        for (int k = 0; k < 3; ++k) {
+          if (at_limit[static_cast<std::size_t>(k)]) {
+            system.row(k) = Matrix::Identity().row(k);
+            right(k) = contact_nm(k);
+          }
+        }
+        contact_nm = system.inverse() * right;
+        bool changed = false;
+        for (int k = 0; k < 3; ++k) {
+          if (!at_limit[static_cast<std::size_t>(k)] && std::fabs(contact_nm(k)) > traction_limit_nm_(k)) {
+            at_limit[static_cast<std::size_t>(k)] = true;
+            contact_nm(k) = std::copysign(traction_limit_nm_(k), contact_nm(k));
+            changed = true;
+          }
+        }
+        if (!changed) {
+          break;
+        }
+      }
+      dnu = body_inertia_inv_.cwiseProduct(wheels_from_twist_.transpose() * contact_nm + rotating_n);
+      dw = wheel_inertia_inv_.cwiseProduct(torque_constant_.cwiseProduct(i) - damping_.cwiseProduct(w) -
+                                           gear_ratio_ * (friction_nm + contact_nm));
+      return;
+    }
+    dnu.setZero();
     if (effects_.rotating_frame) {
       const Vector twist = t_robot_ * w;
       const Eigen::Matrix<Scalar, 2, 1> force(-mass_ * twist(2) * twist(1), mass_ * twist(2) * twist(0));
       load_nm += t_robot_.transpose().template leftCols<2>() * force;
     }
+    add_wheel_friction(w, load_nm);
+    dw = inertia_inv_ * (torque_constant_.cwiseProduct(i) - damping_.cwiseProduct(w) - gear_ratio_ * load_nm);
+  }
+
+  void add_wheel_friction(const Vector& w, Vector& load_nm) const {
     if (effects_.friction) {
       const Scalar eps = static_cast<Scalar>(effects_.friction_smoothing_rad_s);
       for (int k = 0; k < 3; ++k) {
@@ -209,7 +292,6 @@ class PlantSimulator {
     if (effects_.disturbance) {
       load_nm -= disturbance_nm_;  // an external torque drives the wheel
     }
-    dw = inertia_inv_ * (torque_constant_.cwiseProduct(i) - damping_.cwiseProduct(w) - gear_ratio_ * load_nm);
   }
 
   void sample_currents() {
@@ -246,6 +328,10 @@ class PlantSimulator {
   Vector resistance_, inductance_inv_, torque_constant_, back_emf_, damping_;
   Scalar gear_ratio_{}, mass_{}, counts_per_wheel_rad_{}, nominal_bus_v_{}, current_noise_a_{};
   Vector speed_, current_, duty_ = Vector::Zero(), applied_v_, disturbance_nm_;
+  bool slip_ = false;
+  Matrix wheels_from_twist_ = Matrix::Zero(), slip_compliance_ = Matrix::Zero();
+  Vector body_inertia_inv_ = Vector::Zero(), wheel_inertia_inv_ = Vector::Zero(),
+         traction_limit_nm_ = Vector::Zero(), twist_ = Vector::Zero();
   Vector exact_increment_rad_, angle_rad_, fraction_counts_, measured_current_;
   std::array<std::int64_t, 3> whole_counts_{};
   std::array<std::int64_t, 3> last_reported_counts_{};
