@@ -12,6 +12,7 @@
 #include "ident_fixture.hpp"
 #include "kiwi/ident/fit.hpp"
 #include "kiwi/ident/validation.hpp"
+#include "misbehaviour.hpp"
 
 using namespace kiwi;
 
@@ -94,6 +95,34 @@ TEST(Refusal, MissingPhase) {
     }
   }
   check_refused_with(capture, "the capture has no floor phase");
+}
+
+// A dusty floor under wheel 1: its grip (μ) limits the floor's push, and the
+// floor phase's accelerations spin it against the floor. Wheel 1 is its own
+// drive block (Θ_Σ, B_Σ identified lifted), only its contact is weak.
+TEST(Refusal, SlippingWheel) {
+  hil::Misbehaviour dusty;
+  CHECK(hil::parse_misbehaviour_option("--wheel-grip", "1:0.15", dusty));
+  ident::SimulatedRobot robot = ident_test::robot(ident_test::realistic(), 0.15, 21);
+  robot.effects = hil::with_grip(robot.effects, dusty, robot.truth);
+  ident::ProcedureSettings settings;
+  settings.seed = 21;
+  const ident::Capture capture = ident_test::with_floor_of(good_capture(), robot, settings);
+  check_refused_with(capture, "floor phase, wheel 1: ");
+  check_refused_with(capture, "the wheel slipped");
+}
+
+// A robot that may not turn (a tethered cable, a narrow bench): the planner
+// scales the turns of the floor motion down to its heading limit, so the
+// floor phase has translations only and no yaw acceleration to weigh J_z.
+TEST(Refusal, FloorWithoutTurnsIsNotIdentifiable) {
+  ident::ProcedureSettings settings;
+  settings.seed = 21;
+  settings.limits.max_heading_rad = 0.002;
+  const ident::Capture capture =
+      ident_test::with_floor_of(good_capture(), ident_test::robot(ident_test::realistic(), 0.15, 21), settings);
+  check_refused_with(capture, "floor body: not identifiable from this capture");
+  check_refused_with(capture, "condition number");
 }
 
 TEST(Refusal, HeldOutFitShowsAWrongModel) {

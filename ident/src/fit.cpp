@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 #include "kiwi/ident/least_squares.hpp"
@@ -287,6 +289,77 @@ void fit_blocks(const std::vector<CaptureSample>& samples, const model::Paramete
   }
 }
 
+// Minimum rows of the floor regression, for its two estimates and a residual.
+constexpr std::size_t kMinFloorRows = 100;
+
+// A rigid body's wheels roll on the floor: per tick the three measured
+// contact torques y = X θ, X from the encoders' accelerations. A wheel j
+// spinning against the floor adds its slip acceleration ṡ_j to its encoder
+// only, which moves y − X θ along column j of n1 M(θ). Projecting that column
+// out of each tick (an unknown slip per tick) and fitting θ again leaves the
+// noise of 2 equations a tick instead of 3; for the slipping wheel, and only
+// for it, the residual per equation drops far more than that.
+void check_slip(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, const LeastSquaresResult& fit,
+                const std::vector<std::array<std::size_t, 3>>& full_ticks, const Eigen::Matrix3d& mass_part,
+                const Eigen::Matrix3d& yaw_part, const FitSettings& settings) {
+  if (full_ticks.size() < kMinFloorRows) {
+    return;
+  }
+  const auto tick = [&](const std::array<std::size_t, 3>& rows, Eigen::Matrix<double, 3, 2>& xt,
+                        Eigen::Vector3d& yt) {
+    for (Eigen::Index w = 0; w < 3; ++w) {
+      const auto r = static_cast<Eigen::Index>(rows[static_cast<std::size_t>(w)]);
+      xt.row(w) = x.row(r);
+      yt(w) = y(r);
+    }
+  };
+  // residual per equation with wheel `slipping` allowed to slip (-1: none)
+  const auto residual_per_equation = [&](int slipping) {
+    Eigen::Vector2d theta = fit.theta;
+    double energy = 0.0;
+    for (int iteration = 0; iteration < 4; ++iteration) {
+      Eigen::Matrix3d projection = Eigen::Matrix3d::Identity();
+      if (slipping >= 0) {
+        const Eigen::Vector3d column = (theta(0) * mass_part + theta(1) * yaw_part).col(slipping).normalized();
+        projection -= column * column.transpose();
+      }
+      Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d right = Eigen::Vector2d::Zero();
+      Eigen::Matrix<double, 3, 2> xt;
+      Eigen::Vector3d yt;
+      for (const auto& rows : full_ticks) {
+        tick(rows, xt, yt);
+        const Eigen::Matrix<double, 3, 2> px = projection * xt;
+        normal += px.transpose() * px;
+        right += px.transpose() * (projection * yt);
+      }
+      theta = normal.ldlt().solve(right);
+      energy = 0.0;
+      for (const auto& rows : full_ticks) {
+        tick(rows, xt, yt);
+        energy += (projection * (yt - xt * theta)).squaredNorm();
+      }
+    }
+    const double equations = (slipping >= 0 ? 2.0 : 3.0) * static_cast<double>(full_ticks.size()) - 2.0;
+    return energy / equations;
+  };
+  const double rigid = residual_per_equation(-1);
+  std::array<double, 3> drop{};
+  for (int w = 0; w < 3; ++w) {
+    drop[static_cast<std::size_t>(w)] = rigid / residual_per_equation(w);
+  }
+  std::fprintf(stderr, "slip check: %zu ticks, drop %g %g %g\n", full_ticks.size(), drop[0], drop[1], drop[2]);
+  for (std::size_t w = 0; w < 3; ++w) {
+    const double others = std::max(drop[(w + 1) % 3], drop[(w + 2) % 3]);
+    if (drop[w] > settings.slip_residual_drop && drop[w] > settings.slip_residual_drop_ratio * others) {
+      throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": the torque balance of the body closes " +
+                    format(drop[w]) + " times better if this wheel spins against the floor (" + format(others) +
+                    " for another wheel): the wheel slipped (clean the floor or the rollers, level the floor so "
+                    "the wheel carries its share, or lower the acceleration)");
+    }
+  }
+}
+
 void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameters& base,
                const FitSettings& settings, Identification& out) {
   const double period = period_of(samples, "floor");
@@ -322,12 +395,15 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
   }
   std::vector<std::array<double, 2>> x_rows;
   std::vector<double> y_rows;
-  std::vector<std::size_t> wheel_of_row;
+  // Ticks with all three wheels' torque balance known, for the slip check: row of each wheel.
+  std::vector<std::array<std::size_t, 3>> full_ticks;
   std::array<std::size_t, 3> turning{};
   for (std::size_t k = 0; k < samples.size(); ++k) {
     bool any = false;
+    bool all = true;
     for (std::size_t w = 0; w < 3; ++w) {
       any = any || sign[w][k] != 0;
+      all = all && sign[w][k] != 0;
     }
     if (!any) {
       continue;
@@ -345,6 +421,9 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
     const Eigen::Vector3d per_mass =
         n1 * (mass_part * acceleration + t_robot.transpose().leftCols<2>() * rot);
     const Eigen::Vector3d per_yaw = n1 * (yaw_part * acceleration);
+    if (all) {
+      full_ticks.push_back({x_rows.size(), x_rows.size() + 1, x_rows.size() + 2});
+    }
     for (std::size_t w = 0; w < 3; ++w) {
       if (sign[w][k] == 0) {
         continue;
@@ -360,16 +439,19 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
           n1 * motor.coulomb_wheel_nm.value * sign[w][k];
       x_rows.push_back({per_mass(i), per_yaw(i)});
       y_rows.push_back(torque);
-      wheel_of_row.push_back(w);
     }
   }
-  for (std::size_t w = 0; w < 3; ++w) {
+  std::string stalled;
+  for (std::size_t w = 0; w < 3 && stalled.empty(); ++w) {
     const double fraction = static_cast<double>(turning[w]) / static_cast<double>(samples.size());
     if (fraction < settings.min_turning_fraction) {
-      throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": turned faster than " +
-                    format(settings.min_speed_rad_s) + " rad/s in only " + format(100.0 * fraction) +
-                    " % of the ticks although the motion needs it: the wheel stalled or its encoder is dead");
+      stalled = "floor phase, wheel " + std::to_string(w + 1) + ": turned faster than " +
+                format(settings.min_speed_rad_s) + " rad/s in only " + format(100.0 * fraction) +
+                " % of the ticks although the motion needs it: the wheel stalled or its encoder is dead";
     }
+  }
+  if (x_rows.size() < kMinFloorRows) {
+    throw Refusal(stalled.empty() ? "floor phase: the wheels hardly turned" : stalled);
   }
   Eigen::MatrixXd x(static_cast<Eigen::Index>(x_rows.size()), 2);
   Eigen::VectorXd y(static_cast<Eigen::Index>(y_rows.size()));
@@ -379,28 +461,14 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
     y(static_cast<Eigen::Index>(r)) = y_rows[r];
   }
   const LeastSquaresResult fit = least_squares(x, y);
+  // Before the turning fractions: a motion without turns leaves a wheel idle
+  // but is wrong for want of yaw, which is what the user must change.
   check_conditioning(fit, "floor body", settings);
-  // A slipping wheel's torque balance does not close: its residual stands out.
-  std::array<double, 3> residual2{};
-  std::array<double, 3> count{};
-  const Eigen::VectorXd residual = y - x * fit.theta;
-  for (std::size_t r = 0; r < wheel_of_row.size(); ++r) {
-    residual2[wheel_of_row[r]] +=
-        residual(static_cast<Eigen::Index>(r)) * residual(static_cast<Eigen::Index>(r));
-    count[wheel_of_row[r]] += 1.0;
+  if (!stalled.empty()) {
+    throw Refusal(stalled);
   }
-  std::array<double, 3> rms{};
-  for (std::size_t w = 0; w < 3; ++w) {
-    rms[w] = std::sqrt(residual2[w] / count[w]);
-  }
-  for (std::size_t w = 0; w < 3; ++w) {
-    const double others = std::min(rms[(w + 1) % 3], rms[(w + 2) % 3]);
-    if (rms[w] > settings.slip_residual_ratio * others) {
-      throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": its torque balance is off by " +
-                    format(rms[w] / others) +
-                    " times the other wheels': the wheel slipped (clean the floor or the rollers, lower the "
-                    "acceleration)");
-    }
+  if (fit.theta(0) > 0.0 && fit.theta(1) > 0.0) {
+    check_slip(x, y, fit, full_ticks, mass_part, yaw_part, settings);
   }
   if (!(fit.theta(0) > 0.0) || !(fit.theta(1) > 0.0)) {
     throw Refusal("floor body: non-physical estimate (mass " + format(fit.theta(0)) + " kg, yaw inertia " +

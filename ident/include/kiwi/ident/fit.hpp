@@ -38,7 +38,10 @@ struct FitSettings {
   // a narrower filter's noisy ω̇ biases the inertias low (errors in variables).
   double floor_sigma_s = 12e-3;
   double min_turning_fraction = 0.15;  // of samples with the wheel turning; below: stalled
-  double slip_residual_ratio = 5.0;    // one wheel's torque residual against the others'
+  // Floor torque residual per equation, rigid body against one wheel allowed
+  // to slip (fit.cpp): a wheel slipped when its drop exceeds both figures.
+  double slip_residual_drop = 3.0;
+  double slip_residual_drop_ratio = 2.0;  // against the other wheels' drops
   double min_fit_percent = 90.0;       // held-out NRMSE fit, every output
 };
 
