@@ -58,4 +58,12 @@ status=0
 [ "$status" -eq 3 ] || fail "weak fit: status $status, wanted 3"
 grep -q "refused: electrical phase, motor 1: excitation too small" "$work/weak.txt" || fail "$(cat "$work/weak.txt")"
 [ ! -e "$work/never.csv" ] || fail "a refused fit wrote its file"
+# A wheel that slips on the floor (a dusty floor under wheel 1): refused, exit 3,
+# the wheel named, nothing written.
+"$tool" simulate --params "$params" --coulomb 0.15 --seed 21 --wheel-grip 1:0.03 --out "$work/slipping.csv" > /dev/null
+status=0
+"$tool" fit "$work/slipping.csv" --base "$params" --out "$work/never.csv" > "$work/slipping.txt" || status=$?
+[ "$status" -eq 3 ] || fail "slipping fit: status $status, wanted 3"
+grep -q "refused: floor phase, wheel 1: .*the wheel slipped" "$work/slipping.txt" || fail "$(cat "$work/slipping.txt")"
+[ ! -e "$work/never.csv" ] || fail "a refused fit wrote its file"
 echo "kiwi-ident CLI: all checks passed"

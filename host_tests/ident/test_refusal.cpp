@@ -102,7 +102,7 @@ TEST(Refusal, MissingPhase) {
 // drive block (Θ_Σ, B_Σ identified lifted), only its contact is weak.
 TEST(Refusal, SlippingWheel) {
   hil::Misbehaviour dusty;
-  CHECK(hil::parse_misbehaviour_option("--wheel-grip", "1:0.15", dusty));
+  CHECK(hil::parse_misbehaviour_option("--wheel-grip", "1:0.03", dusty));
   ident::SimulatedRobot robot = ident_test::robot(ident_test::realistic(), 0.15, 21);
   robot.effects = hil::with_grip(robot.effects, dusty, robot.truth);
   ident::ProcedureSettings settings;

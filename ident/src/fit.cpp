@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <cstdio>
-#include <cstdlib>
 #include <sstream>
 
 #include "kiwi/ident/least_squares.hpp"
@@ -291,31 +289,75 @@ void fit_blocks(const std::vector<CaptureSample>& samples, const model::Paramete
 
 // Minimum rows of the floor regression, for its two estimates and a residual.
 constexpr std::size_t kMinFloorRows = 100;
+// Minimum windows of the slip check (each gives 3 equations for 2 estimates).
+constexpr std::size_t kMinSlipWindows = 10;
 
-// A rigid body's wheels roll on the floor: per tick the three measured
-// contact torques y = X θ, X from the encoders' accelerations. A wheel j
-// spinning against the floor adds its slip acceleration ṡ_j to its encoder
-// only, which moves y − X θ along column j of n1 M(θ). Projecting that column
-// out of each tick (an unknown slip per tick) and fitting θ again leaves the
-// noise of 2 equations a tick instead of 3; for the slipping wheel, and only
-// for it, the residual per equation drops far more than that.
-void check_slip(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, const LeastSquaresResult& fit,
-                const std::vector<std::array<std::size_t, 3>>& full_ticks, const Eigen::Matrix3d& mass_part,
-                const Eigen::Matrix3d& yaw_part, const FitSettings& settings) {
-  if (full_ticks.size() < kMinFloorRows) {
-    return;
-  }
-  const auto tick = [&](const std::array<std::size_t, 3>& rows, Eigen::Matrix<double, 3, 2>& xt,
-                        Eigen::Vector3d& yt) {
-    for (Eigen::Index w = 0; w < 3; ++w) {
-      const auto r = static_cast<Eigen::Index>(rows[static_cast<std::size_t>(w)]);
-      xt.row(w) = x.row(r);
-      yt(w) = y(r);
+// A column of the floor regressor can be far above its noise (small standard
+// error, small condition number) and still carry little of the torque, as
+// the yaw acceleration of a floor motion without turns does. Its estimate
+// then takes up the other terms' systematic errors (k_t, Θ_Σ, B_Σ, friction
+// from the lifted phases, about 1 %) magnified by 1 / share.
+void check_torque_shares(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, const LeastSquaresResult& fit,
+                         const FitSettings& settings) {
+  const std::array<const char*, 2> names{"the body mass m_r", "the yaw inertia J_z"};
+  for (Eigen::Index k = 0; k < 2; ++k) {
+    const double share = (x.col(k) * fit.theta(k)).norm() / y.norm();
+    if (!(share >= settings.min_torque_share)) {
+      throw Refusal("floor body: not identifiable from this capture: " +
+                    std::string(names[static_cast<std::size_t>(k)]) + " accounts for " + format(100.0 * share) +
+                    " % of the floor torque (at least " + format(100.0 * settings.min_torque_share) +
+                    " % needed, or a 1 % error in the lifted-wheel terms moves it by more than " +
+                    format(1.0 / settings.min_torque_share) + " %); the regressor's condition number is " +
+                    format(fit.condition_number) + ", its standard error " +
+                    format(100.0 * fit.standard_error(k) / std::fabs(fit.theta(k))) + " %: " +
+                    (k == 1 ? "turn the robot in the floor motion (allow a larger heading excursion)"
+                            : "translate the robot in the floor motion (allow a larger excursion)"));
     }
-  };
+  }
+}
+
+// One floor tick of all three wheels, for the slip check: torque y = X θ.
+struct FloorTick {
+  Eigen::Matrix<double, 3, 2> x;
+  Eigen::Vector3d y;
+};
+
+// A wheel j that spins against the floor adds its slip speed s_j to its
+// encoder only, so the residual of the floor regression is X θ − y =
+// n1 M(θ) ṡ_j e_j, M = Tᵀ diag(m, m, J_z) T. Per tick the encoders' noise
+// hides it; integrated over windows the regression becomes n1 M(θ) Δω −
+// ∫ y dt, noisy only by the encoders' speed noise, and a slip that builds
+// up shows as a change of s_j. Fitting each window with an unknown Δs_j
+// (projecting M(θ) e_j out) leaves 2 equations a window instead of 3: the
+// residual per equation stays for a rigid robot and drops for the wheel that
+// slipped. Returns that drop per wheel.
+std::array<double, 3> slip_residual_drops(const std::vector<FloorTick>& ticks, const Eigen::Vector2d& theta_rigid,
+                                          const Eigen::Matrix3d& mass_part, const Eigen::Matrix3d& yaw_part,
+                                          double period, const FitSettings& settings) {
+  const auto window = static_cast<std::size_t>(std::lround(settings.slip_window_s / period));
+  std::vector<Eigen::Matrix<double, 3, 2>> xw;
+  std::vector<Eigen::Vector3d> yw;
+  Eigen::Matrix<double, 3, 2> xs = Eigen::Matrix<double, 3, 2>::Zero();
+  Eigen::Vector3d ys = Eigen::Vector3d::Zero();
+  std::size_t length = 0;
+  for (const auto& tick : ticks) {
+    xs += tick.x * period;
+    ys += tick.y * period;
+    if (++length == window) {
+      xw.push_back(xs);
+      yw.push_back(ys);
+      xs.setZero();
+      ys.setZero();
+      length = 0;
+    }
+  }
+  std::array<double, 3> drops{};
+  if (xw.size() < kMinSlipWindows) {  // too short a floor phase to tell: its other checks decide
+    return drops;
+  }
   // residual per equation with wheel `slipping` allowed to slip (-1: none)
   const auto residual_per_equation = [&](int slipping) {
-    Eigen::Vector2d theta = fit.theta;
+    Eigen::Vector2d theta = theta_rigid;
     double energy = 0.0;
     for (int iteration = 0; iteration < 4; ++iteration) {
       Eigen::Matrix3d projection = Eigen::Matrix3d::Identity();
@@ -325,39 +367,25 @@ void check_slip(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, const LeastS
       }
       Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
       Eigen::Vector2d right = Eigen::Vector2d::Zero();
-      Eigen::Matrix<double, 3, 2> xt;
-      Eigen::Vector3d yt;
-      for (const auto& rows : full_ticks) {
-        tick(rows, xt, yt);
-        const Eigen::Matrix<double, 3, 2> px = projection * xt;
+      for (std::size_t i = 0; i < xw.size(); ++i) {
+        const Eigen::Matrix<double, 3, 2> px = projection * xw[i];
         normal += px.transpose() * px;
-        right += px.transpose() * (projection * yt);
+        right += px.transpose() * (projection * yw[i]);
       }
       theta = normal.ldlt().solve(right);
       energy = 0.0;
-      for (const auto& rows : full_ticks) {
-        tick(rows, xt, yt);
-        energy += (projection * (yt - xt * theta)).squaredNorm();
+      for (std::size_t i = 0; i < xw.size(); ++i) {
+        energy += (projection * (yw[i] - xw[i] * theta)).squaredNorm();
       }
     }
-    const double equations = (slipping >= 0 ? 2.0 : 3.0) * static_cast<double>(full_ticks.size()) - 2.0;
+    const double equations = (slipping >= 0 ? 2.0 : 3.0) * static_cast<double>(xw.size()) - 2.0;
     return energy / equations;
   };
   const double rigid = residual_per_equation(-1);
-  std::array<double, 3> drop{};
   for (int w = 0; w < 3; ++w) {
-    drop[static_cast<std::size_t>(w)] = rigid / residual_per_equation(w);
+    drops[static_cast<std::size_t>(w)] = rigid / residual_per_equation(w);
   }
-  std::fprintf(stderr, "slip check: %zu ticks, drop %g %g %g\n", full_ticks.size(), drop[0], drop[1], drop[2]);
-  for (std::size_t w = 0; w < 3; ++w) {
-    const double others = std::max(drop[(w + 1) % 3], drop[(w + 2) % 3]);
-    if (drop[w] > settings.slip_residual_drop && drop[w] > settings.slip_residual_drop_ratio * others) {
-      throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": the torque balance of the body closes " +
-                    format(drop[w]) + " times better if this wheel spins against the floor (" + format(others) +
-                    " for another wheel): the wheel slipped (clean the floor or the rollers, level the floor so "
-                    "the wheel carries its share, or lower the acceleration)");
-    }
-  }
+  return drops;
 }
 
 void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameters& base,
@@ -395,19 +423,9 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
   }
   std::vector<std::array<double, 2>> x_rows;
   std::vector<double> y_rows;
-  // Ticks with all three wheels' torque balance known, for the slip check: row of each wheel.
-  std::vector<std::array<std::size_t, 3>> full_ticks;
+  std::vector<FloorTick> ticks(samples.size());
   std::array<std::size_t, 3> turning{};
   for (std::size_t k = 0; k < samples.size(); ++k) {
-    bool any = false;
-    bool all = true;
-    for (std::size_t w = 0; w < 3; ++w) {
-      any = any || sign[w][k] != 0;
-      all = all && sign[w][k] != 0;
-    }
-    if (!any) {
-      continue;
-    }
     const auto at = static_cast<double>(k);
     Eigen::Vector3d acceleration;
     Eigen::Vector3d speed;
@@ -421,24 +439,24 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
     const Eigen::Vector3d per_mass =
         n1 * (mass_part * acceleration + t_robot.transpose().leftCols<2>() * rot);
     const Eigen::Vector3d per_yaw = n1 * (yaw_part * acceleration);
-    if (all) {
-      full_ticks.push_back({x_rows.size(), x_rows.size() + 1, x_rows.size() + 2});
-    }
+    ticks[k].x << per_mass, per_yaw;
     for (std::size_t w = 0; w < 3; ++w) {
-      if (sign[w][k] == 0) {
-        continue;
-      }
-      ++turning[w];
       const auto i = static_cast<Eigen::Index>(w);
       const auto& motor = out.motors[w];
-      const double torque =
-          motor.speed_constant_v_s_per_rad.value *
-              signals::filter_at(sig[w].current_a, kernel, at + kCurrentShiftTicks, 0, period) -
-          motor.resultant_inertia_kg_m2.value * acceleration(i) -
-          motor.resultant_damping_nm_s_per_rad.value * speed(i) -
-          n1 * motor.coulomb_wheel_nm.value * sign[w][k];
-      x_rows.push_back({per_mass(i), per_yaw(i)});
-      y_rows.push_back(torque);
+      // Where the friction's sign is unsure the slip check takes a ramp: its
+      // error there is short against the check's windows.
+      const double friction_sign = sign[w][k] != 0 ? static_cast<double>(sign[w][k])
+                                                   : std::clamp(speed(i) / settings.min_speed_rad_s, -1.0, 1.0);
+      ticks[k].y(i) = motor.speed_constant_v_s_per_rad.value *
+                          signals::filter_at(sig[w].current_a, kernel, at + kCurrentShiftTicks, 0, period) -
+                      motor.resultant_inertia_kg_m2.value * acceleration(i) -
+                      motor.resultant_damping_nm_s_per_rad.value * speed(i) -
+                      n1 * motor.coulomb_wheel_nm.value * friction_sign;
+      if (sign[w][k] != 0) {
+        ++turning[w];
+        x_rows.push_back({per_mass(i), per_yaw(i)});
+        y_rows.push_back(ticks[k].y(i));
+      }
     }
   }
   std::string stalled;
@@ -464,11 +482,21 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
   // Before the turning fractions: a motion without turns leaves a wheel idle
   // but is wrong for want of yaw, which is what the user must change.
   check_conditioning(fit, "floor body", settings);
+  check_torque_shares(x, y, fit, settings);
   if (!stalled.empty()) {
     throw Refusal(stalled);
   }
   if (fit.theta(0) > 0.0 && fit.theta(1) > 0.0) {
-    check_slip(x, y, fit, full_ticks, mass_part, yaw_part, settings);
+    const std::array<double, 3> drop = slip_residual_drops(ticks, fit.theta, mass_part, yaw_part, period, settings);
+    const auto w = static_cast<std::size_t>(std::max_element(drop.begin(), drop.end()) - drop.begin());
+    if (drop[w] > settings.slip_residual_drop) {
+      throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": the body's torque balance over " +
+                    format(settings.slip_window_s) + " s windows closes " + format(drop[w]) +
+                    " times better if this wheel spins against the floor (at most " +
+                    format(std::max(drop[(w + 1) % 3], drop[(w + 2) % 3])) + " for another wheel, limit " +
+                    format(settings.slip_residual_drop) +
+                    "): the wheel slipped; clean the floor or the wheel's rollers, or lower the excitation");
+    }
   }
   if (!(fit.theta(0) > 0.0) || !(fit.theta(1) > 0.0)) {
     throw Refusal("floor body: non-physical estimate (mass " + format(fit.theta(0)) + " kg, yaw inertia " +

@@ -28,6 +28,9 @@ class Refusal : public std::runtime_error {
 struct FitSettings {
   double max_condition_number = 1e4;         // of the column-normalised regressor
   double max_relative_standard_error = 0.2;  // of every regression estimate
+  // Floor: share of the torque each of m_r, J_z explains (fit.cpp); at 5 % a
+  // 1 % systematic torque error moves the estimate by 20 %.
+  double min_torque_share = 0.05;
   double min_voltage_std_v = 0.3;            // below: excitation too small
   double saturation_fraction = 0.01;         // samples at ≥ 98 % of the bus voltage
   double min_current_std_a = 0.1;            // below: no current response (open lead)
@@ -38,10 +41,11 @@ struct FitSettings {
   // a narrower filter's noisy ω̇ biases the inertias low (errors in variables).
   double floor_sigma_s = 12e-3;
   double min_turning_fraction = 0.15;  // of samples with the wheel turning; below: stalled
-  // Floor torque residual per equation, rigid body against one wheel allowed
-  // to slip (fit.cpp): a wheel slipped when its drop exceeds both figures.
-  double slip_residual_drop = 3.0;
-  double slip_residual_drop_ratio = 2.0;  // against the other wheels' drops
+  // Slip check (fit.cpp): the floor torque balance integrated over windows,
+  // rigid against one wheel allowed to spin; a wheel slipped when its
+  // residual per equation drops by more than this factor (rigid: about 1).
+  double slip_window_s = 0.2;
+  double slip_residual_drop = 2.0;
   double min_fit_percent = 90.0;       // held-out NRMSE fit, every output
 };
 
