@@ -306,8 +306,8 @@ void check_torque_shares(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, con
       throw Refusal("floor body: not identifiable from this capture: " +
                     std::string(names[static_cast<std::size_t>(k)]) + " accounts for " + format(100.0 * share) +
                     " % of the floor torque (at least " + format(100.0 * settings.min_torque_share) +
-                    " % needed, or a 1 % error in the lifted-wheel terms moves it by more than " +
-                    format(1.0 / settings.min_torque_share) + " %); the regressor's condition number is " +
+                    " % needed: a 1 % error in the lifted-wheel terms may move it by 1 / share, " +
+                    format(1.0 / share) + " %); the regressor's condition number is " +
                     format(fit.condition_number) + ", its standard error " +
                     format(100.0 * fit.standard_error(k) / std::fabs(fit.theta(k))) + " %: " +
                     (k == 1 ? "turn the robot in the floor motion (allow a larger heading excursion)"

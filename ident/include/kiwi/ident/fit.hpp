@@ -28,9 +28,9 @@ class Refusal : public std::runtime_error {
 struct FitSettings {
   double max_condition_number = 1e4;         // of the column-normalised regressor
   double max_relative_standard_error = 0.2;  // of every regression estimate
-  // Floor: share of the torque each of m_r, J_z explains (fit.cpp); at 5 % a
-  // 1 % systematic torque error moves the estimate by 20 %.
-  double min_torque_share = 0.05;
+  // Floor: share of the torque each of m_r, J_z explains (fit.cpp); a 1 %
+  // systematic torque error may move an estimate by 1 / share (here 29 %).
+  double min_torque_share = 0.035;
   double min_voltage_std_v = 0.3;            // below: excitation too small
   double saturation_fraction = 0.01;         // samples at ≥ 98 % of the bus voltage
   double min_current_std_a = 0.1;            // below: no current response (open lead)
