@@ -445,13 +445,13 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
       const auto& motor = out.motors[w];
       // Where the friction's sign is unsure the slip check takes a ramp: its
       // error there is short against the check's windows.
-      const double friction_sign = sign[w][k] != 0 ? static_cast<double>(sign[w][k])
+      const double coulomb_sign = sign[w][k] != 0 ? static_cast<double>(sign[w][k])
                                                    : std::clamp(speed(i) / settings.min_speed_rad_s, -1.0, 1.0);
       ticks[k].y(i) = motor.speed_constant_v_s_per_rad.value *
                           signals::filter_at(sig[w].current_a, kernel, at + kCurrentShiftTicks, 0, period) -
                       motor.resultant_inertia_kg_m2.value * acceleration(i) -
                       motor.resultant_damping_nm_s_per_rad.value * speed(i) -
-                      n1 * motor.coulomb_wheel_nm.value * friction_sign;
+                      n1 * motor.coulomb_wheel_nm.value * coulomb_sign;
       if (sign[w][k] != 0) {
         ++turning[w];
         x_rows.push_back({per_mass(i), per_yaw(i)});
