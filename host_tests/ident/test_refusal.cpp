@@ -119,8 +119,8 @@ TEST(Refusal, FloorWithoutTurnsIsNotIdentifiable) {
   ident::ProcedureSettings settings;
   settings.seed = 21;
   settings.limits.max_heading_rad = 0.002;
-  const ident::Capture capture =
-      ident_test::with_floor_of(good_capture(), ident_test::robot(ident_test::realistic(), 0.15, 21), settings);
+  const ident::Capture capture = ident_test::with_floor_of(
+      good_capture(), ident_test::robot(ident_test::realistic(), 0.15, 21), settings);
   check_refused_with(capture, "floor body: not identifiable from this capture");
   check_refused_with(capture, "condition number");
 }

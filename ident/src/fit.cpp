@@ -303,15 +303,15 @@ void check_torque_shares(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, con
   for (Eigen::Index k = 0; k < 2; ++k) {
     const double share = (x.col(k) * fit.theta(k)).norm() / y.norm();
     if (!(share >= settings.min_torque_share)) {
-      throw Refusal("floor body: not identifiable from this capture: " +
-                    std::string(names[static_cast<std::size_t>(k)]) + " accounts for " + format(100.0 * share) +
-                    " % of the floor torque (at least " + format(100.0 * settings.min_torque_share) +
-                    " % needed: a 1 % error in the lifted-wheel terms may move it by 1 / share, " +
-                    format(1.0 / share) + " %); the regressor's condition number is " +
-                    format(fit.condition_number) + ", its standard error " +
-                    format(100.0 * fit.standard_error(k) / std::fabs(fit.theta(k))) + " %: " +
-                    (k == 1 ? "turn the robot in the floor motion (allow a larger heading excursion)"
-                            : "translate the robot in the floor motion (allow a larger excursion)"));
+      throw Refusal(
+          "floor body: not identifiable from this capture: " +
+          std::string(names[static_cast<std::size_t>(k)]) + " accounts for " + format(100.0 * share) +
+          " % of the floor torque (at least " + format(100.0 * settings.min_torque_share) +
+          " % needed: a 1 % error in the lifted-wheel terms may move it by 1 / share, " +
+          format(1.0 / share) + " %); the regressor's condition number is " + format(fit.condition_number) +
+          ", its standard error " + format(100.0 * fit.standard_error(k) / std::fabs(fit.theta(k))) + " %: " +
+          (k == 1 ? "turn the robot in the floor motion (allow a larger heading excursion)"
+                  : "translate the robot in the floor motion (allow a larger excursion)"));
     }
   }
 }
@@ -331,7 +331,8 @@ struct FloorTick {
 // (projecting M(θ) e_j out) leaves 2 equations a window instead of 3: the
 // residual per equation stays for a rigid robot and drops for the wheel that
 // slipped. Returns that drop per wheel.
-std::array<double, 3> slip_residual_drops(const std::vector<FloorTick>& ticks, const Eigen::Vector2d& theta_rigid,
+std::array<double, 3> slip_residual_drops(const std::vector<FloorTick>& ticks,
+                                          const Eigen::Vector2d& theta_rigid,
                                           const Eigen::Matrix3d& mass_part, const Eigen::Matrix3d& yaw_part,
                                           double period, const FitSettings& settings) {
   const auto window = static_cast<std::size_t>(std::lround(settings.slip_window_s / period));
@@ -362,7 +363,8 @@ std::array<double, 3> slip_residual_drops(const std::vector<FloorTick>& ticks, c
     for (int iteration = 0; iteration < 4; ++iteration) {
       Eigen::Matrix3d projection = Eigen::Matrix3d::Identity();
       if (slipping >= 0) {
-        const Eigen::Vector3d column = (theta(0) * mass_part + theta(1) * yaw_part).col(slipping).normalized();
+        const Eigen::Vector3d column =
+            (theta(0) * mass_part + theta(1) * yaw_part).col(slipping).normalized();
         projection -= column * column.transpose();
       }
       Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
@@ -445,8 +447,9 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
       const auto& motor = out.motors[w];
       // Where the friction's sign is unsure the slip check takes a ramp: its
       // error there is short against the check's windows.
-      const double coulomb_sign = sign[w][k] != 0 ? static_cast<double>(sign[w][k])
-                                                   : std::clamp(speed(i) / settings.min_speed_rad_s, -1.0, 1.0);
+      const double coulomb_sign = sign[w][k] != 0
+                                      ? static_cast<double>(sign[w][k])
+                                      : std::clamp(speed(i) / settings.min_speed_rad_s, -1.0, 1.0);
       ticks[k].y(i) = motor.speed_constant_v_s_per_rad.value *
                           signals::filter_at(sig[w].current_a, kernel, at + kCurrentShiftTicks, 0, period) -
                       motor.resultant_inertia_kg_m2.value * acceleration(i) -
@@ -487,7 +490,8 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
     throw Refusal(stalled);
   }
   if (fit.theta(0) > 0.0 && fit.theta(1) > 0.0) {
-    const std::array<double, 3> drop = slip_residual_drops(ticks, fit.theta, mass_part, yaw_part, period, settings);
+    const std::array<double, 3> drop =
+        slip_residual_drops(ticks, fit.theta, mass_part, yaw_part, period, settings);
     const auto w = static_cast<std::size_t>(std::max_element(drop.begin(), drop.end()) - drop.begin());
     if (drop[w] > settings.slip_residual_drop) {
       throw Refusal("floor phase, wheel " + std::to_string(w + 1) + ": the body's torque balance over " +

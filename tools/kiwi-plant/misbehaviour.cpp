@@ -77,8 +77,8 @@ bool parse_misbehaviour_option(const std::string& option, const std::string& val
       used = 0;
     }
     if (used == 0 || used != number.size() || !(mu > 0.0) || !std::isfinite(mu)) {
-      throw std::invalid_argument("--wheel-grip wants a positive friction coefficient after ':', not '" + number +
-                                  "'");
+      throw std::invalid_argument("--wheel-grip wants a positive friction coefficient after ':', not '" +
+                                  number + "'");
     }
     misbehaviour.grip_coefficient[wheel] = mu;
   } else {
@@ -149,7 +149,8 @@ std::string describe(const Misbehaviour& misbehaviour) {
   }
   for (std::size_t w = 0; w < 3; ++w) {
     if (std::isfinite(misbehaviour.grip_coefficient[w])) {
-      add("wheel " + std::to_string(w + 1) + " grip mu = " + std::to_string(misbehaviour.grip_coefficient[w]));
+      add("wheel " + std::to_string(w + 1) +
+          " grip mu = " + std::to_string(misbehaviour.grip_coefficient[w]));
     }
   }
   for (const auto& o : misbehaviour.overrides) {

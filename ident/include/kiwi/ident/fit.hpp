@@ -31,10 +31,10 @@ struct FitSettings {
   // Floor: share of the torque each of m_r, J_z explains (fit.cpp); a 1 %
   // systematic torque error may move an estimate by 1 / share (here 29 %).
   double min_torque_share = 0.035;
-  double min_voltage_std_v = 0.3;            // below: excitation too small
-  double saturation_fraction = 0.01;         // samples at ≥ 98 % of the bus voltage
-  double min_current_std_a = 0.1;            // below: no current response (open lead)
-  double min_speed_rad_s = 2.0;              // friction rows: wheel faster than this, one sign
+  double min_voltage_std_v = 0.3;     // below: excitation too small
+  double saturation_fraction = 0.01;  // samples at ≥ 98 % of the bus voltage
+  double min_current_std_a = 0.1;     // below: no current response (open lead)
+  double min_speed_rad_s = 2.0;       // friction rows: wheel faster than this, one sign
   double electrical_speed_sigma_s = 1e-3;
   double blocks_sigma_s = 4e-3;  // lifted wheels: fast (15 ms), large accelerations
   // On the floor accelerations are small against the encoder's quantisation:
@@ -46,7 +46,7 @@ struct FitSettings {
   // residual per equation drops by more than this factor (rigid: about 1).
   double slip_window_s = 0.2;
   double slip_residual_drop = 2.0;
-  double min_fit_percent = 90.0;       // held-out NRMSE fit, every output
+  double min_fit_percent = 90.0;  // held-out NRMSE fit, every output
 };
 
 // Identifies everything from a capture with electrical, blocks and floor

@@ -237,11 +237,12 @@ class PlantSimulator {
       }
       // Slip s = q̇ − J ν accelerates at free − compliance·τ; the contact torque τ
       // makes it decay (ṡ = −s/t) within each traction limit, at the limit beyond.
-      const Vector free = wheel_inertia_inv_.cwiseProduct(torque_constant_.cwiseProduct(i) - damping_.cwiseProduct(w) -
-                                                          gear_ratio_ * friction_nm) -
-                          wheels_from_twist_ * body_inertia_inv_.cwiseProduct(rotating_n);
-      const Vector wanted = free + (w - wheels_from_twist_ * nu) /
-                                       static_cast<Scalar>(effects_.rolling_stabilisation_s);
+      const Vector free =
+          wheel_inertia_inv_.cwiseProduct(torque_constant_.cwiseProduct(i) - damping_.cwiseProduct(w) -
+                                          gear_ratio_ * friction_nm) -
+          wheels_from_twist_ * body_inertia_inv_.cwiseProduct(rotating_n);
+      const Vector wanted =
+          free + (w - wheels_from_twist_ * nu) / static_cast<Scalar>(effects_.rolling_stabilisation_s);
       std::array<bool, 3> at_limit{};
       Vector contact_nm = Vector::Zero();
       for (int pass = 0; pass < 3; ++pass) {
