@@ -65,11 +65,7 @@ def commission(name):
     try:
         drive.voltages(0.0, 0.0, 0.0)  # the keep-alive stream: the command timeout applies
         drive.capture.excite("pulses", 0, 6.0, PULSES_MS)
-        deadline = time.monotonic() + WAIT_S
-        status = drive.capture.status()
-        while status["excitation"] in ("none", "running") and time.monotonic() < deadline:
-            time.sleep(0.2)
-            status = drive.capture.status()
+        status = drive.capture.wait_excitation(WAIT_S)
     finally:
         drive.disable()
     if status["excitation"] != "done":

@@ -140,6 +140,16 @@ class CaptureReader:
         self._send("excite", waveform=waveform, target=target, amplitude_v=amplitude_v, duration_ms=duration_ms,
                    ticks_per_sample=ticks_per_sample)
 
+    def wait_excitation(self, timeout_s):
+        """Waits while the excitation has not started or is running, at most timeout_s;
+        the last header's values (their "excitation" says how it ended, or "running")."""
+        deadline = time.monotonic() + timeout_s
+        values = self.status()
+        while values["excitation"] in ("none", "running") and time.monotonic() < deadline:
+            time.sleep(0.1)
+            values = self.status()
+        return values
+
     def abort(self):
         self._send("abort")
 

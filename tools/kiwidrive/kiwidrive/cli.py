@@ -139,11 +139,7 @@ def cmd_capture(args, network, drive):
         try:
             drive.voltages(0.0, 0.0, 0.0)
             drive.capture.excite(args.waveform, args.target, args.amplitude, args.duration_ms, args.ticks_per_sample)
-            deadline = time.monotonic() + args.duration_ms / 1000.0 + args.wait
-            values = drive.capture.status()
-            while values["excitation"] in ("running", "none") and time.monotonic() < deadline:
-                time.sleep(0.1)
-                values = drive.capture.status()
+            values = drive.capture.wait_excitation(args.duration_ms / 1000.0 + args.wait)
         finally:
             drive.disable()
         print(f"excitation {args.waveform}: {values['excitation']}, capture {values['capture_id']} "
