@@ -2,7 +2,6 @@
 set(KIWI_BOARD_CPU_FLAGS -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
 # No QEMU machine emulates the G474: the image is cross-built, size- and heap-checked, and flashed.
 set(KIWI_BOARD_OPENOCD_CONFIG -f interface/stlink.cfg -f target/stm32g4x.cfg)
-set(KIWI_BOARD_IMAGE_MAIN nucleo-g474re/main_bringup.cpp)
 # The application images' own code (controller, application templates):
 # sqrtf as an inline vsqrt.f32 (no errno to set). GCC already fuses
 # multiply-adds (vfma) in C++ by default; the host reference does not

@@ -2,4 +2,3 @@
 # Soft-float ABI: a floating-point instruction anywhere would fault here.
 set(KIWI_BOARD_CPU_FLAGS -mcpu=cortex-m3 -mthumb -mfloat-abi=soft)
 set(KIWI_BOARD_QEMU_MACHINE mps2-an385)
-set(KIWI_BOARD_CLOSED_LOOP fixed)  # the closed-loop image runs the fixed-point controller

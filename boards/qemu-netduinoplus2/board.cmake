@@ -1,7 +1,6 @@
 # CPU and FPU of the STM32F405 (Cortex-M4F); on the compile and the link line.
 set(KIWI_BOARD_CPU_FLAGS -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
 set(KIWI_BOARD_QEMU_MACHINE netduinoplus2)
-set(KIWI_BOARD_CLOSED_LOOP float)  # the closed-loop image runs the float controller
 # The application images' own code (controller, application templates):
 # sqrtf as an inline vsqrt.f32 (no errno to set). GCC already fuses
 # multiply-adds (vfma) in C++ by default; the host reference does not

@@ -37,11 +37,11 @@ add_test(NAME boards.readme_pin_map.nucleo-g474re
 set_tests_properties(boards.readme_pin_map.nucleo-g474re PROPERTIES LABELS "unit;boards;docs")
 
 # The emulated boards' closed-loop scenario on the host: the reference the
-# target runs are compared with (firmware/images/CMakeLists.txt looks for it in
+# target runs are compared with (firmware/images/emulated/images.cmake looks for it in
 # KIWI_HOST_TOOLS_DIR, cmake/KiwiHostTools.cmake). Gains: the build's generated set.
 if(TARGET kiwi_firmware_app AND TARGET kiwi_control_gains AND TARGET kiwi_model_params)
   add_executable(closed_loop_reference closed_loop_reference_main.cpp)
-  target_include_directories(closed_loop_reference PRIVATE ${PROJECT_SOURCE_DIR}/firmware/images)
+  target_include_directories(closed_loop_reference PRIVATE ${PROJECT_SOURCE_DIR}/firmware/images/emulated)
   target_link_libraries(closed_loop_reference PRIVATE kiwi_firmware_app kiwi_firmware_text kiwi_control_gains kiwi_control_sim kiwi_model_params
                                                       kiwi_eigen kiwi_warnings)
   # Round like the soft-float Cortex-M3: no fused multiply-adds, no SIMD
