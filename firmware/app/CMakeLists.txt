@@ -2,6 +2,7 @@
 # safety monitor (compiled once), and the application template over the
 # controller (header-only, instantiated by each board image and the tests).
 add_library(kiwi_firmware_app STATIC
+  src/gain_upload.cpp
   src/parameter_store.cpp
   src/parameters.cpp
   src/safety_monitor.cpp

@@ -160,16 +160,25 @@ TEST(Codec, UnusedIdentifierBlocksAreUnknown) {
 }
 
 // Every identifier block lies in a CiA 301 restricted range, so no CANopen
-// device transmits on it (docs/protocol.md, "Coexistence with CANopen").
+// device transmits on it (docs/protocol.md, "Coexistence with CANopen"),
+// except the gain upload's, which the restricted ranges have no room left
+// for: they lie in 0x680-0x6DF, which the predefined connection set leaves
+// unassigned, and run only while a drive is being retuned.
 TEST(Codec, EveryMessageLivesInCanOpenRestrictedIdentifiers) {
   const auto restricted = [](unsigned id) {
     return (id >= 0x001 && id <= 0x07F) || (id >= 0x101 && id <= 0x180) || (id >= 0x6E0 && id <= 0x6FF) ||
            (id >= 0x780 && id <= 0x7DF);
   };
+  const auto unassigned = [](unsigned id) { return id >= 0x680 && id <= 0x6DF; };
   const auto check = [&](auto prototype) {
     using Message = decltype(prototype);
-    CHECK_TEXT(restricted(Message::kBaseId + protocol::kNodeIdMin), Message::kName);
-    CHECK_TEXT(restricted(Message::kBaseId + protocol::kNodeIdMax), Message::kName);
+    const bool gain_upload = Message::kKind == protocol::MessageKind::gain_upload_request ||
+                             Message::kKind == protocol::MessageKind::gain_upload_data ||
+                             Message::kKind == protocol::MessageKind::gain_upload_status ||
+                             Message::kKind == protocol::MessageKind::gain_set_in_use;
+    const auto fits = [&](unsigned id) { return gain_upload ? unassigned(id) : restricted(id); };
+    CHECK_TEXT(fits(Message::kBaseId + protocol::kNodeIdMin), Message::kName);
+    CHECK_TEXT(fits(Message::kBaseId + protocol::kNodeIdMax), Message::kName);
   };
   std::apply([&](auto... prototypes) { (check(prototypes), ...); }, protocol::AllMessages{});
 }

@@ -55,8 +55,9 @@ TEST(ProtocolTables, HostAcceptsItsNodesFramesInTheBlocksOfTheDriveFrames) {
   std::size_t accepted_kinds = 0;
   for_each_message([&](auto message) {
     using Message = decltype(message);
-    // The drive sends from the blocks at 0x100, 0x680 (the capture) and
-    // 0x780; the host's own ParameterRequest and CaptureRequest share them,
+    // The drive sends from the blocks at 0x100, 0x680 (the capture and the
+    // gain upload) and 0x780; the host's own ParameterRequest, CaptureRequest
+    // and gain upload frames share them,
     // the commands sit in 0x000.
     const std::uint16_t block = Message::kBaseId & 0x780;
     const bool in_drive_block = block == 0x100 || block == 0x680 || block == 0x780;
@@ -65,7 +66,7 @@ TEST(ProtocolTables, HostAcceptsItsNodesFramesInTheBlocksOfTheDriveFrames) {
     CHECK_FALSE(accepts(filters, static_cast<std::uint16_t>(own + 1)));  // the next node
     accepted_kinds += in_drive_block ? 1U : 0U;
   });
-  CHECK_EQUAL(15U, accepted_kinds);  // 7 frames at 0x1x0, 2 at 0x6x0, 6 at 0x7x0
+  CHECK_EQUAL(19U, accepted_kinds);  // 7 frames at 0x1x0, 6 at 0x6x0, 6 at 0x7x0
 }
 
 TEST(ProtocolTables, PlantAcceptsItsDrivesActuatorFrameOnly) {

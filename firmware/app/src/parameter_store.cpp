@@ -82,6 +82,66 @@ StoreLoadResult ParameterStore::load(Parameters& parameters) {
 }
 
 bool ParameterStore::save(const Parameters& parameters) {
+  return write_page(parameters.values(), GainSource{});
+}
+
+bool ParameterStore::save_gains(const std::uint8_t* payload, std::size_t bytes, std::uint32_t crc) {
+  if (!holds_gains(bytes)) {
+    return false;
+  }
+  Parameters saved;  // the defaults unless a record is saved
+  Parameters::Values values = saved.values();
+  std::uint32_t sequence = 0;
+  if (have_current_ && !read_record(current_page_, values, sequence)) {
+    return false;
+  }
+  return write_page(values, GainSource{payload, bytes, crc});
+}
+
+bool ParameterStore::read_gain_header(std::size_t page, std::size_t& bytes, std::uint32_t& crc) const {
+  std::array<std::uint8_t, kGainHeaderBytes> header{};
+  if (!holds_gains(0) || !flash_.read(page, kGainRecordOffset, header.data(), header.size()) ||
+      get_u32(&header[0]) != kGainMagic || get_u32(&header[12]) != 0 || !holds_gains(get_u32(&header[4]))) {
+    return false;
+  }
+  bytes = get_u32(&header[4]);
+  crc = get_u32(&header[8]);
+  return true;
+}
+
+bool ParameterStore::load_gains(std::uint8_t* payload, std::size_t capacity, std::size_t& bytes,
+                                std::uint32_t& crc) const {
+  std::size_t stored_bytes = 0;
+  std::uint32_t stored_crc = 0;
+  if (!have_current_ || !read_gain_header(current_page_, stored_bytes, stored_crc) || stored_bytes > capacity ||
+      !flash_.read(current_page_, kGainRecordOffset + kGainHeaderBytes, payload, stored_bytes) ||
+      crc32_update_by_nibble(0, payload, stored_bytes) != stored_crc) {
+    return false;
+  }
+  bytes = stored_bytes;
+  crc = stored_crc;
+  return true;
+}
+
+// Copies the gain record in chunks: no page-sized buffer on the stack.
+bool ParameterStore::copy_gains(std::size_t from_page, std::size_t to_page) {
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  if (!read_gain_header(from_page, bytes, crc)) {
+    return true;  // nothing to keep
+  }
+  std::array<std::uint8_t, 64> chunk{};
+  const std::size_t end = kGainRecordOffset + kGainHeaderBytes + bytes;
+  for (std::size_t at = kGainRecordOffset; at < end; at += chunk.size()) {
+    const std::size_t count = end - at < chunk.size() ? end - at : chunk.size();
+    if (!flash_.read(from_page, at, chunk.data(), count) || !flash_.write(to_page, at, chunk.data(), count)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool ParameterStore::write_page(const Parameters::Values& values, const GainSource& gains) {
   if (flash_.page_size() < kRecordBytes) {
     return false;
   }
@@ -94,18 +154,34 @@ bool ParameterStore::save(const Parameters& parameters) {
   record[12] = static_cast<std::uint8_t>(kParameterCount & 0xFFU);
   record[13] = static_cast<std::uint8_t>(kParameterCount >> 8U);
   for (std::size_t i = 0; i < kParameterCount; ++i) {
-    put_u32(&record[kHeaderBytes + 4 * i], static_cast<std::uint32_t>(parameters.values()[i]));
+    put_u32(&record[kHeaderBytes + 4 * i], static_cast<std::uint32_t>(values[i]));
   }
   put_u32(&record[kCrcOffset], crc32(record.data(), kCrcOffset));
   put_u32(&record[kCommitOffset], kCommit);
-  if (!flash_.erase(page) || !flash_.write(page, 0, record.data(), kCommitOffset) ||
+  if (!flash_.erase(page)) {
+    return false;
+  }
+  // The gain record first: the parameter record's commit word, last, commits both.
+  if (gains.payload != nullptr) {
+    std::array<std::uint8_t, kGainHeaderBytes> header{};
+    put_u32(&header[0], kGainMagic);
+    put_u32(&header[4], static_cast<std::uint32_t>(gains.bytes));
+    put_u32(&header[8], gains.crc);
+    if (!flash_.write(page, kGainRecordOffset, header.data(), header.size()) ||
+        !flash_.write(page, kGainRecordOffset + kGainHeaderBytes, gains.payload, gains.bytes)) {
+      return false;
+    }
+  } else if (have_current_ && !copy_gains(current_page_, page)) {
+    return false;
+  }
+  if (!flash_.write(page, 0, record.data(), kCommitOffset) ||
       !flash_.write(page, kCommitOffset, &record[kCommitOffset], 4)) {
     return false;
   }
   // Trust only what reads back.
   Parameters::Values readback{};
   std::uint32_t readback_sequence = 0;
-  if (!read_record(page, readback, readback_sequence) || readback != parameters.values()) {
+  if (!read_record(page, readback, readback_sequence) || readback != values) {
     return false;
   }
   have_current_ = true;

@@ -256,7 +256,7 @@ struct FakeBoard {
   FakeClock clock;
   FakeTick tick;
   FakeWatchdog watchdog;
-  FakeFlash flash;
+  FakeFlash flash{2048};  // the G474's page: room for an uploaded gain set
   FakeDriverLines driver;
   FakeConsole console;
 

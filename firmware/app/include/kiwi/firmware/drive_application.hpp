@@ -10,6 +10,7 @@
 //   capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
 //   capture download     the capture over CAN, by frame, CRC-checked (capture_download.hpp)
 //   excitation run       excitations the drive runs itself, bounded (excitation_run.hpp)
+//   gain upload          a gain set over CAN into the parameter store (gain_upload.hpp)
 // and the CiA 402 state machine (state_machine.hpp). The controller is any
 // DriveControllerContract (drive_controller_contract.hpp).
 //
@@ -27,6 +28,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <type_traits>
 
 #include "kiwi/firmware/app_config.hpp"
 #include "kiwi/firmware/capture_download.hpp"
@@ -36,6 +38,8 @@
 #include "kiwi/firmware/excitation_run.hpp"
 #include "kiwi/firmware/frame_dispatcher.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
+#include "kiwi/firmware/gain_payload.hpp"
+#include "kiwi/firmware/gain_upload.hpp"
 #include "kiwi/firmware/motion_command.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
@@ -54,6 +58,10 @@ class DriveApplication final : public hal::TickHandler {
  public:
   using Scalar = ControllerScalar<Controller>;
   using Vector = Eigen::Matrix<Scalar, 3, 1>;
+  // A controller built from ControllerGains can run an uploaded gain set.
+  static constexpr bool kTakesUploadedGains =
+      std::is_constructible_v<Controller, const control::ControllerGains<Scalar>&> &&
+      std::is_copy_assignable_v<Controller>;
 
   // `link`: the board's sensor link when its sensors arrive over one (HIL).
   // `capture_storage`: the capture buffer, sized and owned by the composition
@@ -74,6 +82,8 @@ class DriveApplication final : public hal::TickHandler {
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
         excitation_(capture_, motion_, wheel_from_twist_, config.tick_period_us),
         tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, excitation_}),
+        gain_upload_(GainUploadTarget{config.tick_period_us, kTakesUploadedGains}),
+        compiled_(compiled_copy(controller)),
         odometry_(config.geometry,
                   config.encoder_counts_per_wheel_rev > 0.0F
                       ? 6.283185307179586 / static_cast<double>(config.encoder_counts_per_wheel_rev)
@@ -85,6 +95,7 @@ class DriveApplication final : public hal::TickHandler {
   // start the tick: start() does, or the board calls on_tick() itself.
   void begin() {
     parameters_.load(sender_);
+    gain_upload_.load(parameters_.store());
     address_link();
     dispatcher_.program_filters();
     tick_.begin();
@@ -203,6 +214,19 @@ class DriveApplication final : public hal::TickHandler {
     return download_.request(message, bad_input_);
   }
 
+  bool on_gain_upload_request(const protocol::GainUploadRequest& message) {
+    return gain_upload_.request(message, state_machine_.power_stage_on(), parameters_.store(), bad_input_,
+                                sender_);
+  }
+
+  bool on_gain_upload_data(const protocol::GainUploadData& message) {
+    return gain_upload_.data(message, bad_input_);
+  }
+
+  [[nodiscard]] const GainUpload& gain_upload() const { return gain_upload_; }
+  // Whether the controller runs the uploaded set (since the last enable).
+  [[nodiscard]] bool running_uploaded_gains() const { return running_uploaded_; }
+
   bool on_parameter_request(const protocol::ParameterRequest& message) {
     const bool changed = parameters_.serve(message, state_machine_.power_stage_on(), bad_input_, sender_);
     if (changed) {
@@ -216,18 +240,53 @@ class DriveApplication final : public hal::TickHandler {
   // Before transition 4: gain set, fresh controller, zero reference, timers.
   bool prepare_enable(protocol::DriveMode mode) {
     const auto gain_set = static_cast<std::size_t>(parameters_.parameters().whole(ParameterIndex::gain_set));
-    if constexpr (HasGainSets<Controller>) {
-      if (!controller_.select_gain_set(gain_set)) {
-        return false;
-      }
-    } else if (gain_set != 0) {
-      return false;  // this controller has one gain set
+    if (!select_gains(gain_set)) {
+      return false;
     }
     controller_.reset();
     motion_.start(mode);
     stops_.clear();
     tick_.restart_sensor_watch();
+    gain_upload_.applied(static_cast<std::uint8_t>(gain_set), running_uploaded_, sender_);
     return true;
+  }
+
+  // The only place the controller's gains change: at rest, before enabling.
+  bool select_gains(std::size_t gain_set) {
+    if (gain_set == GainUpload::kSlot) {
+      if constexpr (kTakesUploadedGains) {
+        if (!gain_upload_.has_stored()) {
+          return false;
+        }
+        controller_ = Controller(decode_gain_payload<Scalar>(gain_upload_.stored()));
+        running_uploaded_ = true;
+        return true;
+      } else {
+        return false;  // this controller takes no uploaded gains
+      }
+    }
+    if constexpr (kTakesUploadedGains) {
+      if (running_uploaded_) {
+        controller_ = compiled_;
+        running_uploaded_ = false;
+      }
+    }
+    if constexpr (HasGainSets<Controller>) {
+      return controller_.select_gain_set(gain_set);
+    } else {
+      return gain_set == 0;  // this controller has one compiled-in gain set
+    }
+  }
+
+  // The controller as the composition root built it, to go back to from an uploaded set.
+  struct NoCopy {};
+  using CompiledCopy = std::conditional_t<kTakesUploadedGains, Controller, NoCopy>;
+  static CompiledCopy compiled_copy(const Controller& controller) {
+    if constexpr (kTakesUploadedGains) {
+      return controller;
+    } else {
+      return NoCopy{};
+    }
   }
 
   void address_link() {
@@ -268,6 +327,9 @@ class DriveApplication final : public hal::TickHandler {
   Eigen::Matrix3f wheel_from_twist_;
   ExcitationRun excitation_;
   DriveTick<Controller> tick_;
+  GainUpload gain_upload_;
+  CompiledCopy compiled_;
+  bool running_uploaded_ = false;
   hal::SensorLinkCounters link_seen_{};
   static constexpr std::uint32_t kOdometryBatchUs = 10000;
   Odometry odometry_;                  // the main loop's

@@ -21,12 +21,16 @@ template <typename R>
 concept FrameReceiver = requires(R& r, const protocol::StateCommand& state,
                                  const protocol::ParameterRequest& request, protocol::DriveMode mode,
                                  const Vector3f& value, std::uint8_t alive,
-                                 const protocol::CaptureRequest& capture) {
+                                 const protocol::CaptureRequest& capture,
+                                 const protocol::GainUploadRequest& gain_request,
+                                 const protocol::GainUploadData& gain_data) {
   r.on_emergency_stop();
   { r.on_state_command(state) } -> std::same_as<bool>;
   { r.on_motion_command(mode, value, alive) } -> std::same_as<bool>;
   { r.on_parameter_request(request) } -> std::same_as<bool>;
   { r.on_capture_request(capture) } -> std::same_as<bool>;
+  { r.on_gain_upload_request(gain_request) } -> std::same_as<bool>;
+  { r.on_gain_upload_data(gain_data) } -> std::same_as<bool>;
 };
 
 class FrameDispatcher {
@@ -116,6 +120,12 @@ class FrameDispatcher {
       case protocol::MessageKind::capture_request:
         return receive<protocol::CaptureRequest>(
             frame, [&](const auto& m) { return receiver.on_capture_request(m); });
+      case protocol::MessageKind::gain_upload_request:
+        return receive<protocol::GainUploadRequest>(
+            frame, [&](const auto& m) { return receiver.on_gain_upload_request(m); });
+      case protocol::MessageKind::gain_upload_data:
+        return receive<protocol::GainUploadData>(
+            frame, [&](const auto& m) { return receiver.on_gain_upload_data(m); });
       default:
         // A frame only drives send, with our node id: another drive shares it.
         count(bad_input_.other_node);

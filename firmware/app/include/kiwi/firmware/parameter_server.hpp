@@ -80,6 +80,8 @@ class ParameterServer {
   [[nodiscard]] bool from_defaults() const { return from_defaults_; }
   [[nodiscard]] const DriveLimits& limits() const { return limits_; }
   [[nodiscard]] const ChannelWiring& wiring() const { return wiring_; }
+  // The store, for the records saved beside the parameters (gain_upload.hpp).
+  [[nodiscard]] ParameterStore& store() { return store_; }
 
   // A period parameter in ticks, at least one.
   [[nodiscard]] std::uint32_t ticks_for_ms(ParameterIndex index) const {

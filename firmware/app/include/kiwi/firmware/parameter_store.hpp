@@ -11,6 +11,15 @@
 // and values that pass the range checks, so a page cut off anywhere before the
 // last byte of the commit word is ignored and the other page still holds the
 // previous record. Of two valid records the one with the later sequence wins.
+//
+// A page may also hold an uploaded gain set, a record of its own at
+// kGainRecordOffset, written before the parameter record and so committed by
+// its commit word: the gain set of a page counts only when its parameter
+// record does. Every save writes both, the one not being saved copied from the
+// current page, so saving parameters keeps the gain set and storing a gain set
+// keeps the saved parameter values.
+//   0 magic "KWG1"   4 payload bytes   8 CRC-32 of the payload   12 zero
+//   16 payload (gain_payload.hpp)
 #pragma once
 
 #include <cstddef>
@@ -37,6 +46,10 @@ class ParameterStore {
   static constexpr std::size_t kCrcOffset = (kHeaderBytes + 4 * kParameterCount + 7) / 8 * 8;
   static constexpr std::size_t kCommitOffset = kCrcOffset + 4;
   static constexpr std::size_t kRecordBytes = kCommitOffset + 4;
+  static constexpr std::uint32_t kGainMagic = 0x31475744U;  // "KWG1"
+  static constexpr std::size_t kGainRecordOffset = 256;
+  static constexpr std::size_t kGainHeaderBytes = 16;
+  static_assert(kRecordBytes <= kGainRecordOffset, "the parameter record runs into the gain record");
 
   explicit ParameterStore(hal::FlashPages& flash) : flash_(flash) {}
 
@@ -49,7 +62,27 @@ class ParameterStore {
   // Decodes and validates the record in page (for tests and diagnostics).
   bool read_record(std::size_t page, Parameters::Values& values, std::uint32_t& sequence) const;
 
+  // Whether the pages have room for a gain set of `bytes`.
+  [[nodiscard]] bool holds_gains(std::size_t bytes) const {
+    return flash_.page_size() >= kGainRecordOffset + kGainHeaderBytes + bytes;
+  }
+  // Saves a gain set with the saved parameter values (the defaults when none
+  // are saved) into the other page; false when the flash refused or has no room.
+  bool save_gains(const std::uint8_t* payload, std::size_t bytes, std::uint32_t crc);
+  // The gain set of the newest valid page into payload (at most capacity
+  // bytes); false when it holds none (or one that fails its CRC).
+  bool load_gains(std::uint8_t* payload, std::size_t capacity, std::size_t& bytes, std::uint32_t& crc) const;
+
  private:
+  struct GainSource {
+    const std::uint8_t* payload = nullptr;  // new bytes, or nullptr: copy the current page's
+    std::size_t bytes = 0;
+    std::uint32_t crc = 0;
+  };
+  bool write_page(const Parameters::Values& values, const GainSource& gains);
+  bool copy_gains(std::size_t from_page, std::size_t to_page);
+  [[nodiscard]] bool read_gain_header(std::size_t page, std::size_t& bytes, std::uint32_t& crc) const;
+
   hal::FlashPages& flash_;
   bool have_current_ = false;
   std::size_t current_page_ = 0;

@@ -1,0 +1,104 @@
+// The payload of a gain set uploaded over CAN (format 1), little-endian:
+//   0 format (u16) = 1     2 value count (u16)     4 control period in µs (u32)
+//   8 value count x f32: ControllerGains packed in visit_fields() order,
+//     matrices row-major (the order of a gain file)
+// The drive runs it only when it fits the drive: the format, the size and the
+// count it knows, finite values, and the period of its own tick.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "kiwi/control/drive_gains.hpp"
+#include "kiwi/protocol/frames.hpp"
+
+namespace kiwi::firmware {
+
+inline constexpr std::uint16_t kGainPayloadFormat = 1;
+// control::packed_gain_count(), as a constant for the buffers (a unit test
+// holds the two together).
+inline constexpr std::size_t kGainValueCount = 273;
+inline constexpr std::size_t kGainPayloadHeaderBytes = 8;
+inline constexpr std::size_t kGainPayloadBytes = kGainPayloadHeaderBytes + 4 * kGainValueCount;
+// The values of pi.ts_s and mimo.ts_s (the first of each controller's gains).
+inline constexpr std::size_t kMimoPeriodValueIndex = 0;
+inline constexpr std::size_t kPiPeriodValueIndex = 239;
+
+using GainPayload = std::array<std::uint8_t, kGainPayloadBytes>;
+
+namespace gain_payload_detail {
+
+inline std::uint32_t u32_at(const std::uint8_t* at) {
+  return static_cast<std::uint32_t>(at[0]) | (static_cast<std::uint32_t>(at[1]) << 8U) |
+         (static_cast<std::uint32_t>(at[2]) << 16U) | (static_cast<std::uint32_t>(at[3]) << 24U);
+}
+
+inline float f32_at(const std::uint8_t* at) {
+  const std::uint32_t bits = u32_at(at);
+  float value = 0.0F;
+  std::memcpy(&value, &bits, sizeof value);
+  return value;
+}
+
+}  // namespace gain_payload_detail
+
+// Why a payload of `size` bytes does not fit a drive ticking every
+// tick_period_us (none: it does). The CRC is the transfer's to check.
+inline protocol::GainUploadReason check_gain_payload(const std::uint8_t* bytes, std::size_t size,
+                                                     std::uint32_t tick_period_us) {
+  using protocol::GainUploadReason;
+  using gain_payload_detail::f32_at;
+  if (size < kGainPayloadHeaderBytes) {
+    return GainUploadReason::size;
+  }
+  if ((bytes[0] | (bytes[1] << 8U)) != kGainPayloadFormat) {
+    return GainUploadReason::format_version;
+  }
+  if ((bytes[2] | (bytes[3] << 8U)) != static_cast<int>(kGainValueCount)) {
+    return GainUploadReason::dimensions;
+  }
+  if (size != kGainPayloadBytes) {
+    return GainUploadReason::size;
+  }
+  for (std::size_t i = 0; i < kGainValueCount; ++i) {
+    if (!std::isfinite(f32_at(&bytes[kGainPayloadHeaderBytes + 4 * i]))) {
+      return GainUploadReason::not_finite;
+    }
+  }
+  // Both controllers' sample time (the first value of each) must be the tick's.
+  const float tick_s = static_cast<float>(tick_period_us) * 1e-6F;
+  const float mimo_ts_s = f32_at(&bytes[kGainPayloadHeaderBytes + 4 * kMimoPeriodValueIndex]);
+  const float pi_ts_s = f32_at(&bytes[kGainPayloadHeaderBytes + 4 * kPiPeriodValueIndex]);
+  const float tolerance_s = 1e-4F * tick_s;  // float rounding, far below one µs of period
+  const bool period_matches = gain_payload_detail::u32_at(&bytes[4]) == tick_period_us &&
+                              std::fabs(mimo_ts_s - tick_s) <= tolerance_s &&
+                              std::fabs(pi_ts_s - tick_s) <= tolerance_s;
+  return period_matches ? GainUploadReason::none : GainUploadReason::rate_mismatch;
+}
+
+// The gains of a payload that check_gain_payload() accepted.
+template <typename Scalar>
+control::ControllerGains<Scalar> decode_gain_payload(const GainPayload& payload) {
+  control::ControllerGains<Scalar> gains;
+  std::size_t at = kGainPayloadHeaderBytes;
+  control::visit_fields(gains, [&](const char*, auto& field) {
+    if constexpr (std::is_arithmetic_v<std::remove_reference_t<decltype(field)>>) {
+      field = static_cast<Scalar>(gain_payload_detail::f32_at(&payload[at]));
+      at += 4;
+    } else {
+      for (Eigen::Index r = 0; r < field.rows(); ++r) {
+        for (Eigen::Index c = 0; c < field.cols(); ++c) {
+          field(r, c) = static_cast<Scalar>(gain_payload_detail::f32_at(&payload[at]));
+          at += 4;
+        }
+      }
+    }
+  });
+  return gains;
+}
+
+}  // namespace kiwi::firmware

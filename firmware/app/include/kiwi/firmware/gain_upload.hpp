@@ -1,0 +1,89 @@
+// A gain set uploaded over CAN into the parameter store, so a drive in a
+// closed box can be retuned. The host begins a transfer (slot, size, CRC-32),
+// sends the payload (gain_payload.hpp) six bytes a GainUploadData frame, asks
+// for the status to learn the first frame still missing (a lost frame, or a
+// host that restarted and begins the same transfer again, resumes there) and
+// commits. The commit checks the CRC, the format, the size and dimensions,
+// finite values, the period against the drive's tick and that the controller
+// takes uploaded gains, then stores the set (ParameterStore::save_gains,
+// power-loss safe). A refusal says why (GainUploadReason), is counted, and
+// leaves the stored set as it was. The set is run only from an
+// enable_operation with gain_set = kSlot (drive_application.hpp), never in
+// motion; nothing here touches the controller.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "kiwi/firmware/frame_sender.hpp"
+#include "kiwi/firmware/gain_payload.hpp"
+#include "kiwi/firmware/parameter_store.hpp"
+#include "kiwi/protocol/frames.hpp"
+
+namespace kiwi::firmware {
+
+// What the drive's controller and tick are, for the commit's checks.
+struct GainUploadTarget {
+  std::uint32_t tick_period_us = 0;
+  bool controller_takes_gains = false;  // the controller is built from ControllerGains
+};
+
+class GainUpload {
+ public:
+  // The gain_set value that selects the uploaded set (the drive has one slot).
+  static constexpr std::uint8_t kSlot = 3;
+
+  explicit GainUpload(GainUploadTarget target) : target_(target) {}
+
+  // The stored set, if any, from the store (at start).
+  void load(const ParameterStore& store);
+
+  // A GainUploadRequest; answers GainUploadStatus (and GainSetInUse on a
+  // status request). false when refused (and counted).
+  bool request(const protocol::GainUploadRequest& message, bool power_stage_on, ParameterStore& store,
+               BadInputCounters& bad_input, FrameSender& out);
+  // A GainUploadData frame: taken when it is the next one of the transfer.
+  bool data(const protocol::GainUploadData& message, BadInputCounters& bad_input);
+
+  // What enable_operation applied, reported in GainSetInUse.
+  void applied(std::uint8_t gain_set, bool uploaded, FrameSender& out);
+
+  [[nodiscard]] bool has_stored() const { return has_stored_; }
+  [[nodiscard]] const GainPayload& stored() const { return stored_; }
+  [[nodiscard]] std::uint32_t stored_crc() const { return stored_crc_; }
+  [[nodiscard]] protocol::GainUploadState state() const { return state_; }
+  [[nodiscard]] protocol::GainUploadReason reason() const { return reason_; }
+  [[nodiscard]] std::uint16_t next_frame() const { return next_frame_; }
+  [[nodiscard]] std::uint8_t refused_count() const { return refused_count_; }
+
+ private:
+  bool begin(const protocol::GainUploadRequest& message, bool power_stage_on);
+  bool commit(bool power_stage_on, ParameterStore& store);
+  bool refuse(protocol::GainUploadReason reason);
+  [[nodiscard]] std::uint16_t frames_needed() const {
+    return static_cast<std::uint16_t>((size_bytes_ + kFrameBytes - 1) / kFrameBytes);
+  }
+  void send_status(FrameSender& out) const;
+  void send_in_use(FrameSender& out) const;
+
+  static constexpr std::size_t kFrameBytes = 6;
+
+  GainUploadTarget target_;
+  GainPayload receiving_{};  // the transfer's bytes, in order
+  GainPayload stored_{};     // the verified set in the store
+  std::uint32_t stored_crc_ = 0;
+  std::uint32_t expected_crc_ = 0;
+  std::uint32_t running_crc_ = 0;  // of the bytes received, so the commit needs no pass over them
+  std::uint16_t size_bytes_ = 0;
+  std::uint16_t next_frame_ = 0;
+  std::uint8_t slot_ = kSlot;
+  std::uint8_t refused_count_ = 0;
+  std::uint8_t in_use_set_ = 0;
+  bool in_use_uploaded_ = false;
+  std::uint32_t in_use_crc_ = 0;
+  bool has_stored_ = false;
+  protocol::GainUploadState state_ = protocol::GainUploadState::idle;
+  protocol::GainUploadReason reason_ = protocol::GainUploadReason::none;
+};
+
+}  // namespace kiwi::firmware

@@ -1,0 +1,156 @@
+#include "kiwi/firmware/gain_upload.hpp"
+
+#include "kiwi/firmware/crc32.hpp"
+
+namespace kiwi::firmware {
+
+using protocol::GainUploadOperation;
+using protocol::GainUploadReason;
+using protocol::GainUploadState;
+
+void GainUpload::load(const ParameterStore& store) {
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  has_stored_ = store.load_gains(stored_.data(), stored_.size(), bytes, crc) &&
+                check_gain_payload(stored_.data(), bytes, target_.tick_period_us) == GainUploadReason::none;
+  stored_crc_ = has_stored_ ? crc : 0U;
+}
+
+bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_stage_on, ParameterStore& store,
+                         BadInputCounters& bad_input, FrameSender& out) {
+  bool accepted = true;
+  switch (static_cast<GainUploadOperation>(message.operation)) {
+    case GainUploadOperation::status:
+      send_in_use(out);
+      break;
+    case GainUploadOperation::begin:
+      accepted = begin(message, power_stage_on);
+      break;
+    case GainUploadOperation::commit:
+      accepted = commit(power_stage_on, store);
+      break;
+    case GainUploadOperation::abort:
+      state_ = GainUploadState::idle;
+      reason_ = GainUploadReason::none;
+      next_frame_ = 0;
+      break;
+  }
+  if (!accepted) {
+    count(bad_input.wrong_state);
+  }
+  send_status(out);
+  return accepted;
+}
+
+bool GainUpload::begin(const protocol::GainUploadRequest& message, bool power_stage_on) {
+  if (power_stage_on) {
+    return refuse(GainUploadReason::not_while_enabled);
+  }
+  if (message.slot != kSlot) {
+    return refuse(GainUploadReason::slot);
+  }
+  if (message.size_bytes == 0 || message.size_bytes > receiving_.size()) {
+    return refuse(GainUploadReason::size);
+  }
+  const bool same_transfer = state_ == GainUploadState::receiving && message.size_bytes == size_bytes_ &&
+                             message.crc32 == expected_crc_ && message.slot == slot_;
+  if (!same_transfer) {  // the same one again resumes where it stands
+    slot_ = message.slot;
+    size_bytes_ = message.size_bytes;
+    expected_crc_ = message.crc32;
+    running_crc_ = 0;
+    next_frame_ = 0;
+  }
+  state_ = GainUploadState::receiving;
+  reason_ = GainUploadReason::none;
+  return true;
+}
+
+bool GainUpload::data(const protocol::GainUploadData& message, BadInputCounters& bad_input) {
+  if (state_ != GainUploadState::receiving) {
+    count(bad_input.wrong_state);
+    return false;
+  }
+  if (message.frame_index != next_frame_ || next_frame_ >= frames_needed()) {
+    return false;  // a repeat or one after a gap: the host resumes from next_frame
+  }
+  const std::uint8_t six[kFrameBytes] = {message.byte_0, message.byte_1, message.byte_2,
+                                         message.byte_3, message.byte_4, message.byte_5};
+  const std::size_t at = static_cast<std::size_t>(next_frame_) * kFrameBytes;
+  const std::size_t count_bytes = size_bytes_ - at < kFrameBytes ? size_bytes_ - at : kFrameBytes;
+  for (std::size_t i = 0; i < count_bytes; ++i) {
+    receiving_[at + i] = six[i];
+  }
+  running_crc_ = crc32_update_by_nibble(running_crc_, &receiving_[at], count_bytes);
+  ++next_frame_;
+  return true;
+}
+
+bool GainUpload::commit(bool power_stage_on, ParameterStore& store) {
+  if (state_ != GainUploadState::receiving) {
+    return refuse(GainUploadReason::no_transfer);
+  }
+  if (power_stage_on) {
+    return refuse(GainUploadReason::not_while_enabled);
+  }
+  if (next_frame_ < frames_needed()) {
+    return refuse(GainUploadReason::incomplete);
+  }
+  if (running_crc_ != expected_crc_) {
+    return refuse(GainUploadReason::crc_mismatch);
+  }
+  const GainUploadReason fit = check_gain_payload(receiving_.data(), size_bytes_, target_.tick_period_us);
+  if (fit != GainUploadReason::none) {
+    return refuse(fit);
+  }
+  if (!target_.controller_takes_gains) {
+    return refuse(GainUploadReason::controller);
+  }
+  if (!store.save_gains(receiving_.data(), size_bytes_, expected_crc_)) {
+    return refuse(GainUploadReason::storage_failed);
+  }
+  stored_ = receiving_;
+  stored_crc_ = expected_crc_;
+  has_stored_ = true;
+  state_ = GainUploadState::stored;
+  reason_ = GainUploadReason::none;
+  return true;
+}
+
+// A refused transfer is over: the host begins again.
+bool GainUpload::refuse(GainUploadReason reason) {
+  state_ = GainUploadState::refused;
+  reason_ = reason;
+  next_frame_ = 0;
+  refused_count_ = static_cast<std::uint8_t>(refused_count_ + 1U);
+  return false;
+}
+
+void GainUpload::applied(std::uint8_t gain_set, bool uploaded, FrameSender& out) {
+  in_use_set_ = gain_set;
+  in_use_uploaded_ = uploaded;
+  in_use_crc_ = uploaded ? stored_crc_ : 0U;
+  send_in_use(out);
+}
+
+void GainUpload::send_status(FrameSender& out) const {
+  protocol::GainUploadStatus status;
+  status.state = static_cast<std::uint8_t>(state_);
+  status.reason = static_cast<std::uint8_t>(reason_);
+  status.slot = slot_;
+  status.next_frame = next_frame_;
+  status.refused_count = refused_count_;
+  status.stored = has_stored_;
+  out.send(status);
+}
+
+void GainUpload::send_in_use(FrameSender& out) const {
+  protocol::GainSetInUse in_use;
+  in_use.gain_set = in_use_set_;
+  in_use.uploaded = in_use_uploaded_;
+  in_use.format = in_use_uploaded_ ? static_cast<std::uint8_t>(kGainPayloadFormat) : 0U;
+  in_use.payload_crc = in_use_crc_;
+  out.send(in_use);
+}
+
+}  // namespace kiwi::firmware

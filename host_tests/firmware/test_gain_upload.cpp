@@ -1,0 +1,561 @@
+// A gain set uploaded over CAN: the payload's checks, the transfer (CRC,
+// resume, version), the store's gain record and its power-loss safety, and
+// that the drive runs an uploaded set only from the next enable_operation.
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "app_test_support.hpp"
+#include "fake_controller.hpp"
+#include "fake_hal.hpp"
+#include "kiwi/control/drive_gains.hpp"
+#include "kiwi/firmware/crc32.hpp"
+#include "kiwi/firmware/gain_payload.hpp"
+#include "kiwi/firmware/gain_upload.hpp"
+#include "kiwi/firmware/parameter_store.hpp"
+
+// CppUTest last: it redefines new.
+#include "CppUTest/TestHarness.h"
+
+namespace {
+
+using kiwi::fakes::FakeFlash;
+using kiwi::firmware::BadInputCounters;
+using kiwi::firmware::FrameSender;
+using kiwi::firmware::GainPayload;
+using kiwi::firmware::GainUpload;
+using kiwi::firmware::GainUploadTarget;
+using kiwi::firmware::ParameterIndex;
+using kiwi::firmware::Parameters;
+using kiwi::firmware::ParameterStore;
+using kiwi::protocol::GainUploadOperation;
+using kiwi::protocol::GainUploadReason;
+using kiwi::protocol::GainUploadState;
+namespace protocol = kiwi::protocol;
+namespace control = kiwi::control;
+
+constexpr std::uint32_t kTickPeriodUs = 1000;
+
+void put_u32(std::uint8_t* at, std::uint32_t value) {
+  for (int i = 0; i < 4; ++i) {
+    at[i] = static_cast<std::uint8_t>(value >> (8 * i));
+  }
+}
+
+// A payload as the host writes it: every gain a distinct value, the
+// periods and the resistance of motor 1 as given.
+GainPayload payload_for(std::uint32_t period_us, float resistance_ohm = 1.5F) {
+  control::ControllerGains<float> gains;
+  float next = 0.25F;
+  control::visit_fields(gains, [&](const char*, auto& field) {
+    if constexpr (std::is_arithmetic_v<std::remove_reference_t<decltype(field)>>) {
+      field = next;
+      next += 0.125F;
+    } else {
+      for (Eigen::Index r = 0; r < field.rows(); ++r) {
+        for (Eigen::Index c = 0; c < field.cols(); ++c) {
+          field(r, c) = next;
+          next += 0.125F;
+        }
+      }
+    }
+  });
+  gains.mimo.ts_s = static_cast<float>(period_us) * 1e-6F;
+  gains.pi.ts_s = gains.mimo.ts_s;
+  gains.mimo.resistance_ohm(0) = resistance_ohm;
+  GainPayload payload{};
+  payload[0] = kiwi::firmware::kGainPayloadFormat;
+  payload[2] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount & 0xFFU);
+  payload[3] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount >> 8U);
+  put_u32(&payload[4], period_us);
+  std::size_t at = kiwi::firmware::kGainPayloadHeaderBytes;
+  const auto put_float = [&](float value) {
+    std::uint32_t bits = 0;
+    std::memcpy(&bits, &value, sizeof bits);
+    put_u32(&payload[at], bits);
+    at += 4;
+  };
+  control::visit_fields(gains, [&](const char*, const auto& field) {
+    if constexpr (std::is_arithmetic_v<std::remove_cv_t<std::remove_reference_t<decltype(field)>>>) {
+      put_float(field);
+    } else {
+      for (Eigen::Index r = 0; r < field.rows(); ++r) {
+        for (Eigen::Index c = 0; c < field.cols(); ++c) {
+          put_float(field(r, c));
+        }
+      }
+    }
+  });
+  return payload;
+}
+
+void put_float_value(GainPayload& payload, std::size_t value_index, float value) {
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  put_u32(&payload[kiwi::firmware::kGainPayloadHeaderBytes + 4 * value_index], bits);
+}
+
+std::uint32_t crc_of(const GainPayload& payload) {
+  return kiwi::firmware::crc32(payload.data(), payload.size());
+}
+
+protocol::GainUploadRequest request_of(GainUploadOperation operation, std::uint16_t size = 0,
+                                       std::uint32_t crc = 0, std::uint8_t slot = GainUpload::kSlot) {
+  protocol::GainUploadRequest message;
+  message.operation = static_cast<std::uint8_t>(operation);
+  message.slot = slot;
+  message.size_bytes = size;
+  message.crc32 = crc;
+  return message;
+}
+
+protocol::GainUploadData frame_of(const GainPayload& payload, std::uint16_t index) {
+  protocol::GainUploadData message;
+  message.frame_index = index;
+  std::uint8_t six[6] = {};
+  for (std::size_t i = 0; i < 6 && index * 6U + i < payload.size(); ++i) {
+    six[i] = payload[index * 6U + i];
+  }
+  message.byte_0 = six[0];
+  message.byte_1 = six[1];
+  message.byte_2 = six[2];
+  message.byte_3 = six[3];
+  message.byte_4 = six[4];
+  message.byte_5 = six[5];
+  return message;
+}
+
+constexpr auto kPayloadBytes = static_cast<std::uint16_t>(kiwi::firmware::kGainPayloadBytes);
+constexpr auto kFrames = static_cast<std::uint16_t>((kiwi::firmware::kGainPayloadBytes + 5) / 6);
+
+}  // namespace
+
+TEST_GROUP(GainPayload){};
+
+TEST(GainPayload, CountIsTheControllerGainsPackedCount) {
+  LONGS_EQUAL(control::packed_gain_count(), kiwi::firmware::kGainValueCount);
+}
+
+TEST(GainPayload, PeriodValuesAreTheControllersSampleTimes) {
+  const GainPayload payload = payload_for(kTickPeriodUs);
+  const auto gains = kiwi::firmware::decode_gain_payload<float>(payload);
+  DOUBLES_EQUAL(1e-3, gains.mimo.ts_s, 1e-9);
+  DOUBLES_EQUAL(1e-3, gains.pi.ts_s, 1e-9);
+  DOUBLES_EQUAL(1.5, gains.mimo.resistance_ohm(0), 0.0);
+}
+
+TEST(GainPayload, FitsTheDriveItWasDesignedFor) {
+  const GainPayload payload = payload_for(kTickPeriodUs);
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::none);
+}
+
+TEST(GainPayload, AnotherFormatVersionIsRefused) {
+  GainPayload payload = payload_for(kTickPeriodUs);
+  payload[0] = 2;
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::format_version);
+}
+
+TEST(GainPayload, AnotherValueCountIsRefused) {
+  GainPayload payload = payload_for(kTickPeriodUs);
+  payload[2] = static_cast<std::uint8_t>(payload[2] - 1U);
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::dimensions);
+}
+
+TEST(GainPayload, AShortPayloadIsRefused) {
+  const GainPayload payload = payload_for(kTickPeriodUs);
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size() - 4, kTickPeriodUs) ==
+        GainUploadReason::size);
+}
+
+TEST(GainPayload, ANonFiniteGainIsRefused) {
+  GainPayload payload = payload_for(kTickPeriodUs);
+  put_float_value(payload, 100, std::numeric_limits<float>::quiet_NaN());
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::not_finite);
+}
+
+TEST(GainPayload, GainsForAnotherTickRateAreRefused) {
+  const GainPayload payload = payload_for(50);
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::rate_mismatch);
+}
+
+TEST(GainPayload, APiPeriodThatDisagreesIsRefused) {
+  GainPayload payload = payload_for(kTickPeriodUs);
+  put_float_value(payload, kiwi::firmware::kPiPeriodValueIndex, 5e-5F);
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::rate_mismatch);
+}
+
+TEST_GROUP(GainUpload) {
+  FakeFlash flash{2048};
+  ParameterStore store{flash};
+  kiwi::fakes::FakeCan can;
+  BadInputCounters bad_input;
+  FrameSender out{can, bad_input};
+  GainUpload upload{GainUploadTarget{kTickPeriodUs, true}};
+  GainPayload payload = payload_for(kTickPeriodUs);
+
+  bool ask(const protocol::GainUploadRequest& message, bool power_stage_on = false) {
+    return upload.request(message, power_stage_on, store, bad_input, out);
+  }
+  void begin(const GainPayload& bytes, std::uint32_t crc) {
+    CHECK(ask(request_of(GainUploadOperation::begin, static_cast<std::uint16_t>(bytes.size()), crc)));
+  }
+  void send(const GainPayload& bytes, std::uint16_t from, std::uint16_t to) {
+    for (std::uint16_t i = from; i < to; ++i) {
+      upload.data(frame_of(bytes, i), bad_input);
+    }
+  }
+  bool upload_all(const GainPayload& bytes, std::uint32_t crc) {
+    begin(bytes, crc);
+    send(bytes, 0, kFrames);
+    return ask(request_of(GainUploadOperation::commit));
+  }
+  protocol::GainUploadStatus last_status() {
+    for (auto it = can.sent().rbegin(); it != can.sent().rend(); ++it) {
+      protocol::GainUploadStatus status;
+      if (protocol::decode(*it, status) == protocol::DecodeStatus::ok &&
+          (it->id & 0x7F0U) == protocol::GainUploadStatus::kBaseId) {
+        return status;
+      }
+    }
+    FAIL("no GainUploadStatus sent");
+    return {};
+  }
+};
+
+TEST(GainUpload, ACompleteUploadIsVerifiedAndStored) {
+  CHECK(upload_all(payload, crc_of(payload)));
+  CHECK(upload.state() == GainUploadState::stored);
+  CHECK(upload.has_stored());
+  LONGS_EQUAL(crc_of(payload), upload.stored_crc());
+  MEMCMP_EQUAL(payload.data(), upload.stored().data(), payload.size());
+  const protocol::GainUploadStatus status = last_status();
+  LONGS_EQUAL(static_cast<int>(GainUploadState::stored), status.state);
+  CHECK(status.stored);
+}
+
+TEST(GainUpload, AWrongCrcIsRefusedCountedAndNotStored) {
+  CHECK_FALSE(upload_all(payload, crc_of(payload) ^ 1U));
+  CHECK(upload.state() == GainUploadState::refused);
+  CHECK(upload.reason() == GainUploadReason::crc_mismatch);
+  LONGS_EQUAL(1, upload.refused_count());
+  CHECK_FALSE(upload.has_stored());
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  GainPayload read{};
+  CHECK_FALSE(store.load_gains(read.data(), read.size(), bytes, crc));
+  LONGS_EQUAL(static_cast<int>(GainUploadReason::crc_mismatch), last_status().reason);
+}
+
+TEST(GainUpload, ACorruptedFrameFailsTheCrc) {
+  begin(payload, crc_of(payload));
+  GainPayload corrupted = payload;
+  corrupted[600] ^= 0x10U;
+  send(corrupted, 0, kFrames);
+  CHECK_FALSE(ask(request_of(GainUploadOperation::commit)));
+  CHECK(upload.reason() == GainUploadReason::crc_mismatch);
+}
+
+TEST(GainUpload, APartialUploadIsRefusedAsIncomplete) {
+  begin(payload, crc_of(payload));
+  send(payload, 0, kFrames - 1);
+  CHECK_FALSE(ask(request_of(GainUploadOperation::commit)));
+  CHECK(upload.reason() == GainUploadReason::incomplete);
+  CHECK_FALSE(upload.has_stored());
+}
+
+TEST(GainUpload, AfterALostFrameTheStatusSaysWhereToResume) {
+  begin(payload, crc_of(payload));
+  send(payload, 0, 40);
+  send(payload, 41, kFrames);  // frame 40 lost: the rest is ignored
+  ask(request_of(GainUploadOperation::status));
+  LONGS_EQUAL(40, last_status().next_frame);
+  send(payload, last_status().next_frame, kFrames);
+  CHECK(ask(request_of(GainUploadOperation::commit)));
+  MEMCMP_EQUAL(payload.data(), upload.stored().data(), payload.size());
+}
+
+TEST(GainUpload, BeginningTheSameTransferAgainResumesIt) {
+  begin(payload, crc_of(payload));
+  send(payload, 0, 100);
+  begin(payload, crc_of(payload));  // a host that restarted
+  LONGS_EQUAL(100, upload.next_frame());
+  send(payload, 100, kFrames);
+  CHECK(ask(request_of(GainUploadOperation::commit)));
+}
+
+TEST(GainUpload, BeginningAnotherTransferStartsFromFrameZero) {
+  begin(payload, crc_of(payload));
+  send(payload, 0, 100);
+  const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
+  begin(other, crc_of(other));
+  LONGS_EQUAL(0, upload.next_frame());
+  send(other, 0, kFrames);
+  CHECK(ask(request_of(GainUploadOperation::commit)));
+  LONGS_EQUAL(crc_of(other), upload.stored_crc());
+}
+
+TEST(GainUpload, AnotherFormatVersionIsRefusedAtCommit) {
+  GainPayload version_2 = payload;
+  version_2[0] = 2;
+  CHECK_FALSE(upload_all(version_2, crc_of(version_2)));
+  CHECK(upload.reason() == GainUploadReason::format_version);
+}
+
+TEST(GainUpload, GainsForAnotherRateAreRefusedAtCommit) {
+  const GainPayload fast = payload_for(50);
+  CHECK_FALSE(upload_all(fast, crc_of(fast)));
+  CHECK(upload.reason() == GainUploadReason::rate_mismatch);
+}
+
+TEST(GainUpload, AControllerWithoutUploadedGainsRefusesTheSet) {
+  GainUpload fixed_gains_only{GainUploadTarget{kTickPeriodUs, false}};
+  CHECK(fixed_gains_only.request(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)), false,
+                                 store, bad_input, out));
+  for (std::uint16_t i = 0; i < kFrames; ++i) {
+    fixed_gains_only.data(frame_of(payload, i), bad_input);
+  }
+  CHECK_FALSE(fixed_gains_only.request(request_of(GainUploadOperation::commit), false, store, bad_input, out));
+  CHECK(fixed_gains_only.reason() == GainUploadReason::controller);
+}
+
+TEST(GainUpload, NothingIsTakenWhileThePowerStageIsOn) {
+  CHECK_FALSE(ask(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)), true));
+  CHECK(upload.reason() == GainUploadReason::not_while_enabled);
+  begin(payload, crc_of(payload));
+  send(payload, 0, kFrames);
+  CHECK_FALSE(ask(request_of(GainUploadOperation::commit), true));
+  CHECK(upload.reason() == GainUploadReason::not_while_enabled);
+  LONGS_EQUAL(2, upload.refused_count());
+  LONGS_EQUAL(2, bad_input.wrong_state);
+}
+
+TEST(GainUpload, AnotherSlotIsRefused) {
+  CHECK_FALSE(ask(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload), 1)));
+  CHECK(upload.reason() == GainUploadReason::slot);
+}
+
+TEST(GainUpload, DataWithoutATransferIsCounted) {
+  CHECK_FALSE(upload.data(frame_of(payload, 0), bad_input));
+  LONGS_EQUAL(1, bad_input.wrong_state);
+  CHECK_FALSE(ask(request_of(GainUploadOperation::commit)));
+  CHECK(upload.reason() == GainUploadReason::no_transfer);
+}
+
+TEST(GainUpload, ARefusedUploadLeavesTheStoredSetInUse) {
+  CHECK(upload_all(payload, crc_of(payload)));
+  const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
+  CHECK_FALSE(upload_all(other, crc_of(other) + 1U));
+  LONGS_EQUAL(crc_of(payload), upload.stored_crc());
+  GainUpload restarted{GainUploadTarget{kTickPeriodUs, true}};
+  ParameterStore reopened{flash};
+  Parameters parameters;
+  reopened.load(parameters);
+  restarted.load(reopened);
+  CHECK(restarted.has_stored());
+  LONGS_EQUAL(crc_of(payload), restarted.stored_crc());
+}
+
+TEST_GROUP(GainStore) {
+  FakeFlash flash{2048};
+  GainPayload payload = payload_for(kTickPeriodUs);
+
+  static bool loads(ParameterStore& store, GainPayload& read, std::uint32_t& crc) {
+    std::size_t bytes = 0;
+    return store.load_gains(read.data(), read.size(), bytes, crc) && bytes == read.size();
+  }
+};
+
+TEST(GainStore, AStoredSetReadsBackAfterARestart) {
+  ParameterStore store{flash};
+  CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
+  ParameterStore reopened{flash};
+  Parameters parameters;
+  CHECK(reopened.load(parameters).loaded);
+  GainPayload read{};
+  std::uint32_t crc = 0;
+  CHECK(loads(reopened, read, crc));
+  LONGS_EQUAL(crc_of(payload), crc);
+  MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
+}
+
+TEST(GainStore, StoringGainsKeepsTheSavedParameterValues) {
+  ParameterStore store{flash};
+  Parameters parameters;
+  CHECK(parameters.write(static_cast<std::uint8_t>(ParameterIndex::command_timeout_ms), 250000) ==
+        kiwi::firmware::ParameterStatus::ok);
+  CHECK(store.save(parameters));
+  // A write not saved stays out of flash.
+  CHECK(parameters.write(static_cast<std::uint8_t>(ParameterIndex::command_timeout_ms), 300000) ==
+        kiwi::firmware::ParameterStatus::ok);
+  CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
+  ParameterStore reopened{flash};
+  Parameters loaded;
+  reopened.load(loaded);
+  LONGS_EQUAL(250000, loaded.milli(ParameterIndex::command_timeout_ms));
+}
+
+TEST(GainStore, SavingParametersKeepsTheGainSet) {
+  ParameterStore store{flash};
+  CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
+  Parameters parameters;
+  CHECK(store.save(parameters));
+  CHECK(store.save(parameters));  // the copy of a copy
+  ParameterStore reopened{flash};
+  Parameters loaded;
+  reopened.load(loaded);
+  GainPayload read{};
+  std::uint32_t crc = 0;
+  CHECK(loads(reopened, read, crc));
+  MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
+}
+
+TEST(GainStore, APowerCutAnywhereInAGainSaveLeavesTheOldSetOrTheNew) {
+  const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
+  // Byte operations of a whole save: one erase of the page plus every write.
+  FakeFlash probe{2048};
+  ParameterStore probe_store{probe};
+  CHECK(probe_store.save_gains(payload.data(), payload.size(), crc_of(payload)));
+  const std::size_t operations = 2048 + ParameterStore::kGainHeaderBytes + payload.size() +
+                                 ParameterStore::kRecordBytes;
+  for (std::size_t cut = 0; cut < operations; cut += 7) {
+    FakeFlash cut_flash{2048};
+    {
+      ParameterStore store{cut_flash};
+      CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
+      cut_flash.cut_power_after(cut);
+      store.save_gains(other.data(), other.size(), crc_of(other));
+    }
+    cut_flash.power_on();
+    ParameterStore reopened{cut_flash};
+    Parameters loaded;
+    CHECK(reopened.load(loaded).loaded);
+    GainPayload read{};
+    std::uint32_t crc = 0;
+    CHECK(loads(reopened, read, crc));
+    CHECK(crc == crc_of(payload) || crc == crc_of(other));
+  }
+}
+
+TEST(GainStore, PagesWithoutRoomStoreNoGains) {
+  FakeFlash small{256};
+  ParameterStore store{small};
+  CHECK_FALSE(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
+  Parameters parameters;
+  CHECK(store.save(parameters));
+}
+
+namespace {
+
+// A controller built from ControllerGains, as the real ones are: it keeps the
+// resistance of motor 1 it was built with, so a test sees which set runs.
+class FakeGainsController : public kiwi::fakes::FakeController {
+ public:
+  FakeGainsController() = default;
+  explicit FakeGainsController(const control::ControllerGains<float>& gains)
+      : built_with_resistance_ohm(gains.mimo.resistance_ohm(0)) {}
+  float built_with_resistance_ohm = -1.0F;  // -1: the compiled-in set
+};
+
+using Harness = kiwi::test::AppHarness<FakeGainsController>;
+
+void upload_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) {
+  h.deliver(request_of(GainUploadOperation::begin, static_cast<std::uint16_t>(payload.size()), crc));
+  h.app().poll_can();
+  for (std::uint16_t i = 0; i < kFrames; ++i) {
+    h.deliver(frame_of(payload, i));
+    h.app().poll_can();
+  }
+  h.deliver(request_of(GainUploadOperation::commit));
+  h.app().poll_can();
+}
+
+void select_gain_set(Harness& h, int gain_set) {
+  CHECK(h.parameter(protocol::ParameterOperation::write, ParameterIndex::gain_set, gain_set * 1000).status ==
+        static_cast<std::uint8_t>(kiwi::firmware::ParameterStatus::ok));
+}
+
+}  // namespace
+
+TEST_GROUP(GainUploadInTheDrive) {
+  Harness h;
+  GainPayload payload = payload_for(kTickPeriodUs, 4.25F);
+};
+
+TEST(GainUploadInTheDrive, TheUploadedSetRunsFromTheNextEnable) {
+  select_gain_set(h, GainUpload::kSlot);
+  upload_over_can(h, payload, crc_of(payload));
+  CHECK(h.app().gain_upload().has_stored());
+  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);  // stored, not running
+  h.enable();
+  DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
+  CHECK(h.app().running_uploaded_gains());
+  protocol::GainSetInUse in_use;
+  CHECK(h.last_sent(in_use));
+  LONGS_EQUAL(GainUpload::kSlot, in_use.gain_set);
+  CHECK(in_use.uploaded);
+  LONGS_EQUAL(crc_of(payload), in_use.payload_crc);
+}
+
+TEST(GainUploadInTheDrive, AnUploadWhileEnabledChangesNothingInMotion) {
+  select_gain_set(h, GainUpload::kSlot);
+  upload_over_can(h, payload, crc_of(payload));
+  h.enable();
+  const GainPayload other = payload_for(kTickPeriodUs, 9.0F);
+  h.deliver(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(other)));
+  h.app().poll_can();
+  CHECK(h.app().gain_upload().reason() == GainUploadReason::not_while_enabled);
+  upload_over_can(h, other, crc_of(other));
+  h.tick(10);
+  DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
+  LONGS_EQUAL(crc_of(payload), h.app().gain_upload().stored_crc());
+}
+
+TEST(GainUploadInTheDrive, TheCompiledInSetComesBackWhenSelected) {
+  select_gain_set(h, GainUpload::kSlot);
+  upload_over_can(h, payload, crc_of(payload));
+  h.enable();
+  h.command(kiwi::firmware::StateCommandCode::disable_operation);
+  select_gain_set(h, 0);
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::operation_enabled);
+  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
+  CHECK_FALSE(h.app().running_uploaded_gains());
+}
+
+TEST(GainUploadInTheDrive, EnablingTheUploadSlotWithNothingStoredIsRefused) {
+  select_gain_set(h, GainUpload::kSlot);
+  h.command(kiwi::firmware::StateCommandCode::shutdown);
+  h.command(kiwi::firmware::StateCommandCode::switch_on);
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
+}
+
+TEST(GainUploadInTheDrive, ARefusedUploadIsNeverApplied) {
+  select_gain_set(h, GainUpload::kSlot);
+  upload_over_can(h, payload, crc_of(payload) ^ 0x80U);
+  CHECK_FALSE(h.app().gain_upload().has_stored());
+  h.command(kiwi::firmware::StateCommandCode::shutdown);
+  h.command(kiwi::firmware::StateCommandCode::switch_on);
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
+  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
+}
+
+TEST(GainUploadInTheDrive, TheStoredSetSurvivesARestart) {
+  select_gain_set(h, GainUpload::kSlot);
+  CHECK(h.parameter(protocol::ParameterOperation::save, ParameterIndex::gain_set).status ==
+        static_cast<std::uint8_t>(kiwi::firmware::ParameterStatus::ok));
+  upload_over_can(h, payload, crc_of(payload));
+  h.restart();
+  CHECK(h.app().gain_upload().has_stored());
+  h.enable();
+  DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
+}
