@@ -76,6 +76,17 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bi
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
 
+# Retuning over CAN: kiwi-gains designs from a perturbed file, `kiwidrive gains
+# upload --select` stores the set in kiwi-fw's parameter store, the next enable
+# runs it (GainSetInUse), corrupted and wrong-rate uploads are refused.
+if(TARGET kiwi-fw AND TARGET kiwi-gains AND EXISTS /usr/bin/python3)
+  add_test(NAME hil.gains-upload
+           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/gains_hil.py
+                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(hil.gains-upload PROPERTIES LABELS "hil;python" TIMEOUT 300
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
+
 # The web console (`kiwidrive ui`) in Debian's headless Chromium against kiwi-fw +
 # kiwi-plant inside user-mode-linux, reached over the slcan bridge of with-vcan --slcan.
 if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3 AND EXISTS /usr/bin/chromium)

@@ -518,6 +518,41 @@ class Console(WithFake):
         asyncio.run(scenario())
 
 
+class GainFile(unittest.TestCase):
+    """The payload of a gain file as the drive takes it (firmware gain_payload.hpp)."""
+
+    @staticmethod
+    def write(directory, pi_at=239, count=273, period_s=0.001):
+        # mimo.ts_s, then one row of filler values up to pi.ts_s, then the rest.
+        path = Path(directory) / "g.txt"
+        rest = count - pi_at - 1
+        path.write_text(f"# kiwidrive gain set (kiwi-gains)\nmimo.ts_s {period_s}\n"
+                        f"mimo.feedback {' '.join(['0.5'] * (pi_at - 1))}\npi.ts_s {period_s}\n"
+                        f"pi.rest {' '.join(['-2.25'] * rest)}\n", encoding="utf-8")
+        return path
+
+    def test_payload_holds_format_count_period_and_the_values_in_file_order(self):
+        import struct
+        from kiwidrive import gains
+        with tempfile.TemporaryDirectory() as directory:
+            data = gains.payload(gains.read_gain_file(self.write(directory)))
+        self.assertEqual(len(data), 8 + 4 * 273)
+        self.assertEqual(struct.unpack_from("<HHI", data), (1, 273, 1000))
+        values = struct.unpack_from("<273f", data, 8)
+        self.assertAlmostEqual(values[0], 0.001, places=9)
+        self.assertEqual(values[1], 0.5)
+        self.assertAlmostEqual(values[239], 0.001, places=9)
+        self.assertEqual(values[272], -2.25)
+
+    def test_a_file_of_another_layout_is_refused_before_anything_is_sent(self):
+        from kiwidrive import gains
+        with tempfile.TemporaryDirectory() as directory:
+            with self.assertRaisesRegex(ValueError, "the drive takes 273"):
+                gains.payload(gains.read_gain_file(self.write(directory, count=272)))
+            with self.assertRaisesRegex(ValueError, "pi.ts_s at value 239"):
+                gains.payload(gains.read_gain_file(self.write(directory, pi_at=238)))
+
+
 class GeneratedTable(unittest.TestCase):
     def test_committed_table_matches_protocol_json(self):
         result = subprocess.run([sys.executable, str(SOURCE / "firmware/protocol/generate_python.py"), "--check"],

@@ -11,10 +11,11 @@ from . import capture
 from .capture import Capture, CaptureError, CaptureReader
 from .drive import Drive, Frame, Network, Telemetry
 from .errors import BusError, KiwidriveError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
+from .gains import GainUploader, GainUploadError
 from .protocol import ProtocolError
 from .recorder import Recorder
 
 __all__ = ["Drive", "Network", "Frame", "Telemetry", "Recorder", "KiwidriveError", "NoHeartbeat",
            "TransitionRefused", "ParameterRefused", "NoResponse", "BusError", "ProtocolError", "Capture",
-           "CaptureError", "CaptureReader"]
+           "CaptureError", "CaptureReader", "GainUploader", "GainUploadError"]
 __version__ = "0.1.0"

@@ -98,27 +98,21 @@ class CaptureReader:
         """The capture header's values (state, crc_ready, excitation, capture_id, ticks_per_sample,
         sample_count, crc32)."""
         parts = {}
-        arrived = threading.Condition()
 
-        def on_frame(frame):
+        def take(frame):
             if frame.name == "CaptureData" and frame.values["frame_index"] < HEADER_FRAMES:
-                v = frame.values
-                with arrived:
-                    index = v["frame_index"]
-                    if index == 0:
-                        parts.clear()  # a new header begins
-                    parts[index] = bytes(v[f"byte_{i}"] for i in range(FRAME_BYTES))
-                    arrived.notify_all()
-        remove = self._drive.on_frame(on_frame)  # before asking: the answer may come at once
-        try:
-            self._send("status")
-            with arrived:
-                if arrived.wait_for(lambda: len(parts) == HEADER_FRAMES, timeout_s):
+                index = frame.values["frame_index"]
+                if index == 0:
+                    parts.clear()  # a new header begins
+                parts[index] = bytes(frame.values[f"byte_{i}"] for i in range(FRAME_BYTES))
+                if len(parts) == HEADER_FRAMES:
                     return parse_header(parts[0] + parts[1])
-        finally:
-            remove()
-        raise NoResponse(f"node {self._drive.node_id}: no capture header within {timeout_s:g} s "
-                         f"({self._drive._describe()})")
+            return None
+        header = self._drive.exchange(lambda: self._send("status"), take, timeout_s)
+        if header is None:
+            raise NoResponse(f"node {self._drive.node_id}: no capture header within {timeout_s:g} s "
+                             f"({self._drive._describe()})")
+        return header
 
     def wait_complete(self, timeout_s=30.0):
         """Waits until the capture is complete and its CRC computed; the header's values."""

@@ -15,6 +15,7 @@ from . import protocol
 from .capture import PHASES, CaptureError
 from .drive import Network
 from .errors import BusError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
+from .gains import SLOT, GainUploadError
 from .protocol import ProtocolError
 from .recorder import Recorder
 
@@ -155,6 +156,28 @@ def cmd_capture(args, network, drive):
     return EXIT_OK
 
 
+def cmd_gains(args, network, drive):
+    drive.wait_heartbeat()
+    if args.action == "upload":
+        crc = drive.gains.upload_file(args.file, args.slot)
+        print(f"gain set {args.file} stored in slot {args.slot} of node {drive.node_id} (CRC-32 {crc:#010x}, "
+              f"{drive.gains.rounds} windows)")
+        if args.select:
+            drive.params.write("gain_set", args.slot)
+            drive.params.save()
+            print(f"gain_set = {args.slot} saved: the next enable_operation runs it")
+        return EXIT_OK
+    status = drive.gains.status()
+    in_use = drive.gains.in_use()
+    print(f"upload: {status['state']}" + (f" ({status['reason']})" if status["reason"] != "none" else "")
+          + f", slot {status['slot']}, next frame {status['next_frame']}, {status['refused_count']} refused, "
+          + ("a set stored" if status["stored"] else "nothing stored"))
+    print(f"running: gain_set {in_use['gain_set']}, "
+          + (f"uploaded (format {in_use['format']}, CRC-32 {in_use['payload_crc']:#010x})" if in_use["uploaded"]
+             else "compiled in"))
+    return EXIT_OK
+
+
 def cmd_drive(args, network, drive):
     mode, values = next((m, v) for m, v in (("twist", args.twist), ("wheel_speed", args.wheel_speeds),
                                             ("open_loop_voltage", args.voltages)) if v is not None)
@@ -250,6 +273,16 @@ def parser():
     q.add_argument("--wait", type=float, default=30.0, metavar="S", help="for the capture to complete (default %(default)s)")
     p.set_defaults(run=cmd_capture)
 
+    p = sub.add_parser("gains", help="gain sets over CAN: upload one from kiwi-gains --gain-file, status")
+    gsub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
+    gsub.add_parser("status", help="the upload's state and the gain set the drive runs")
+    q = gsub.add_parser("upload", help="upload a gain file into the drive's parameter store (CRC-checked, "
+                                       "resuming lost frames; not while enabled)")
+    q.add_argument("file", metavar="GAIN_FILE", help="written by kiwi-gains --gain-file")
+    q.add_argument("--slot", type=int, default=SLOT, help="the gain_set value that selects it (default %(default)s)")
+    q.add_argument("--select", action="store_true", help="then write gain_set = SLOT and save the parameters")
+    p.set_defaults(run=cmd_gains)
+
     p = sub.add_parser("drive", help="enable, command a motion for S seconds, then stop")
     motion = p.add_mutually_exclusive_group(required=True)
     motion.add_argument("--twist", nargs=3, type=float, metavar=("XI", "ETA", "OMEGA"), help="m/s m/s rad/s")
@@ -287,7 +320,7 @@ def main(argv=None):
     try:
         network, drive = _open(args)
         return args.run(args, network, drive)
-    except (TransitionRefused, ParameterRefused, CaptureError) as error:
+    except (TransitionRefused, ParameterRefused, CaptureError, GainUploadError) as error:
         print(f"kiwidrive: {error}", file=sys.stderr)
         return EXIT_REFUSED
     except (NoHeartbeat, NoResponse) as error:

@@ -17,6 +17,7 @@ import can
 
 from . import protocol
 from .capture import CaptureReader
+from .gains import GainUploader
 from .errors import BusError, KiwidriveError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
 from .protocol import MESSAGES, ProtocolError
 
@@ -315,6 +316,7 @@ class Drive:
         self._closed = False
         self.params = Parameters(self)
         self.capture = CaptureReader(self)
+        self.gains = GainUploader(self)
         self.network = network or Network(channel, interface=interface, **bus_options)
         self.network._attach(self)
 
@@ -376,6 +378,28 @@ class Drive:
                 if callback in self._subscribers:
                     self._subscribers.remove(callback)
         return remove
+
+    def exchange(self, send, take, timeout_s):
+        """Calls send() with a listener in place (the answer may come at once) and waits until
+        take(frame) returns something other than None for a frame of this drive; that value, or
+        None after timeout_s. take runs on the reader thread."""
+        answer = []
+        arrived = threading.Condition()
+
+        def on_frame(frame):
+            value = take(frame)
+            if value is not None:
+                with arrived:
+                    answer.append(value)
+                    arrived.notify_all()
+        remove = self.on_frame(on_frame)
+        try:
+            send()
+            with arrived:
+                arrived.wait_for(lambda: answer, timeout_s)
+                return answer[0] if answer else None
+        finally:
+            remove()
 
     def frames(self, timeout_s=None, names=None):
         """Iterator over this drive's decoded frames as they arrive; stops after timeout_s without one."""
