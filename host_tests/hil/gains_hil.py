@@ -76,16 +76,17 @@ def kiwidrive_cli(*argv):
                           env=env, capture_output=True, text=True, timeout=5 * WAIT_S)
 
 
+def run(*argv):
+    subprocess.run([str(a) for a in argv], check=True, stdout=subprocess.DEVNULL)
+
+
 def setUpModule():
     try:
         perturbed_file(work / "perturbed.csv")
-        subprocess.run([GAINS, "--params", PARAMS, "--rate", RATE_HZ, "--gain-file", work / "nominal.txt"],
-                       check=True, stdout=subprocess.DEVNULL)
+        run(GAINS, "--params", PARAMS, "--rate", RATE_HZ, "--gain-file", work / "nominal.txt")
         # The one documented step's first half (docs/identification.md).
-        subprocess.run([GAINS, "--params", work / "perturbed.csv", "--rate", RATE_HZ, "--gain-file",
-                        work / "g.txt"], check=True, stdout=subprocess.DEVNULL)
-        subprocess.run([GAINS, "--params", work / "perturbed.csv", "--rate", 2 * RATE_HZ, "--gain-file",
-                        work / "g-2khz.txt"], check=True, stdout=subprocess.DEVNULL)
+        run(GAINS, "--params", work / "perturbed.csv", "--rate", RATE_HZ, "--gain-file", work / "g.txt")
+        run(GAINS, "--params", work / "perturbed.csv", "--rate", 2 * RATE_HZ, "--gain-file", work / "g-2khz.txt")
         start_fw()
     except BaseException:
         tearDownModule()

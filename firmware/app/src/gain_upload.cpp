@@ -19,9 +19,9 @@ void GainUpload::load(const ParameterStore& store) {
 bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_stage_on, ParameterStore& store,
                          BadInputCounters& bad_input, FrameSender& out) {
   bool accepted = true;
-  switch (static_cast<GainUploadOperation>(message.operation)) {
+  const auto operation = static_cast<GainUploadOperation>(message.operation);
+  switch (operation) {
     case GainUploadOperation::status:
-      send_in_use(out);
       break;
     case GainUploadOperation::begin:
       accepted = begin(message, power_stage_on);
@@ -39,6 +39,9 @@ bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_
     count(bad_input.wrong_state);
   }
   send_status(out);
+  if (operation == GainUploadOperation::status) {
+    send_in_use(out);  // after the status: a host waiting for either sees its own answer
+  }
   return accepted;
 }
 

@@ -382,11 +382,16 @@ class Drive:
     def exchange(self, send, take, timeout_s):
         """Calls send() with a listener in place (the answer may come at once) and waits until
         take(frame) returns something other than None for a frame of this drive; that value, or
-        None after timeout_s. take runs on the reader thread."""
+        None after timeout_s. take runs on the reader thread and sees only frames received after
+        send() began: frames of an earlier exchange still on their way through the reader are no
+        answer."""
         answer = []
         arrived = threading.Condition()
+        sent_at = [float("inf")]
 
         def on_frame(frame):
+            if frame.timestamp < sent_at[0]:
+                return
             value = take(frame)
             if value is not None:
                 with arrived:
@@ -394,6 +399,7 @@ class Drive:
                     arrived.notify_all()
         remove = self.on_frame(on_frame)
         try:
+            sent_at[0] = time.time()
             send()
             with arrived:
                 arrived.wait_for(lambda: answer, timeout_s)
