@@ -317,12 +317,13 @@ TEST(GainUpload, GainsForAnotherRateAreRefusedAtCommit) {
 
 TEST(GainUpload, AControllerWithoutUploadedGainsRefusesTheSet) {
   GainUpload fixed_gains_only{GainUploadTarget{kTickPeriodUs, false}};
-  CHECK(fixed_gains_only.request(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)), false,
-                                 store, bad_input, out));
+  CHECK(fixed_gains_only.request(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)),
+                                 false, store, bad_input, out));
   for (std::uint16_t i = 0; i < kFrames; ++i) {
     fixed_gains_only.data(frame_of(payload, i), bad_input);
   }
-  CHECK_FALSE(fixed_gains_only.request(request_of(GainUploadOperation::commit), false, store, bad_input, out));
+  CHECK_FALSE(
+      fixed_gains_only.request(request_of(GainUploadOperation::commit), false, store, bad_input, out));
   CHECK(fixed_gains_only.reason() == GainUploadReason::controller);
 }
 
@@ -367,7 +368,7 @@ TEST_GROUP(GainStore) {
   FakeFlash flash{2048};
   GainPayload payload = payload_for(kTickPeriodUs);
 
-  static bool loads(ParameterStore& store, GainPayload& read, std::uint32_t& crc) {
+  static bool loads(ParameterStore & store, GainPayload & read, std::uint32_t & crc) {
     std::size_t bytes = 0;
     return store.load_gains(read.data(), read.size(), bytes, crc) && bytes == read.size();
   }
@@ -423,8 +424,8 @@ TEST(GainStore, APowerCutAnywhereInAGainSaveLeavesTheOldSetOrTheNew) {
   FakeFlash probe{2048};
   ParameterStore probe_store{probe};
   CHECK(probe_store.save_gains(payload.data(), payload.size(), crc_of(payload)));
-  const std::size_t operations = 2048 + ParameterStore::kGainHeaderBytes + payload.size() +
-                                 ParameterStore::kRecordBytes;
+  const std::size_t operations =
+      2048 + ParameterStore::kGainHeaderBytes + payload.size() + ParameterStore::kRecordBytes;
   for (std::size_t cut = 0; cut < operations; cut += 7) {
     FakeFlash cut_flash{2048};
     {

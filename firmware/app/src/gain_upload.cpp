@@ -1,5 +1,7 @@
 #include "kiwi/firmware/gain_upload.hpp"
 
+#include <algorithm>
+
 #include "kiwi/firmware/crc32.hpp"
 
 namespace kiwi::firmware {
@@ -16,8 +18,8 @@ void GainUpload::load(const ParameterStore& store) {
   stored_crc_ = has_stored_ ? crc : 0U;
 }
 
-bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_stage_on, ParameterStore& store,
-                         BadInputCounters& bad_input, FrameSender& out) {
+bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_stage_on,
+                         ParameterStore& store, BadInputCounters& bad_input, FrameSender& out) {
   bool accepted = true;
   const auto operation = static_cast<GainUploadOperation>(message.operation);
   switch (operation) {
@@ -80,10 +82,8 @@ bool GainUpload::data(const protocol::GainUploadData& message, BadInputCounters&
   const std::uint8_t six[kFrameBytes] = {message.byte_0, message.byte_1, message.byte_2,
                                          message.byte_3, message.byte_4, message.byte_5};
   const std::size_t at = static_cast<std::size_t>(next_frame_) * kFrameBytes;
-  const std::size_t count_bytes = size_bytes_ - at < kFrameBytes ? size_bytes_ - at : kFrameBytes;
-  for (std::size_t i = 0; i < count_bytes; ++i) {
-    receiving_[at + i] = six[i];
-  }
+  const std::size_t count_bytes = std::min<std::size_t>(size_bytes_ - at, kFrameBytes);
+  std::copy_n(six, count_bytes, &receiving_[at]);
   running_crc_ = crc32_update_by_nibble(running_crc_, &receiving_[at], count_bytes);
   ++next_frame_;
   return true;

@@ -113,7 +113,8 @@ bool ParameterStore::load_gains(std::uint8_t* payload, std::size_t capacity, std
                                 std::uint32_t& crc) const {
   std::size_t stored_bytes = 0;
   std::uint32_t stored_crc = 0;
-  if (!have_current_ || !read_gain_header(current_page_, stored_bytes, stored_crc) || stored_bytes > capacity ||
+  if (!have_current_ || !read_gain_header(current_page_, stored_bytes, stored_crc) ||
+      stored_bytes > capacity ||
       !flash_.read(current_page_, kGainRecordOffset + kGainHeaderBytes, payload, stored_bytes) ||
       crc32_update_by_nibble(0, payload, stored_bytes) != stored_crc) {
     return false;

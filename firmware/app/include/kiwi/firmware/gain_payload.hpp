@@ -50,8 +50,8 @@ inline float f32_at(const std::uint8_t* at) {
 // tick_period_us (none: it does). The CRC is the transfer's to check.
 inline protocol::GainUploadReason check_gain_payload(const std::uint8_t* bytes, std::size_t size,
                                                      std::uint32_t tick_period_us) {
-  using protocol::GainUploadReason;
   using gain_payload_detail::f32_at;
+  using protocol::GainUploadReason;
   if (size < kGainPayloadHeaderBytes) {
     return GainUploadReason::size;
   }
