@@ -235,7 +235,7 @@ TEST(GainUpload, ACompleteUploadIsVerifiedAndStored) {
   CHECK(upload.state() == GainUploadState::stored);
   CHECK(upload.has_stored());
   LONGS_EQUAL(crc_of(payload), upload.stored_crc());
-  MEMCMP_EQUAL(payload.data(), upload.stored().data(), payload.size());
+  MEMCMP_EQUAL(payload.data(), upload.payload().data(), payload.size());
   const protocol::GainUploadStatus status = last_status();
   LONGS_EQUAL(static_cast<int>(GainUploadState::stored), status.state);
   CHECK(status.stored);
@@ -279,7 +279,7 @@ TEST(GainUpload, AfterALostFrameTheStatusSaysWhereToResume) {
   LONGS_EQUAL(40, last_status().next_frame);
   send(payload, last_status().next_frame, kFrames);
   CHECK(ask(request_of(GainUploadOperation::commit)));
-  MEMCMP_EQUAL(payload.data(), upload.stored().data(), payload.size());
+  MEMCMP_EQUAL(payload.data(), upload.payload().data(), payload.size());
 }
 
 TEST(GainUpload, BeginningTheSameTransferAgainResumesIt) {

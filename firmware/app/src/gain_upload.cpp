@@ -13,8 +13,8 @@ using protocol::GainUploadState;
 void GainUpload::load(const ParameterStore& store) {
   std::size_t bytes = 0;
   std::uint32_t crc = 0;
-  has_stored_ = store.load_gains(stored_.data(), stored_.size(), bytes, crc) &&
-                check_gain_payload(stored_.data(), bytes, target_.tick_period_us) == GainUploadReason::none;
+  has_stored_ = store.load_gains(receiving_.data(), receiving_.size(), bytes, crc) &&
+                check_gain_payload(receiving_.data(), bytes, target_.tick_period_us) == GainUploadReason::none;
   stored_crc_ = has_stored_ ? crc : 0U;
 }
 
@@ -112,7 +112,6 @@ bool GainUpload::commit(bool power_stage_on, ParameterStore& store) {
   if (!store.save_gains(receiving_.data(), size_bytes_, expected_crc_)) {
     return refuse(GainUploadReason::storage_failed);
   }
-  stored_ = receiving_;
   stored_crc_ = expected_crc_;
   has_stored_ = true;
   state_ = GainUploadState::stored;

@@ -96,6 +96,7 @@ class DriveApplication final : public hal::TickHandler {
   void begin() {
     parameters_.load(sender_);
     gain_upload_.load(parameters_.store());
+    take_uploaded_gains();
     address_link();
     dispatcher_.program_filters();
     tick_.begin();
@@ -215,8 +216,13 @@ class DriveApplication final : public hal::TickHandler {
   }
 
   bool on_gain_upload_request(const protocol::GainUploadRequest& message) {
-    return gain_upload_.request(message, state_machine_.power_stage_on(), parameters_.store(), bad_input_,
-                                sender_);
+    const bool accepted = gain_upload_.request(message, state_machine_.power_stage_on(), parameters_.store(),
+                                               bad_input_, sender_);
+    if (accepted && static_cast<protocol::GainUploadOperation>(message.operation) ==
+                        protocol::GainUploadOperation::commit) {
+      take_uploaded_gains();
+    }
+    return accepted;
   }
 
   bool on_gain_upload_data(const protocol::GainUploadData& message) {
@@ -258,7 +264,7 @@ class DriveApplication final : public hal::TickHandler {
         if (!gain_upload_.has_stored()) {
           return false;
         }
-        controller_ = Controller(decode_gain_payload<Scalar>(gain_upload_.stored()));
+        controller_ = Controller(uploaded_gains_);
         running_uploaded_ = true;
         return true;
       } else {
@@ -278,9 +284,20 @@ class DriveApplication final : public hal::TickHandler {
     }
   }
 
-  // The controller as the composition root built it, to go back to from an uploaded set.
+  // The stored set, decoded once (at start and after a commit), for the enables.
+  void take_uploaded_gains() {
+    if constexpr (kTakesUploadedGains) {
+      if (gain_upload_.has_stored()) {
+        uploaded_gains_ = decode_gain_payload<Scalar>(gain_upload_.payload());
+      }
+    }
+  }
+
+  // The controller as the composition root built it, to go back to from an
+  // uploaded set, and the uploaded set's gains (nothing for other controllers).
   struct NoCopy {};
   using CompiledCopy = std::conditional_t<kTakesUploadedGains, Controller, NoCopy>;
+  using UploadedGains = std::conditional_t<kTakesUploadedGains, control::ControllerGains<Scalar>, NoCopy>;
   static CompiledCopy compiled_copy(const Controller& controller) {
     if constexpr (kTakesUploadedGains) {
       return controller;
@@ -329,6 +346,7 @@ class DriveApplication final : public hal::TickHandler {
   DriveTick<Controller> tick_;
   GainUpload gain_upload_;
   CompiledCopy compiled_;
+  UploadedGains uploaded_gains_{};
   bool running_uploaded_ = false;
   hal::SensorLinkCounters link_seen_{};
   static constexpr std::uint32_t kOdometryBatchUs = 10000;

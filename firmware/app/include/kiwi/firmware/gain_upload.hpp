@@ -35,7 +35,7 @@ class GainUpload {
 
   explicit GainUpload(GainUploadTarget target) : target_(target) {}
 
-  // The stored set, if any, from the store (at start).
+  // The stored set, if any, from the store (at start) into payload().
   void load(const ParameterStore& store);
 
   // A GainUploadRequest; answers GainUploadStatus (and GainSetInUse on a
@@ -49,7 +49,10 @@ class GainUpload {
   void applied(std::uint8_t gain_set, bool uploaded, FrameSender& out);
 
   [[nodiscard]] bool has_stored() const { return has_stored_; }
-  [[nodiscard]] const GainPayload& stored() const { return stored_; }
+  // The bytes of the transfer; the stored set right after load() and after
+  // a commit that returned true (the application decodes it then: one
+  // buffer, not two, on a board whose application lives on main's stack).
+  [[nodiscard]] const GainPayload& payload() const { return receiving_; }
   [[nodiscard]] std::uint32_t stored_crc() const { return stored_crc_; }
   [[nodiscard]] protocol::GainUploadState state() const { return state_; }
   [[nodiscard]] protocol::GainUploadReason reason() const { return reason_; }
@@ -70,7 +73,6 @@ class GainUpload {
 
   GainUploadTarget target_;
   GainPayload receiving_{};  // the transfer's bytes, in order
-  GainPayload stored_{};     // the verified set in the store
   std::uint32_t stored_crc_ = 0;
   std::uint32_t expected_crc_ = 0;
   std::uint32_t running_crc_ = 0;  // of the bytes received, so the commit needs no pass over them
