@@ -13,8 +13,9 @@ using protocol::GainUploadState;
 void GainUpload::load(const ParameterStore& store) {
   std::size_t bytes = 0;
   std::uint32_t crc = 0;
-  has_stored_ = store.load_gains(receiving_.data(), receiving_.size(), bytes, crc) &&
-                check_gain_payload(receiving_.data(), bytes, target_.tick_period_us) == GainUploadReason::none;
+  has_stored_ =
+      store.load_gains(receiving_.data(), receiving_.size(), bytes, crc) &&
+      check_gain_payload(receiving_.data(), bytes, target_.tick_period_us) == GainUploadReason::none;
   stored_crc_ = has_stored_ ? crc : 0U;
 }
 
