@@ -115,7 +115,8 @@ class DriveController {
   explicit DriveController(const Gains& gains)
       : gains_(gains),
         shaper_(gains.wheel_speeds_from_twist, gains.pitch_radius_m, gains.wheel_speed_limit_rad_s,
-                gains.twist_accel_limit, gains.twist_jerk_limit, gains.ts_s) {
+                gains.twist_accel_limit, gains.twist_jerk_limit, gains.ts_s),
+        drive_limit_v_(gains.resistance_ohm * gains.current_limit_a) {
     project_blocks();
     reset();
   }
@@ -217,9 +218,8 @@ class DriveController {
         // the body drifts sideways by the scaled-away part of m·ω×v.
         const Vector back_emf = gains_.back_emf_v_per_rad_s.cwiseProduct(speed_estimate);
         const Vector hold_drive = gains_.resistance_ohm.cwiseProduct(hold_current);
-        const Vector drive_limit = gains_.resistance_ohm * gains_.current_limit_a;
-        const auto limited =
-            limit_keeping_torque_direction<Scalar>(demand, back_emf, hold_drive, drive_limit, bus_voltage_v_);
+        const auto limited = limit_keeping_torque_direction<Scalar>(demand, back_emf, hold_drive,
+                                                                    drive_limit_v_, bus_voltage_v_);
         out.voltage_v = limited.voltage_v;
         out.voltage_saturated = limited.saturated;
         break;
@@ -381,6 +381,7 @@ class DriveController {
 
   Gains gains_;
   ReferenceShaper<Scalar> shaper_;
+  Vector drive_limit_v_;  // R·I_max: the drive voltage of the current limit
   Vector angle_error_rad_;
   Eigen::Matrix<Scalar, 6, 1> dynamics_;  // [ω̂; î]
   Vector integrator_rad_;

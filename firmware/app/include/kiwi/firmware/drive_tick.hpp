@@ -200,7 +200,8 @@ class DriveTick {
 
     // Controller or open loop, while the power stage is on.
     Vector3f voltage_v = Vector3f::Zero();
-    Vector3f speed_rad_s = increment_rad / tick_period_s_;
+    const Vector3f encoder_speed_rad_s = increment_rad / tick_period_s_;
+    Vector3f speed_rad_s = encoder_speed_rad_s;
     Vector3f estimated_current_a = Vector3f::Zero();
     Vector3f innovation_rad = Vector3f::Zero();
     bool stepped = false;
@@ -251,7 +252,7 @@ class DriveTick {
       }
     }
 
-    fill_safety_sample(sensors, currents_finite, have_counts_before, increment_rad, speed_rad_s,
+    fill_safety_sample(sensors, currents_finite, have_counts_before, encoder_speed_rad_s, speed_rad_s,
                        estimated_current_a, innovation_rad, applied_v, stepped, drive_motors);
     const SafetySample& sample = safety_sample_;
     tripped |= safety_.check(sample, limits.safety);
@@ -288,7 +289,7 @@ class DriveTick {
   // the bridge mode and voltages written last tick and the period's mean
   // speed (the encoder increment).
   void fill_safety_sample(const Sensors& sensors, bool currents_finite, bool encoders_valid,
-                          const Vector3f& increment_rad, const Vector3f& speed_rad_s,
+                          const Vector3f& encoder_speed_rad_s, const Vector3f& speed_rad_s,
                           const Vector3f& estimated_current_a, const Vector3f& innovation_rad,
                           const Vector3f& applied_v, bool stepped, bool drive_motors) {
     SafetySample& sample = safety_sample_;
@@ -311,14 +312,13 @@ class DriveTick {
     const float standstill_speed = parameters_.limits().standstill_speed;
     for (int w = 0; w < 3; ++w) {
       const auto i = static_cast<std::size_t>(w);
-      const float encoder_speed_rad_s = increment_rad(w) / tick_period_s_;
-      const float back_emf_v = config_.motor_back_emf_v_per_rad_s * encoder_speed_rad_s;
-      sample.encoder_speed_rad_s[i] = encoder_speed_rad_s;
+      const float back_emf_v = config_.motor_back_emf_v_per_rad_s * encoder_speed_rad_s(w);
+      sample.encoder_speed_rad_s[i] = encoder_speed_rad_s(w);
       sample.winding_voltage_v[i] = report_.applied_voltage_v(w) - back_emf_v;
       sample.winding_drop_v[i] = config_.motor_resistance_ohm * sensors.current_a(w);
       // Without motor constants only a wheel at rest is known to be currentless.
       const bool diodes_block = have_motor_constants_ ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
-                                                      : std::fabs(encoder_speed_rad_s) < standstill_speed;
+                                                      : std::fabs(encoder_speed_rad_s(w)) < standstill_speed;
       sample.currentless[i] = last_bridge_ == hal::BridgeMode::coast && diodes_block;
     }
   }
