@@ -17,10 +17,16 @@ using Vector3f = Eigen::Matrix<float, 3, 1>;
 inline bool limit_twist(Vector3f& twist, float max_linear_m_s, float max_angular_rad_s,
                         const Eigen::Matrix3f& wheel_from_twist, float max_wheel_rad_s) {
   bool limited = false;
-  const float linear = std::hypot(twist(0), twist(1));
-  if (linear > max_linear_m_s) {
-    twist.head<2>() *= max_linear_m_s / linear;
-    limited = true;
+  // hypot (a library call, soft float on an FPU-less core) only near or over
+  // the limit: the squared norm's rounding is far inside the 1 % margin, so
+  // what is limited, and by how much, is hypot's decision as before.
+  const float linear_squared = twist(0) * twist(0) + twist(1) * twist(1);
+  if (!(linear_squared <= 0.99F * max_linear_m_s * max_linear_m_s)) {
+    const float linear = std::hypot(twist(0), twist(1));
+    if (linear > max_linear_m_s) {
+      twist.head<2>() *= max_linear_m_s / linear;
+      limited = true;
+    }
   }
   if (std::fabs(twist(2)) > max_angular_rad_s) {
     twist(2) = std::copysign(max_angular_rad_s, twist(2));
