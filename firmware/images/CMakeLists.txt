@@ -62,8 +62,8 @@ set(KIWI_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with the standard
 # so a regression fails ...closed-loop.instruction_ceiling, measured with every
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
-set(KIWI_TICK_CEILING_float 2034 1958)  # measured: worst 1849, mean 1780
-set(KIWI_TICK_CEILING_fixed 19721 17402)  # measured: worst 17928, mean 15820
+set(KIWI_TICK_CEILING_float 2034 1958)  # measured: worst 1910, mean 1840 (+6.5 %, +6.4 %: never loosened)
+set(KIWI_TICK_CEILING_fixed 19536 17402)  # measured: worst 17760, mean 15869 (+10 %, +9.7 %)
 if(DEFINED KIWI_BOARD_QEMU_MACHINE AND DEFINED KIWI_BOARD_CLOSED_LOOP AND TARGET kiwi_firmware_app
    AND TARGET kiwi_control_gains)
   set(closed_loop ${image}-closed-loop)
