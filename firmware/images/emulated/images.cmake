@@ -14,8 +14,8 @@
 # so a regression fails ...closed-loop.instruction_ceiling, measured with every
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
-set(KIWI_TICK_CEILING_float 2034 1958)  # measured: worst 1849, mean 1780
-set(KIWI_TICK_CEILING_fixed 19721 17402)  # measured: worst 17928, mean 15820
+set(KIWI_TICK_CEILING_float 2034 1958)  # measured: worst 1910, mean 1840 (+6.5 %, +6.4 %: never loosened)
+set(KIWI_TICK_CEILING_fixed 19536 17402)  # measured: worst 17760, mean 15869 (+10 %, +9.7 %)
 
 function(kiwi_emulated_images controller)
   set(here ${CMAKE_CURRENT_FUNCTION_LIST_DIR})
