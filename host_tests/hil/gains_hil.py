@@ -16,18 +16,12 @@ import subprocess
 import sys
 import time
 import unittest
-from pathlib import Path
 
-BUILD, SOURCE = Path(sys.argv[1]).resolve(), Path(sys.argv[2]).resolve()
-sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
+from hil_env import FW, GAINS, IFACE, PARAMS, SOURCE
 import kiwidrive  # noqa: E402
 from kiwidrive import gains  # noqa: E402
 from hil_processes import Processes  # noqa: E402
 
-IFACE = os.environ.get("KIWI_CAN", "vcan0")
-PARAMS = SOURCE / "model/params/ethon-realistic.csv"
-FW = BUILD / "tools/kiwi-fw/kiwi-fw"
-GAINS = BUILD / "tools/kiwi-gains/kiwi-gains"
 RATE_HZ = 1000
 WAIT_S = 60.0  # bound on any wait: UML's one CPU runs the drive and this
 PERTURBED = {"R": 1.3, "L": 1.3, "k_m_e": 1.3, "k_m_t": 1.3, "Theta_Sigma": 1.3, "B_Sigma": 1.3, "m_r": 1.25}

@@ -10,23 +10,15 @@ CAN the same check finds the wiring right.
 usage: ident_hil.py BUILD_DIR SOURCE_DIR
 """
 
-import os
 import subprocess
 import sys
 import time
 import unittest
-from pathlib import Path
 
-BUILD, SOURCE = Path(sys.argv[1]).resolve(), Path(sys.argv[2]).resolve()
-sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
+from hil_env import FW, IDENT, IFACE, PARAMS, PLANT
 import kiwidrive  # noqa: E402
 from hil_processes import Processes  # noqa: E402
 
-IFACE = os.environ.get("KIWI_CAN", "vcan0")
-PARAMS = SOURCE / "model/params/ethon-realistic.csv"
-FW = BUILD / "tools/kiwi-fw/kiwi-fw"
-PLANT = BUILD / "tools/kiwi-plant/kiwi-plant"
-IDENT = BUILD / "tools/kiwi-ident/kiwi-ident"
 WAIT_S = 60.0  # bound on any wait: UML's one CPU runs the drive, the plant and this
 PULSES_MS = 3620  # ident's commissioning schedule at 1 ms a sample (docs/protocol.md)
 hil = Processes("ident-hil.")

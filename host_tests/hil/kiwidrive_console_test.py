@@ -23,9 +23,8 @@ import threading
 import time
 from pathlib import Path
 
-BUILD, SOURCE = Path(sys.argv[1]).resolve(), Path(sys.argv[2]).resolve()
+from hil_env import FW, PARAMS, PLANT, SOURCE
 SCREENSHOT = Path(sys.argv[3]).resolve()
-sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
 import kiwidrive  # noqa: E402
 from kiwidrive import console  # noqa: E402
 from kiwidrive import protocol  # noqa: E402
@@ -51,8 +50,7 @@ def main():
         sys.exit(f"FAIL: {WEB}/node_modules is missing: run scripts/setup")
     started = time.monotonic()
     work = Path(tempfile.mkdtemp(prefix="kiwi-console."))
-    fw, plant = BUILD / "tools/kiwi-fw/kiwi-fw", BUILD / "tools/kiwi-plant/kiwi-plant"
-    params = SOURCE / "model/params/ethon-realistic.csv"
+    fw, plant, params = FW, PLANT, PARAMS
     inside = work / "inside.sh"
     inside.write_text(f"""#!/bin/bash
 # Inside UML: the lock-step pair on vcan0 until the host is done.

@@ -13,24 +13,17 @@ usage: kiwidrive_hil.py BUILD_DIR SOURCE_DIR [TEST CLASS ...]
 
 import contextlib
 import io
-import os
 import re
 import subprocess
 import sys
 import time
 import unittest
-from pathlib import Path
 
-BUILD, SOURCE = Path(sys.argv[1]).resolve(), Path(sys.argv[2]).resolve()
-sys.path.insert(0, str(SOURCE / "tools" / "kiwidrive"))
+from hil_env import FW, IFACE, PARAMS, PLANT
 import kiwidrive  # noqa: E402
 from hil_processes import Processes  # noqa: E402
 from kiwidrive import cli  # noqa: E402
 
-IFACE = os.environ.get("KIWI_CAN", "vcan0")
-PARAMS = SOURCE / "model/params/ethon-realistic.csv"
-FW = BUILD / "tools/kiwi-fw/kiwi-fw"
-PLANT = BUILD / "tools/kiwi-plant/kiwi-plant"
 WAIT_S = 30.0  # bound on any wait for the drive: UML's one CPU runs two drives, a plant and this
 hil = Processes("kiwidrive-hil.")
 work = hil.work
