@@ -13,6 +13,7 @@
 #include "kiwi/control/drive_gains.hpp"
 #include "kiwi/firmware/crc32.hpp"
 #include "kiwi/firmware/gain_payload.hpp"
+#include "kiwi/firmware/gain_selector.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
 #include "kiwi/firmware/parameter_store.hpp"
 
@@ -466,6 +467,37 @@ class FakeGainsController : public kiwi::fakes::FakeController {
 };
 
 using Harness = kiwi::test::AppHarness<FakeGainsController>;
+
+}  // namespace
+
+// The selector alone, with nothing stored: the compiled-in sets only.
+TEST_GROUP(GainSelector) {
+  GainUpload nothing_stored{GainUploadTarget{kTickPeriodUs, true}};
+};
+
+TEST(GainSelector, ControllersBuiltFromGainsTakeUploadedSets) {
+  CHECK(kiwi::firmware::GainSelector<FakeGainsController>::kTakesUploadedGains);
+  CHECK_FALSE(kiwi::firmware::GainSelector<kiwi::fakes::FakeController>::kTakesUploadedGains);
+}
+
+TEST(GainSelector, TheUploadSlotWithNothingStoredIsRefused) {
+  FakeGainsController controller;
+  kiwi::firmware::GainSelector<FakeGainsController> selector(controller);
+  selector.take_stored(nothing_stored);
+  CHECK_FALSE(selector.select(controller, GainUpload::kSlot, nothing_stored));
+  CHECK_FALSE(selector.running_uploaded());
+  DOUBLES_EQUAL(-1.0, controller.built_with_resistance_ohm, 0.0);
+}
+
+TEST(GainSelector, AControllerWithOneCompiledInSetHasOnlySetZero) {
+  kiwi::fakes::FakeController controller;
+  kiwi::firmware::GainSelector<kiwi::fakes::FakeController> selector(controller);
+  CHECK(selector.select(controller, 0, nothing_stored));
+  CHECK_FALSE(selector.select(controller, 1, nothing_stored));
+  CHECK_FALSE(selector.select(controller, GainUpload::kSlot, nothing_stored));
+}
+
+namespace {
 
 void upload_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) {
   h.deliver(request_of(GainUploadOperation::begin, static_cast<std::uint16_t>(payload.size()), crc));

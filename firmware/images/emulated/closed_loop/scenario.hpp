@@ -287,7 +287,7 @@ RunResult run(Controller& controller, const hal::MonotonicClock& clock, std::uin
           static_cast<unsigned>(app.state()));
       const auto speed = plant.wheel_speed_rad_s();
       const auto current = plant.current_a();
-      const auto& voltage = app.applied_voltage_v();
+      const auto& voltage = app.tick_report().applied_voltage_v;
       const auto twist = plant.body_twist();
       for (int w = 0; w < 3; ++w) {
         line.text(" ").fixed(static_cast<double>(speed(w)), 5);

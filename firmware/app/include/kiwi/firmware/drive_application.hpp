@@ -11,6 +11,8 @@
 //   capture download     the capture over CAN, by frame, CRC-checked (capture_download.hpp)
 //   excitation run       excitations the drive runs itself, bounded (excitation_run.hpp)
 //   gain upload          a gain set over CAN into the parameter store (gain_upload.hpp)
+//   gain selector        compiled-in or uploaded gains, chosen at enable (gain_selector.hpp)
+//   link counters        a HIL board's sensor-link counters in the drive's (link_counters.hpp)
 // and the CiA 402 state machine (state_machine.hpp). The controller is any
 // DriveControllerContract (drive_controller_contract.hpp).
 //
@@ -28,7 +30,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
-#include <type_traits>
 
 #include "kiwi/firmware/app_config.hpp"
 #include "kiwi/firmware/capture_download.hpp"
@@ -38,8 +39,9 @@
 #include "kiwi/firmware/excitation_run.hpp"
 #include "kiwi/firmware/frame_dispatcher.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
-#include "kiwi/firmware/gain_payload.hpp"
+#include "kiwi/firmware/gain_selector.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
+#include "kiwi/firmware/link_counters.hpp"
 #include "kiwi/firmware/motion_command.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
@@ -58,10 +60,6 @@ class DriveApplication final : public hal::TickHandler {
  public:
   using Scalar = ControllerScalar<Controller>;
   using Vector = Eigen::Matrix<Scalar, 3, 1>;
-  // A controller built from ControllerGains can run an uploaded gain set.
-  static constexpr bool kTakesUploadedGains =
-      std::is_constructible_v<Controller, const control::ControllerGains<Scalar>&> &&
-      std::is_copy_assignable_v<Controller>;
 
   // `link`: the board's sensor link when its sensors arrive over one (HIL).
   // `capture_storage`: the capture buffer, sized and owned by the composition
@@ -82,13 +80,10 @@ class DriveApplication final : public hal::TickHandler {
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
         excitation_(capture_, motion_, wheel_from_twist_, config.tick_period_us),
         tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, excitation_}),
-        gain_upload_(GainUploadTarget{config.tick_period_us, kTakesUploadedGains}),
-        compiled_(compiled_copy(controller)),
-        odometry_(config.geometry,
-                  config.encoder_counts_per_wheel_rev > 0.0F
-                      ? 6.283185307179586 / static_cast<double>(config.encoder_counts_per_wheel_rev)
-                      : 0.0,
-                  kOdometryBatchUs / (config.tick_period_us == 0 ? 1U : config.tick_period_us)) {}
+        gain_upload_(GainUploadTarget{config.tick_period_us, GainSelector<Controller>::kTakesUploadedGains}),
+        gains_(controller),
+        odometry_(Odometry::for_drive(config.geometry, config.encoder_counts_per_wheel_rev,
+                                      config.tick_period_us)) {}
 
   // Loads the parameters, programs the CAN filters, puts the outputs in a safe
   // state and finishes initialisation (state switch on disabled). Does not
@@ -96,7 +91,7 @@ class DriveApplication final : public hal::TickHandler {
   void begin() {
     parameters_.load(sender_);
     gain_upload_.load(parameters_.store());
-    take_uploaded_gains();
+    gains_.take_stored(gain_upload_);
     address_link();
     dispatcher_.program_filters();
     tick_.begin();
@@ -117,7 +112,9 @@ class DriveApplication final : public hal::TickHandler {
   // Handles up to max_frames_per_poll received frames and sends what is due.
   void poll_can() {
     dispatcher_.poll(*this, sender_.node_id(), config_.max_frames_per_poll);
-    take_link_counters();
+    if (link_ != nullptr) {
+      link_counters_.take(link_->counters(), bad_input_, dispatcher_, sender_);
+    }
     const DriveStatus status{state_machine_.state(),           state_machine_.faults(), motion_.mode(),
                              tick_.report().voltage_saturated, motion_.limited(),       link_ != nullptr,
                              parameters_.from_defaults(),      motion_.seen()};
@@ -149,19 +146,14 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] const BadInputCounters& bad_input() const { return bad_input_; }
   [[nodiscard]] std::uint8_t node_id() const { return sender_.node_id(); }
   [[nodiscard]] std::uint64_t tick_count() const { return tick_.tick_count(); }
-  [[nodiscard]] std::uint32_t overrun_count() const { return tick_.report().overrun_count; }
+  // The last tick's signals and the tick times (tick_report.hpp).
+  [[nodiscard]] const TickReport& tick_report() const { return tick_.report(); }
   [[nodiscard]] float last_tick_time_us() const {
     return static_cast<float>(tick_.report().last_tick_cycles) /
            static_cast<float>(config_.cycles_per_us == 0 ? 1U : config_.cycles_per_us);
   }
   // As of the last update_pose() (main loop).
   [[nodiscard]] Pose pose() const { return odometry_.pose(); }
-  [[nodiscard]] const Vector3f& applied_voltage_v() const { return tick_.report().applied_voltage_v; }
-  [[nodiscard]] const Vector3f& wheel_speed_estimate_rad_s() const {
-    return tick_.report().wheel_speed_rad_s;
-  }
-  [[nodiscard]] const Vector3f& twist_estimate() const { return tick_.report().twist_estimate; }
-  [[nodiscard]] const Vector3f& motion_reference() const { return motion_.reference(); }
   [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
     return tick_.current_offset();
   }
@@ -220,7 +212,7 @@ class DriveApplication final : public hal::TickHandler {
                                                bad_input_, sender_);
     if (accepted && static_cast<protocol::GainUploadOperation>(message.operation) ==
                         protocol::GainUploadOperation::commit) {
-      take_uploaded_gains();
+      gains_.take_stored(gain_upload_);
     }
     return accepted;
   }
@@ -231,7 +223,7 @@ class DriveApplication final : public hal::TickHandler {
 
   [[nodiscard]] const GainUpload& gain_upload() const { return gain_upload_; }
   // Whether the controller runs the uploaded set (since the last enable).
-  [[nodiscard]] bool running_uploaded_gains() const { return running_uploaded_; }
+  [[nodiscard]] bool running_uploaded_gains() const { return gains_.running_uploaded(); }
 
   bool on_parameter_request(const protocol::ParameterRequest& message) {
     const bool changed = parameters_.serve(message, state_machine_.power_stage_on(), bad_input_, sender_);
@@ -246,85 +238,21 @@ class DriveApplication final : public hal::TickHandler {
   // Before transition 4: gain set, fresh controller, zero reference, timers.
   bool prepare_enable(protocol::DriveMode mode) {
     const auto gain_set = static_cast<std::size_t>(parameters_.parameters().whole(ParameterIndex::gain_set));
-    if (!select_gains(gain_set)) {
+    if (!gains_.select(controller_, gain_set, gain_upload_)) {
       return false;
     }
     controller_.reset();
     motion_.start(mode);
     stops_.clear();
     tick_.restart_sensor_watch();
-    gain_upload_.applied(static_cast<std::uint8_t>(gain_set), running_uploaded_, sender_);
+    gain_upload_.applied(static_cast<std::uint8_t>(gain_set), gains_.running_uploaded(), sender_);
     return true;
-  }
-
-  // The only place the controller's gains change: at rest, before enabling.
-  bool select_gains(std::size_t gain_set) {
-    if (gain_set == GainUpload::kSlot) {
-      if constexpr (kTakesUploadedGains) {
-        if (!gain_upload_.has_stored()) {
-          return false;
-        }
-        controller_ = Controller(uploaded_gains_);
-        running_uploaded_ = true;
-        return true;
-      } else {
-        return false;  // this controller takes no uploaded gains
-      }
-    }
-    if constexpr (kTakesUploadedGains) {
-      if (running_uploaded_) {
-        controller_ = compiled_;
-        running_uploaded_ = false;
-      }
-    }
-    if constexpr (HasGainSets<Controller>) {
-      return controller_.select_gain_set(gain_set);
-    } else {
-      return gain_set == 0;  // this controller has one compiled-in gain set
-    }
-  }
-
-  // The stored set, decoded once (at start and after a commit), for the enables.
-  void take_uploaded_gains() {
-    if constexpr (kTakesUploadedGains) {
-      if (gain_upload_.has_stored()) {
-        uploaded_gains_ = decode_gain_payload<Scalar>(gain_upload_.payload());
-      }
-    }
-  }
-
-  // The controller as the composition root built it, to go back to from an
-  // uploaded set, and the uploaded set's gains (nothing for other controllers).
-  struct NoCopy {};
-  using CompiledCopy = std::conditional_t<kTakesUploadedGains, Controller, NoCopy>;
-  using UploadedGains = std::conditional_t<kTakesUploadedGains, control::ControllerGains<Scalar>, NoCopy>;
-  static CompiledCopy compiled_copy(const Controller& controller) {
-    if constexpr (kTakesUploadedGains) {
-      return controller;
-    } else {
-      return NoCopy{};
-    }
   }
 
   void address_link() {
     if (link_ != nullptr) {
       link_->address(sender_.node_id());
     }
-  }
-
-  // The link's counters join the drive's, so the diagnostics see them.
-  void take_link_counters() {
-    if (link_ == nullptr) {
-      return;
-    }
-    const hal::SensorLinkCounters now = link_->counters();
-    bad_input_.hil_sequence_error = static_cast<std::uint16_t>(
-        bad_input_.hil_sequence_error + (now.sequence_errors - link_seen_.sequence_errors));
-    bad_input_.tx_dropped =
-        static_cast<std::uint16_t>(bad_input_.tx_dropped + (now.dropped_frames - link_seen_.dropped_frames));
-    dispatcher_.add_received(static_cast<std::uint16_t>(now.received_frames - link_seen_.received_frames));
-    sender_.add_sent(static_cast<std::uint16_t>(now.sent_frames - link_seen_.sent_frames));
-    link_seen_ = now;
   }
 
   hal::Board board_;
@@ -345,11 +273,8 @@ class DriveApplication final : public hal::TickHandler {
   ExcitationRun excitation_;
   DriveTick<Controller> tick_;
   GainUpload gain_upload_;
-  CompiledCopy compiled_;
-  UploadedGains uploaded_gains_{};
-  bool running_uploaded_ = false;
-  hal::SensorLinkCounters link_seen_{};
-  static constexpr std::uint32_t kOdometryBatchUs = 10000;
+  GainSelector<Controller> gains_;
+  LinkCounters link_counters_;
   Odometry odometry_;                  // the main loop's
   SpscSlot<PoseReport> pose_reports_;  // main loop -> CAN poll
   PoseReport pose_report_;             // the CAN poll's copy

@@ -44,6 +44,16 @@ class Odometry {
         rad_per_count_(rad_per_count),
         batch_ticks_(batch_ticks == 0 ? 1 : batch_ticks) {}
 
+  // The drive's: `counts_per_wheel_rev` encoder counts a wheel turn (none:
+  // the pose stays put), integrated every kDriveBatchUs of ticks.
+  static constexpr std::uint32_t kDriveBatchUs = 10000;
+  static Odometry for_drive(const model::Geometry& geometry, float counts_per_wheel_rev,
+                            std::uint32_t tick_period_us) {
+    return {geometry,
+            counts_per_wheel_rev > 0.0F ? 6.283185307179586 / static_cast<double>(counts_per_wheel_rev) : 0.0,
+            kDriveBatchUs / (tick_period_us == 0 ? 1U : tick_period_us)};
+  }
+
   // The tick's newest totals. Returns true when a batch was integrated.
   bool update(const EncoderTotals& totals) {
     for (std::size_t w = 0; w < 3; ++w) {

@@ -1,0 +1,84 @@
+// Which gains the controller runs: one of its compiled-in sets, or the set
+// uploaded over CAN into the parameter store (gain_upload.hpp). The choice
+// is made only at rest, before enabling.
+#pragma once
+
+#include <cstddef>
+#include <type_traits>
+
+#include "kiwi/firmware/drive_controller_contract.hpp"
+#include "kiwi/firmware/gain_payload.hpp"
+#include "kiwi/firmware/gain_upload.hpp"
+
+namespace kiwi::firmware {
+
+template <DriveControllerContract Controller>
+class GainSelector {
+ public:
+  using Scalar = ControllerScalar<Controller>;
+  // A controller built from ControllerGains can run an uploaded gain set.
+  static constexpr bool kTakesUploadedGains =
+      std::is_constructible_v<Controller, const control::ControllerGains<Scalar>&> &&
+      std::is_copy_assignable_v<Controller>;
+
+  // `compiled`: the controller as the composition root built it, to go back
+  // to from an uploaded set.
+  explicit GainSelector(const Controller& compiled) : compiled_(copy_of(compiled)) {}
+
+  // The stored set, decoded once (at start and after a commit), for the enables.
+  void take_stored(const GainUpload& upload) {
+    if constexpr (kTakesUploadedGains) {
+      if (upload.has_stored()) {
+        uploaded_ = decode_gain_payload<Scalar>(upload.payload());
+      }
+    }
+  }
+
+  // Puts `controller` on `gain_set`; false if it has no such set.
+  bool select(Controller& controller, std::size_t gain_set, const GainUpload& upload) {
+    if (gain_set == GainUpload::kSlot) {
+      if constexpr (kTakesUploadedGains) {
+        if (!upload.has_stored()) {
+          return false;
+        }
+        controller = Controller(uploaded_);
+        running_uploaded_ = true;
+        return true;
+      } else {
+        return false;  // this controller takes no uploaded gains
+      }
+    }
+    if constexpr (kTakesUploadedGains) {
+      if (running_uploaded_) {
+        controller = compiled_;
+        running_uploaded_ = false;
+      }
+    }
+    if constexpr (HasGainSets<Controller>) {
+      return controller.select_gain_set(gain_set);
+    } else {
+      return gain_set == 0;  // this controller has one compiled-in gain set
+    }
+  }
+
+  // Whether the controller runs the uploaded set (since the last selection).
+  [[nodiscard]] bool running_uploaded() const { return running_uploaded_; }
+
+ private:
+  struct Nothing {};
+  using CompiledCopy = std::conditional_t<kTakesUploadedGains, Controller, Nothing>;
+  using UploadedGains = std::conditional_t<kTakesUploadedGains, control::ControllerGains<Scalar>, Nothing>;
+  static CompiledCopy copy_of(const Controller& controller) {
+    if constexpr (kTakesUploadedGains) {
+      return controller;
+    } else {
+      return Nothing{};
+    }
+  }
+
+  CompiledCopy compiled_;
+  UploadedGains uploaded_{};
+  bool running_uploaded_ = false;
+};
+
+}  // namespace kiwi::firmware
