@@ -135,7 +135,7 @@ TEST(DriveTick, WheelSpeedModeDrivesTheTwistOfThoseWheelSpeeds) {
 TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
   h.fake.clock.set_cycles_per_read(400);  // two reads a tick: 400 us
   h.tick(100);
-  DOUBLES_EQUAL(400.0, h.app().last_tick_time_us(), 0.0);
+  DOUBLES_EQUAL(400.0, h.app().tick_report().last_tick_time_us(kiwi::test::test_config().cycles_per_us), 0.0);
   LONGS_EQUAL(0, h.app().tick_report().overrun_count);
   protocol::BusTiming timing;
   CHECK_TRUE(h.last_sent(timing));

@@ -288,7 +288,8 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   const auto& bad = app.bad_input();
   std::printf("kiwi-fw: %llu ticks, %u overruns, last tick %.1f us, state %u, faults 0x%04x\n",
               static_cast<unsigned long long>(app.tick_count()), app.tick_report().overrun_count,
-              static_cast<double>(app.last_tick_time_us()), static_cast<unsigned>(app.state()), app.faults());
+              static_cast<double>(app.tick_report().last_tick_time_us(config.cycles_per_us)),
+              static_cast<unsigned>(app.state()), app.faults());
   std::printf(
       "kiwi-fw: bad input: wrong length %u, unknown id %u, out of range %u, other node %u, stale alive %u, "
       "wrong state %u, hil sequence %u, tx dropped %u\n",

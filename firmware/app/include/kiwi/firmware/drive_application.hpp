@@ -148,10 +148,6 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] std::uint64_t tick_count() const { return tick_.tick_count(); }
   // The last tick's signals and the tick times (tick_report.hpp).
   [[nodiscard]] const TickReport& tick_report() const { return tick_.report(); }
-  [[nodiscard]] float last_tick_time_us() const {
-    return static_cast<float>(tick_.report().last_tick_cycles) /
-           static_cast<float>(config_.cycles_per_us == 0 ? 1U : config_.cycles_per_us);
-  }
   // As of the last update_pose() (main loop).
   [[nodiscard]] Pose pose() const { return odometry_.pose(); }
   [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {

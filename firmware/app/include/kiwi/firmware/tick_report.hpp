@@ -23,6 +23,11 @@ struct TickReport {
   std::uint64_t sum_tick_cycles = 0;
   std::uint32_t timed_ticks = 0;
   std::uint32_t overrun_count = 0;
+
+  // The last tick's time on a clock of `cycles_per_us` (not in the tick: it divides).
+  [[nodiscard]] float last_tick_time_us(std::uint32_t cycles_per_us) const {
+    return static_cast<float>(last_tick_cycles) / static_cast<float>(cycles_per_us == 0 ? 1U : cycles_per_us);
+  }
 };
 
 }  // namespace kiwi::firmware
