@@ -23,13 +23,15 @@ class GainSelector {
 
   // `compiled`: the controller as the composition root built it, to go back
   // to from an uploaded set.
-  explicit GainSelector(const Controller& compiled) : compiled_(copy_of(compiled)) {}
+  explicit GainSelector(const Controller& compiled)
+      : compiled_(copy_of(compiled)), uploaded_(copy_of(compiled)) {}
 
-  // The stored set, decoded once (at start and after a commit), for the enables.
+  // The controller of the stored set, built once (at start and after a
+  // commit, at rest), so an enable onto it is one copy.
   void take_stored(const GainUpload& upload) {
     if constexpr (kTakesUploadedGains) {
       if (upload.has_stored()) {
-        uploaded_ = decode_gain_payload<Scalar>(upload.payload());
+        uploaded_ = Controller(decode_gain_payload<Scalar>(upload.payload()));
       }
     }
   }
@@ -41,7 +43,7 @@ class GainSelector {
         if (!upload.has_stored()) {
           return false;
         }
-        controller = Controller(uploaded_);
+        controller = uploaded_;
         running_uploaded_ = true;
         return true;
       } else {
@@ -66,9 +68,8 @@ class GainSelector {
 
  private:
   struct Nothing {};
-  using CompiledCopy = std::conditional_t<kTakesUploadedGains, Controller, Nothing>;
-  using UploadedGains = std::conditional_t<kTakesUploadedGains, control::ControllerGains<Scalar>, Nothing>;
-  static CompiledCopy copy_of(const Controller& controller) {
+  using ControllerCopy = std::conditional_t<kTakesUploadedGains, Controller, Nothing>;
+  static ControllerCopy copy_of(const Controller& controller) {
     if constexpr (kTakesUploadedGains) {
       return controller;
     } else {
@@ -76,8 +77,8 @@ class GainSelector {
     }
   }
 
-  CompiledCopy compiled_;
-  UploadedGains uploaded_{};
+  ControllerCopy compiled_;
+  ControllerCopy uploaded_;
   bool running_uploaded_ = false;
 };
 
