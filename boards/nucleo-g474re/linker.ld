@@ -13,10 +13,11 @@ MEMORY
   RAM    (rwx) : ORIGIN = 0x20000000, LENGTH = 96K
 }
 
-/* main's frame, with the application, is 6.8 KiB (-fstack-usage), the tick's
- * deepest chain under 1 KiB, and an enable onto an uploaded gain set (from the
- * CAN poll, in the tick interrupt) 1.6 KiB: 11 KiB leaves the rest of CCM to
- * the tick's code. */
+/* main's frame, with the application, is 7.0 KiB (-fstack-usage); a gain
+ * set's commit, written in the main loop, adds 1.7 KiB (GainSets::write and
+ * the controller it builds in place), and the tick interrupt preempting it
+ * (tick, then CAN poll) under 1.2 KiB: 11 KiB leaves the rest of CCM to the
+ * tick's code. */
 __stack_size = 11K;
 ENTRY(Reset_Handler)
 

@@ -5,7 +5,8 @@ kiwi_add_test_program(firmware_tests
           test_motion_limits.cpp test_odometry.cpp test_drive_application.cpp test_drive_tick.cpp
           test_motion_command.cpp test_stop_supervisor.cpp test_frame_dispatcher.cpp test_telemetry_scheduler.cpp
           test_parameter_server.cpp test_hil_board.cpp test_protocol_tables.cpp test_spsc_slot.cpp
-          test_capture_recorder.cpp test_capture_download.cpp test_gain_upload.cpp test_link_counters.cpp
+          test_capture_recorder.cpp test_capture_download.cpp test_gain_upload.cpp test_hil_link.cpp
+          test_store_job.cpp
   LIBRARIES kiwi_firmware_app kiwi_board_hil
   LABELS firmware)
 target_include_directories(firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)

@@ -170,6 +170,8 @@ class AppHarness {
     deliver(request, node_id);
     fake.can.sent().clear();
     app().poll_can();
+    app().run_background();  // a save is written in the main loop
+    app().poll_can();        // and answered by the next CAN poll
     protocol::ParameterResponse response{};
     CHECK_TEXT(last_sent(response), "no ParameterResponse");
     return response;
@@ -181,7 +183,7 @@ class AppHarness {
     for (int i = 0; i < count; ++i) {
       app().on_tick();
       app().poll_can();
-      app().update_pose();
+      app().run_background();
     }
   }
 

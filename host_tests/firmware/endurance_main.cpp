@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
     }
     robot.step();
     const Eigen::Vector3d speed_error =
-        robot.h.app().tick_report().wheel_speed_rad_s.cast<double>() - robot.plant.wheel_speed_rad_s();
+        robot.h.app().tick().report().wheel_speed_rad_s.cast<double>() - robot.plant.wheel_speed_rad_s();
     speed_error_sq += speed_error.squaredNorm() / 3.0;
     if (++segment_ms >= now.ms) {
       segment_ms = 0;

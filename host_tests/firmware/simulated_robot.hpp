@@ -89,7 +89,7 @@ class SimulatedRobot {
       sync_sensors();  // so an injection shows in this very tick
       h.app().on_tick();
       h.app().poll_can();
-      h.app().update_pose();
+      h.app().run_background();
       ++ticks_;
       record_heartbeats();
       actuate();

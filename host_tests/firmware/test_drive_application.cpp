@@ -24,7 +24,7 @@ TEST(DriveApplication, StartRunsTheTickSource) {
   CHECK_TRUE(h.fake.tick.running());
   LONGS_EQUAL(1000, h.fake.tick.period_us());
   h.fake.tick.fire();
-  LONGS_EQUAL(1, h.app().tick_count());
+  LONGS_EQUAL(1, h.app().tick().tick_count());
 }
 
 TEST(DriveApplication, WatchdogIsStartedAndKickedEveryTick) {

@@ -64,7 +64,7 @@ TEST(DriveTick, ChannelWiringIsUndoneAtTheHardwareBoundary) {
   DOUBLES_EQUAL(0.5, h.fake.pwm.duty()[0], 1e-6);
   DOUBLES_EQUAL(0.25, h.fake.pwm.duty()[1], 1e-6);
   DOUBLES_EQUAL(0.25, h.fake.pwm.duty()[2], 1e-6);
-  CHECK_MATRIX_NEAR(Vector3f(12.0F, -6.0F, 6.0F), h.app().tick_report().applied_voltage_v, 1e-5);
+  CHECK_MATRIX_NEAR(Vector3f(12.0F, -6.0F, 6.0F), h.app().tick().report().applied_voltage_v, 1e-5);
 }
 
 TEST(DriveTick, ChangingAnEncoderDirectionIsNoJumpInTheOdometry) {
@@ -85,7 +85,7 @@ TEST(DriveTick, DutiesAreTheControllerVoltagesOverTheBusVoltage) {
   h.tick();
   DOUBLES_EQUAL(0.5, h.fake.pwm.duty()[0], 1e-6);
   DOUBLES_EQUAL(-0.25, h.fake.pwm.duty()[1], 1e-6);
-  CHECK_MATRIX_NEAR(Vector3f(12.0F, -6.0F, 0.0F), h.app().tick_report().applied_voltage_v, 1e-5);
+  CHECK_MATRIX_NEAR(Vector3f(12.0F, -6.0F, 0.0F), h.app().tick().report().applied_voltage_v, 1e-5);
 }
 
 TEST(DriveTick, DutiesSaturateAtOneAndReportIt) {
@@ -135,8 +135,9 @@ TEST(DriveTick, WheelSpeedModeDrivesTheTwistOfThoseWheelSpeeds) {
 TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
   h.fake.clock.set_cycles_per_read(400);  // two reads a tick: 400 us
   h.tick(100);
-  DOUBLES_EQUAL(400.0, h.app().tick_report().last_tick_time_us(kiwi::test::test_config().cycles_per_us), 0.0);
-  LONGS_EQUAL(0, h.app().tick_report().overrun_count);
+  DOUBLES_EQUAL(400.0, h.app().tick().report().last_tick_time_us(kiwi::test::test_config().cycles_per_us),
+                0.0);
+  LONGS_EQUAL(0, h.app().tick().report().overrun_count);
   protocol::BusTiming timing;
   CHECK_TRUE(h.last_sent(timing));
   DOUBLES_EQUAL(400.0, timing.tick_time_us, 0.05);
@@ -144,7 +145,7 @@ TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
   DOUBLES_EQUAL(24.0, timing.bus_voltage_v, 0.005);
   h.fake.clock.set_cycles_per_read(1200);
   h.tick(2);
-  LONGS_EQUAL(2, h.app().tick_report().overrun_count);
+  LONGS_EQUAL(2, h.app().tick().report().overrun_count);
   LONGS_EQUAL(0, h.app().faults());
 }
 

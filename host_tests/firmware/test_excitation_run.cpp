@@ -105,7 +105,7 @@ TEST(ExcitationRun, VoltageStepsOnOneMotorAreAppliedAndRecorded) {
   CHECK(outcome.peak_current_a < robot.h.app().parameters().value(ParameterIndex::over_current_a));
   // Once done: 0 V, and the drive still enabled.
   robot.step(2);
-  DOUBLES_EQUAL(0.0, robot.h.app().tick_report().applied_voltage_v(1), 0.0);
+  DOUBLES_EQUAL(0.0, robot.h.app().tick().report().applied_voltage_v(1), 0.0);
   LONGS_EQUAL(0, robot.h.app().faults());
 }
 
@@ -185,7 +185,7 @@ TEST(ExcitationRun, ACurrentAboveTheLimitEndsTheRunAtThatTick) {
   LONGS_EQUAL(static_cast<int>(Result::over_current), static_cast<int>(robot.h.app().excitation_result()));
   CHECK(outcome.ticks < 100);
   robot.step();
-  DOUBLES_EQUAL(0.0, robot.h.app().tick_report().applied_voltage_v(0), 0.0);
+  DOUBLES_EQUAL(0.0, robot.h.app().tick().report().applied_voltage_v(0), 0.0);
   CHECK(robot.h.app().capture().state() == CaptureRecorder::State::complete);
   // The run stopped before the safety monitor's trip time ran out.
   LONGS_EQUAL(0, robot.h.app().faults() & fault::over_current);
@@ -199,7 +199,7 @@ TEST(ExcitationRun, AnyFaultEndsTheRunInItsTick) {
   robot.h.app().poll_can();  // the fault is latched
   robot.step();              // and its first tick ends the run
   LONGS_EQUAL(static_cast<int>(Result::fault), static_cast<int>(robot.h.app().excitation_result()));
-  DOUBLES_EQUAL(0.0, robot.h.app().tick_report().applied_voltage_v(2), 0.0);
+  DOUBLES_EQUAL(0.0, robot.h.app().tick().report().applied_voltage_v(2), 0.0);
   CHECK(robot.h.app().capture().state() == CaptureRecorder::State::complete);
 }
 
@@ -231,7 +231,7 @@ TEST(ExcitationRun, TheHostCanAbortARun) {
   deliver(abort);
   robot.step();
   LONGS_EQUAL(static_cast<int>(Result::stopped_by_host), static_cast<int>(robot.h.app().excitation_result()));
-  DOUBLES_EQUAL(0.0, robot.h.app().tick_report().applied_voltage_v.cwiseAbs().maxCoeff(), 0.0);
+  DOUBLES_EQUAL(0.0, robot.h.app().tick().report().applied_voltage_v.cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(ExcitationRun, StartsAreRefusedOutsideTheirBoundsAndCounted) {

@@ -296,7 +296,7 @@ TEST(FaultInjection, AnOffsetBelowTheFaultLimitIsLearntAtRestAndSubtracted) {
   robot.inject.current_offset_a[1] = 0.3;
   robot.step(static_cast<int>(kiwi::control::CurrentOffsetEstimator<float>::kSamplesPerEstimate) + 50);
   LONGS_EQUAL(0, robot.h.app().faults());
-  const auto& learnt = robot.h.app().current_offset();
+  const auto& learnt = robot.h.app().tick().current_offset();
   CHECK_TRUE(learnt.calibrated(1));
   DOUBLES_EQUAL(0.3, learnt.offset_a(1), 0.005);
   DOUBLES_EQUAL(0.0, learnt.offset_a(0), 0.005);

@@ -45,9 +45,10 @@ void put_u32(std::uint8_t* at, std::uint32_t value) {
   }
 }
 
-// A payload as the host writes it: every gain a distinct value, the
-// periods and the resistance of motor 1 as given.
-GainPayload payload_for(std::uint32_t period_us, float resistance_ohm = 1.5F) {
+// Gains as a host designs them: every gain a distinct value, the
+// periods and the resistance of motor 1 as given, the current limits inside
+// the drive's over-current trip.
+control::ControllerGains<float> gains_for(std::uint32_t period_us, float resistance_ohm = 1.5F) {
   control::ControllerGains<float> gains;
   float next = 0.25F;
   control::visit_fields(gains, [&](const char*, auto& field) {
@@ -66,6 +67,13 @@ GainPayload payload_for(std::uint32_t period_us, float resistance_ohm = 1.5F) {
   gains.mimo.ts_s = static_cast<float>(period_us) * 1e-6F;
   gains.pi.ts_s = gains.mimo.ts_s;
   gains.mimo.resistance_ohm(0) = resistance_ohm;
+  gains.mimo.current_limit_a = 10.0F;
+  gains.pi.current_limit_a = 10.0F;
+  return gains;
+}
+
+// The payload the host sends for them.
+GainPayload payload_of(const control::ControllerGains<float>& gains, std::uint32_t period_us) {
   GainPayload payload{};
   payload[0] = kiwi::firmware::kGainPayloadFormat;
   payload[2] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount & 0xFFU);
@@ -90,6 +98,10 @@ GainPayload payload_for(std::uint32_t period_us, float resistance_ohm = 1.5F) {
     }
   });
   return payload;
+}
+
+GainPayload payload_for(std::uint32_t period_us, float resistance_ohm = 1.5F) {
+  return payload_of(gains_for(period_us, resistance_ohm), period_us);
 }
 
 void put_float_value(GainPayload& payload, std::size_t value_index, float value) {
@@ -202,8 +214,13 @@ TEST_GROUP(GainUpload) {
   GainUpload upload{GainUploadTarget{kTickPeriodUs, true}};
   GainPayload payload = payload_for(kTickPeriodUs);
 
+  // A request, and a commit's write as its owner's store job runs it.
   bool ask(const protocol::GainUploadRequest& message, bool power_stage_on = false) {
-    return upload.request(message, power_stage_on, store, bad_input, out);
+    const bool accepted = upload.request(message, power_stage_on, false, bad_input, out);
+    if (upload.state() == GainUploadState::storing) {
+      upload.stored(upload.store(store), out);
+    }
+    return accepted;
   }
   void begin(const GainPayload& bytes, std::uint32_t crc) {
     CHECK(ask(request_of(GainUploadOperation::begin, static_cast<std::uint16_t>(bytes.size()), crc)));
@@ -319,12 +336,12 @@ TEST(GainUpload, GainsForAnotherRateAreRefusedAtCommit) {
 TEST(GainUpload, AControllerWithoutUploadedGainsRefusesTheSet) {
   GainUpload fixed_gains_only{GainUploadTarget{kTickPeriodUs, false}};
   CHECK(fixed_gains_only.request(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)),
-                                 false, store, bad_input, out));
+                                 false, false, bad_input, out));
   for (std::uint16_t i = 0; i < kFrames; ++i) {
     fixed_gains_only.data(frame_of(payload, i), bad_input);
   }
   CHECK_FALSE(
-      fixed_gains_only.request(request_of(GainUploadOperation::commit), false, store, bad_input, out));
+      fixed_gains_only.request(request_of(GainUploadOperation::commit), false, false, bad_input, out));
   CHECK(fixed_gains_only.reason() == GainUploadReason::controller);
 }
 
@@ -386,6 +403,21 @@ TEST(GainStore, AStoredSetReadsBackAfterARestart) {
   CHECK(loads(reopened, read, crc));
   LONGS_EQUAL(crc_of(payload), crc);
   MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
+}
+
+TEST(GainStore, AGainSetThatDoesNotReadBackIsNotCommitted) {
+  ParameterStore store{flash};
+  CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
+  const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
+  flash.wear_out_byte(ParameterStore::kGainRecordOffset + ParameterStore::kGainHeaderBytes + 600);
+  CHECK_FALSE(store.save_gains(other.data(), other.size(), crc_of(other)));
+  ParameterStore reopened{flash};
+  Parameters parameters;
+  CHECK(reopened.load(parameters).loaded);
+  GainPayload read{};
+  std::uint32_t crc = 0;
+  CHECK(loads(reopened, read, crc));
+  LONGS_EQUAL(crc_of(payload), crc);  // the previous set, whole
 }
 
 TEST(GainStore, StoringGainsKeepsTheSavedParameterValues) {
@@ -471,9 +503,7 @@ using Harness = kiwi::test::AppHarness<FakeGainsController>;
 }  // namespace
 
 // The selector alone, with nothing stored: the compiled-in sets only.
-TEST_GROUP(GainSelector) {
-  GainUpload nothing_stored{GainUploadTarget{kTickPeriodUs, true}};
-};
+TEST_GROUP(GainSelector){};
 
 TEST(GainSelector, ControllersBuiltFromGainsTakeUploadedSets) {
   CHECK(kiwi::firmware::GainSelector<FakeGainsController>::kTakesUploadedGains);
@@ -483,8 +513,7 @@ TEST(GainSelector, ControllersBuiltFromGainsTakeUploadedSets) {
 TEST(GainSelector, TheUploadSlotWithNothingStoredIsRefused) {
   FakeGainsController controller;
   kiwi::firmware::GainSelector<FakeGainsController> selector(controller);
-  selector.take_stored(nothing_stored);
-  CHECK_FALSE(selector.select(controller, GainUpload::kSlot, nothing_stored));
+  CHECK_FALSE(selector.select(controller, GainUpload::kSlot, false));
   CHECK_FALSE(selector.running_uploaded());
   DOUBLES_EQUAL(-1.0, controller.built_with_resistance_ohm, 0.0);
 }
@@ -492,9 +521,9 @@ TEST(GainSelector, TheUploadSlotWithNothingStoredIsRefused) {
 TEST(GainSelector, AControllerWithOneCompiledInSetHasOnlySetZero) {
   kiwi::fakes::FakeController controller;
   kiwi::firmware::GainSelector<kiwi::fakes::FakeController> selector(controller);
-  CHECK(selector.select(controller, 0, nothing_stored));
-  CHECK_FALSE(selector.select(controller, 1, nothing_stored));
-  CHECK_FALSE(selector.select(controller, GainUpload::kSlot, nothing_stored));
+  CHECK(selector.select(controller, 0, false));
+  CHECK_FALSE(selector.select(controller, 1, false));
+  CHECK_FALSE(selector.select(controller, GainUpload::kSlot, true));
 }
 
 namespace {
@@ -508,6 +537,14 @@ void upload_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) 
   }
   h.deliver(request_of(GainUploadOperation::commit));
   h.app().poll_can();
+  h.app().run_background();  // the main loop writes it
+  h.app().poll_can();        // and the CAN poll answers
+}
+
+protocol::GainUploadStatus last_status(Harness& h) {
+  protocol::GainUploadStatus status;
+  CHECK_TEXT(h.last_sent(status), "no GainUploadStatus sent");
+  return status;
 }
 
 void select_gain_set(Harness& h, int gain_set) {
@@ -525,11 +562,11 @@ TEST_GROUP(GainUploadInTheDrive) {
 TEST(GainUploadInTheDrive, TheUploadedSetRunsFromTheNextEnable) {
   select_gain_set(h, GainUpload::kSlot);
   upload_over_can(h, payload, crc_of(payload));
-  CHECK(h.app().gain_upload().has_stored());
+  CHECK(h.app().gains().upload().has_stored());
   DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);  // stored, not running
   h.enable();
   DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
-  CHECK(h.app().running_uploaded_gains());
+  CHECK(h.app().gains().running_uploaded());
   protocol::GainSetInUse in_use;
   CHECK(h.last_sent(in_use));
   LONGS_EQUAL(GainUpload::kSlot, in_use.gain_set);
@@ -544,11 +581,11 @@ TEST(GainUploadInTheDrive, AnUploadWhileEnabledChangesNothingInMotion) {
   const GainPayload other = payload_for(kTickPeriodUs, 9.0F);
   h.deliver(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(other)));
   h.app().poll_can();
-  CHECK(h.app().gain_upload().reason() == GainUploadReason::not_while_enabled);
+  CHECK(h.app().gains().upload().reason() == GainUploadReason::not_while_enabled);
   upload_over_can(h, other, crc_of(other));
   h.tick(10);
   DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
-  LONGS_EQUAL(crc_of(payload), h.app().gain_upload().stored_crc());
+  LONGS_EQUAL(crc_of(payload), h.app().gains().upload().stored_crc());
 }
 
 TEST(GainUploadInTheDrive, TheCompiledInSetComesBackWhenSelected) {
@@ -560,7 +597,7 @@ TEST(GainUploadInTheDrive, TheCompiledInSetComesBackWhenSelected) {
   h.command(kiwi::firmware::StateCommandCode::enable_operation);
   CHECK(h.app().state() == kiwi::firmware::DriveState::operation_enabled);
   DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
-  CHECK_FALSE(h.app().running_uploaded_gains());
+  CHECK_FALSE(h.app().gains().running_uploaded());
 }
 
 TEST(GainUploadInTheDrive, EnablingTheUploadSlotWithNothingStoredIsRefused) {
@@ -574,7 +611,7 @@ TEST(GainUploadInTheDrive, EnablingTheUploadSlotWithNothingStoredIsRefused) {
 TEST(GainUploadInTheDrive, ARefusedUploadIsNeverApplied) {
   select_gain_set(h, GainUpload::kSlot);
   upload_over_can(h, payload, crc_of(payload) ^ 0x80U);
-  CHECK_FALSE(h.app().gain_upload().has_stored());
+  CHECK_FALSE(h.app().gains().upload().has_stored());
   h.command(kiwi::firmware::StateCommandCode::shutdown);
   h.command(kiwi::firmware::StateCommandCode::switch_on);
   h.command(kiwi::firmware::StateCommandCode::enable_operation);
@@ -588,7 +625,88 @@ TEST(GainUploadInTheDrive, TheStoredSetSurvivesARestart) {
         static_cast<std::uint8_t>(kiwi::firmware::ParameterStatus::ok));
   upload_over_can(h, payload, crc_of(payload));
   h.restart();
-  CHECK(h.app().gain_upload().has_stored());
+  CHECK(h.app().gains().upload().has_stored());
   h.enable();
   DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
+}
+
+TEST(GainUploadInTheDrive, TheCommitIsWrittenInTheMainLoopAndAnsweredAfter) {
+  h.deliver(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)));
+  h.app().poll_can();
+  for (std::uint16_t i = 0; i < kFrames; ++i) {
+    h.deliver(frame_of(payload, i));
+    h.app().poll_can();
+  }
+  const int erases_before = h.fake.flash.erase_count();
+  h.fake.can.sent().clear();
+  h.deliver(request_of(GainUploadOperation::commit));
+  h.app().poll_can();
+  LONGS_EQUAL(erases_before, h.fake.flash.erase_count());  // not in the CAN poll (the tick interrupt)
+  LONGS_EQUAL(0, h.count_sent<protocol::GainUploadStatus>());
+  h.app().run_background();
+  LONGS_EQUAL(erases_before + 1, h.fake.flash.erase_count());
+  LONGS_EQUAL(0, h.count_sent<protocol::GainUploadStatus>());
+  h.app().poll_can();
+  const protocol::GainUploadStatus status = last_status(h);
+  LONGS_EQUAL(static_cast<int>(GainUploadState::stored), status.state);
+  CHECK(status.stored);
+}
+
+TEST(GainUploadInTheDrive, NothingIsEnabledOrChangedWhileAWriteIsPending) {
+  select_gain_set(h, GainUpload::kSlot);
+  h.deliver(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)));
+  h.app().poll_can();
+  for (std::uint16_t i = 0; i < kFrames; ++i) {
+    h.deliver(frame_of(payload, i));
+    h.app().poll_can();
+  }
+  h.deliver(request_of(GainUploadOperation::commit));
+  h.app().poll_can();
+  const auto wrong_state_before = h.app().bad_input().wrong_state;
+  h.command(kiwi::firmware::StateCommandCode::shutdown);
+  h.command(kiwi::firmware::StateCommandCode::switch_on);
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
+  protocol::ParameterRequest write;
+  write.operation = static_cast<std::uint8_t>(protocol::ParameterOperation::write);
+  write.index = static_cast<std::uint8_t>(ParameterIndex::gain_set);
+  write.value_milli = 0;
+  h.deliver(write);
+  h.app().poll_can();
+  protocol::ParameterResponse response;
+  CHECK(h.last_sent(response));
+  LONGS_EQUAL(static_cast<int>(kiwi::firmware::ParameterStatus::busy), response.status);
+  LONGS_EQUAL(wrong_state_before + 2, h.app().bad_input().wrong_state);
+  h.app().run_background();
+  h.app().poll_can();
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::operation_enabled);
+  DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
+}
+
+TEST(GainUploadInTheDrive, ARepeatedCommitIsAnsweredStoredAgain) {
+  upload_over_can(h, payload, crc_of(payload));
+  const std::uint8_t refused = h.app().gains().upload().refused_count();
+  h.deliver(request_of(GainUploadOperation::commit));  // its answer was lost
+  h.app().poll_can();
+  LONGS_EQUAL(static_cast<int>(GainUploadState::stored), last_status(h).state);
+  LONGS_EQUAL(refused, h.app().gains().upload().refused_count());
+}
+
+TEST(GainUploadInTheDrive, ACurrentLimitAboveTheOverCurrentTripIsRefused) {
+  control::ControllerGains<float> gains = gains_for(kTickPeriodUs);
+  gains.mimo.current_limit_a = 20.0F;  // the trip is at 15 A
+  const GainPayload too_strong = payload_of(gains, kTickPeriodUs);
+  upload_over_can(h, too_strong, crc_of(too_strong));
+  const protocol::GainUploadStatus status = last_status(h);
+  LONGS_EQUAL(static_cast<int>(GainUploadState::refused), status.state);
+  LONGS_EQUAL(static_cast<int>(GainUploadReason::out_of_limits), status.reason);
+  CHECK_FALSE(h.app().gains().upload().has_stored());
+}
+
+TEST(GainUploadInTheDrive, ANegativeResistanceIsRefused) {
+  const GainPayload inverted = payload_for(kTickPeriodUs, -1.5F);  // would invert the voltage clamp
+  upload_over_can(h, inverted, crc_of(inverted));
+  LONGS_EQUAL(static_cast<int>(GainUploadReason::out_of_limits), last_status(h).reason);
+  CHECK_FALSE(h.app().gains().upload().has_stored());
 }

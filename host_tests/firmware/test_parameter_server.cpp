@@ -61,6 +61,48 @@ TEST(ParameterServer, SaveWhileEnabledIsRefused) {
   LONGS_EQUAL(0, h.fake.flash.erase_count());
 }
 
+TEST(ParameterServer, ASaveIsWrittenInTheMainLoopAndAnsweredAfter) {
+  protocol::ParameterRequest save;
+  save.operation = static_cast<std::uint8_t>(Operation::save);
+  h.deliver(save);
+  h.fake.can.sent().clear();
+  h.app().poll_can();
+  LONGS_EQUAL(0, h.fake.flash.erase_count());  // not in the CAN poll (the tick interrupt)
+  LONGS_EQUAL(0, h.count_sent<protocol::ParameterResponse>());
+  protocol::ParameterRequest write;
+  write.operation = static_cast<std::uint8_t>(Operation::write);
+  write.index = static_cast<std::uint8_t>(ParameterIndex::max_linear_speed_m_s);
+  write.value_milli = 800;
+  h.deliver(write);
+  h.app().poll_can();
+  protocol::ParameterResponse response;
+  CHECK(h.last_sent(response));
+  LONGS_EQUAL(static_cast<int>(Status::busy), response.status);
+  h.app().run_background();
+  LONGS_EQUAL(1, h.fake.flash.erase_count());
+  h.app().poll_can();
+  CHECK(h.last_sent(response));
+  LONGS_EQUAL(static_cast<int>(Operation::save), response.operation);
+  LONGS_EQUAL(static_cast<int>(Status::ok), response.status);
+  LONGS_EQUAL(static_cast<int>(Status::ok),
+              h.parameter(Operation::write, ParameterIndex::max_linear_speed_m_s, 800).status);
+}
+
+TEST(ParameterServer, NoEnableWhileASaveIsPending) {
+  h.command(StateCommandCode::shutdown);
+  h.command(StateCommandCode::switch_on);
+  protocol::ParameterRequest save;
+  save.operation = static_cast<std::uint8_t>(Operation::save);
+  h.deliver(save);
+  h.app().poll_can();
+  h.command(StateCommandCode::enable_operation);
+  CHECK(h.app().state() == DriveState::switched_on);
+  LONGS_EQUAL(1, h.app().bad_input().wrong_state);
+  h.tick();  // the main loop writes it, the next poll answers
+  h.command(StateCommandCode::enable_operation);
+  CHECK(h.app().state() == DriveState::operation_enabled);
+}
+
 TEST(ParameterServer, FailingFlashIsReported) {
   h.fake.flash.cut_power_after(10);
   LONGS_EQUAL(static_cast<int>(Status::storage_failed), h.parameter(Operation::save, 0).status);

@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
     const auto t1 = Clock::now();
     app.poll_can();
     const auto t2 = Clock::now();
-    app.update_pose();  // the main loop's, timed by neither
+    app.run_background();  // the main loop's, timed by neither
     tick_ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
     poll_ns.push_back(std::chrono::duration<double, std::nano>(t2 - t1).count());
     fake.can.sent().clear();

@@ -329,7 +329,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           app.on_tick();
         }
         app.poll_can();
-        app.update_pose();
+        app.run_background();
       }
       const DriveState after = app.state();
       if (after != before) {

@@ -241,7 +241,7 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
       std::fprintf(stderr, "kiwi-fw: poll: %s\n", std::strerror(errno));
       return 1;
     }
-    app.update_pose();  // the main loop's odometry, from the ticks of the last pass
+    app.run_background();  // the main loop's odometry, from the ticks of the last pass
     if (hil) {
       app.poll_can();
       while (hil_board.sample_pending()) {
@@ -287,8 +287,8 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
 
   const auto& bad = app.bad_input();
   std::printf("kiwi-fw: %llu ticks, %u overruns, last tick %.1f us, state %u, faults 0x%04x\n",
-              static_cast<unsigned long long>(app.tick_count()), app.tick_report().overrun_count,
-              static_cast<double>(app.tick_report().last_tick_time_us(config.cycles_per_us)),
+              static_cast<unsigned long long>(app.tick().tick_count()), app.tick().report().overrun_count,
+              static_cast<double>(app.tick().report().last_tick_time_us(config.cycles_per_us)),
               static_cast<unsigned>(app.state()), app.faults());
   std::printf(
       "kiwi-fw: bad input: wrong length %u, unknown id %u, out of range %u, other node %u, stale alive %u, "
@@ -297,7 +297,7 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
       bad.hil_sequence_error, bad.tx_dropped);
   if (hil) {
     std::printf("kiwi-fw: lock-step ticks %llu, ticks without a sample %llu\n",
-                static_cast<unsigned long long>(app.tick_count() - ticks_without_sample),
+                static_cast<unsigned long long>(app.tick().tick_count() - ticks_without_sample),
                 static_cast<unsigned long long>(ticks_without_sample));
     const auto tick_stats = kiwi::hil::summarize(tick_times_us);
     std::printf(

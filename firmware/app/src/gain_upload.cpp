@@ -19,38 +19,45 @@ void GainUpload::load(const ParameterStore& store) {
   stored_crc_ = has_stored_ ? crc : 0U;
 }
 
-bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_stage_on,
-                         ParameterStore& store, BadInputCounters& bad_input, FrameSender& out) {
+bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_stage_on, bool store_busy,
+                         BadInputCounters& bad_input, FrameSender& out) {
   bool accepted = true;
   const auto operation = static_cast<GainUploadOperation>(message.operation);
   switch (operation) {
     case GainUploadOperation::status:
       break;
     case GainUploadOperation::begin:
-      accepted = begin(message, power_stage_on);
+      accepted = begin(message, power_stage_on, store_busy);
       break;
     case GainUploadOperation::commit:
-      accepted = commit(power_stage_on, store);
+      accepted = commit(power_stage_on, store_busy);
       break;
     case GainUploadOperation::abort:
+      if (state_ == GainUploadState::storing) {
+        accepted = decline(GainUploadReason::busy);  // the main loop is writing it
+        break;
+      }
       state_ = GainUploadState::idle;
       reason_ = GainUploadReason::none;
       next_frame_ = 0;
       break;
   }
-  if (!accepted) {
+  if (!accepted && (reason_ == GainUploadReason::no_transfer ||
+                    reason_ == GainUploadReason::not_while_enabled || reason_ == GainUploadReason::busy)) {
     count(bad_input.wrong_state);
   }
-  send_status(out);
-  if (operation == GainUploadOperation::status) {
-    send_in_use(out);  // after the status: a host waiting for either sees its own answer
+  if (operation != GainUploadOperation::commit || state_ != GainUploadState::storing) {
+    send_status(out);  // a commit being written is answered by stored()
   }
   return accepted;
 }
 
-bool GainUpload::begin(const protocol::GainUploadRequest& message, bool power_stage_on) {
+bool GainUpload::begin(const protocol::GainUploadRequest& message, bool power_stage_on, bool store_busy) {
   if (power_stage_on) {
-    return refuse(GainUploadReason::not_while_enabled);
+    return decline(GainUploadReason::not_while_enabled);
+  }
+  if (store_busy || state_ == GainUploadState::storing) {
+    return decline(GainUploadReason::busy);
   }
   if (message.slot != kSlot) {
     return refuse(GainUploadReason::slot);
@@ -90,12 +97,18 @@ bool GainUpload::data(const protocol::GainUploadData& message, BadInputCounters&
   return true;
 }
 
-bool GainUpload::commit(bool power_stage_on, ParameterStore& store) {
+bool GainUpload::commit(bool power_stage_on, bool store_busy) {
+  if (state_ == GainUploadState::storing || state_ == GainUploadState::stored) {
+    return true;  // a repeat (its answer lost): the answer comes, or came, once written
+  }
   if (state_ != GainUploadState::receiving) {
     return refuse(GainUploadReason::no_transfer);
   }
   if (power_stage_on) {
-    return refuse(GainUploadReason::not_while_enabled);
+    return decline(GainUploadReason::not_while_enabled);
+  }
+  if (store_busy) {
+    return decline(GainUploadReason::busy);
   }
   if (next_frame_ < frames_needed()) {
     return refuse(GainUploadReason::incomplete);
@@ -110,14 +123,26 @@ bool GainUpload::commit(bool power_stage_on, ParameterStore& store) {
   if (!target_.controller_takes_gains) {
     return refuse(GainUploadReason::controller);
   }
-  if (!store.save_gains(receiving_.data(), size_bytes_, expected_crc_)) {
-    return refuse(GainUploadReason::storage_failed);
-  }
-  stored_crc_ = expected_crc_;
-  has_stored_ = true;
-  state_ = GainUploadState::stored;
+  state_ = GainUploadState::storing;  // the owner queues the write (store_job.hpp)
   reason_ = GainUploadReason::none;
   return true;
+}
+
+GainUploadReason GainUpload::store(ParameterStore& store) const {
+  return store.save_gains(receiving_.data(), size_bytes_, expected_crc_) ? GainUploadReason::none
+                                                                         : GainUploadReason::storage_failed;
+}
+
+void GainUpload::stored(GainUploadReason reason, FrameSender& out) {
+  if (reason == GainUploadReason::none) {
+    stored_crc_ = expected_crc_;
+    has_stored_ = true;
+    state_ = GainUploadState::stored;
+    reason_ = GainUploadReason::none;
+  } else {
+    refuse(reason);
+  }
+  send_status(out);
 }
 
 // A refused transfer is over: the host begins again.
@@ -129,11 +154,11 @@ bool GainUpload::refuse(GainUploadReason reason) {
   return false;
 }
 
-void GainUpload::applied(std::uint8_t gain_set, bool uploaded, FrameSender& out) {
-  in_use_set_ = gain_set;
-  in_use_uploaded_ = uploaded;
-  in_use_crc_ = uploaded ? stored_crc_ : 0U;
-  send_in_use(out);
+// Refused for now, the transfer kept: the host asks again later.
+bool GainUpload::decline(GainUploadReason reason) {
+  reason_ = reason;
+  refused_count_ = static_cast<std::uint8_t>(refused_count_ + 1U);
+  return false;
 }
 
 void GainUpload::send_status(FrameSender& out) const {
@@ -145,15 +170,6 @@ void GainUpload::send_status(FrameSender& out) const {
   status.refused_count = refused_count_;
   status.stored = has_stored_;
   out.send(status);
-}
-
-void GainUpload::send_in_use(FrameSender& out) const {
-  protocol::GainSetInUse in_use;
-  in_use.gain_set = in_use_set_;
-  in_use.uploaded = in_use_uploaded_;
-  in_use.format = in_use_uploaded_ ? static_cast<std::uint8_t>(kGainPayloadFormat) : 0U;
-  in_use.payload_crc = in_use_crc_;
-  out.send(in_use);
 }
 
 }  // namespace kiwi::firmware

@@ -142,6 +142,26 @@ bool ParameterStore::copy_gains(std::size_t from_page, std::size_t to_page) {
   return true;
 }
 
+// Whether page's gain record reads back whole: a header, and a payload that
+// matches its CRC (read in chunks: no page-sized buffer on the stack).
+bool ParameterStore::gains_read_back(std::size_t page) const {
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  if (!read_gain_header(page, bytes, crc)) {
+    return false;
+  }
+  std::array<std::uint8_t, 64> chunk{};
+  std::uint32_t running = 0;
+  for (std::size_t at = 0; at < bytes; at += chunk.size()) {
+    const std::size_t count = bytes - at < chunk.size() ? bytes - at : chunk.size();
+    if (!flash_.read(page, kGainRecordOffset + kGainHeaderBytes + at, chunk.data(), count)) {
+      return false;
+    }
+    running = crc32_update_by_nibble(running, chunk.data(), count);
+  }
+  return running == crc;
+}
+
 bool ParameterStore::write_page(const Parameters::Values& values, const GainSource& gains) {
   if (flash_.page_size() < kRecordBytes) {
     return false;
@@ -163,6 +183,10 @@ bool ParameterStore::write_page(const Parameters::Values& values, const GainSour
     return false;
   }
   // The gain record first: the parameter record's commit word, last, commits both.
+  std::size_t kept_bytes = 0;
+  std::uint32_t kept_crc = 0;
+  const bool page_gets_gains =
+      gains.payload != nullptr || (have_current_ && read_gain_header(current_page_, kept_bytes, kept_crc));
   if (gains.payload != nullptr) {
     std::array<std::uint8_t, kGainHeaderBytes> header{};
     put_u32(&header[0], kGainMagic);
@@ -174,6 +198,9 @@ bool ParameterStore::write_page(const Parameters::Values& values, const GainSour
     }
   } else if (have_current_ && !copy_gains(current_page_, page)) {
     return false;
+  }
+  if (page_gets_gains && !gains_read_back(page)) {
+    return false;  // not committed: the old page, with its set, stays the newest
   }
   if (!flash_.write(page, 0, record.data(), kCommitOffset) ||
       !flash_.write(page, kCommitOffset, &record[kCommitOffset], 4)) {

@@ -92,7 +92,7 @@ int main() {
       hil.on_tick();
       app.poll_can();
     }
-    app.update_pose();
+    app.run_background();
   }
 #else
   const kiwi::firmware::AppConfig config = kiwi::images::nucleo_g474re::drive_configuration();
@@ -101,7 +101,7 @@ int main() {
   app.begin();
   board.tick.start(config.tick_period_us, tick);
   for (;;) {
-    app.update_pose();  // the odometry: the main loop's, preempted by the tick
+    app.run_background();  // the odometry: the main loop's, preempted by the tick
     asm volatile("wfi");
   }
 #endif

@@ -175,7 +175,9 @@ class FakeFlash final : public hal::FlashPages {
       if (!spend()) {
         return false;
       }
-      pages_[page][offset + i] = static_cast<std::uint8_t>(pages_[page][offset + i] & bytes[i]);
+      if (offset + i != worn_offset_) {
+        pages_[page][offset + i] = static_cast<std::uint8_t>(pages_[page][offset + i] & bytes[i]);
+      }
     }
     return true;
   }
@@ -194,6 +196,9 @@ class FakeFlash final : public hal::FlashPages {
     budget_ = operations;
     limited_ = true;
   }
+  // The byte at `offset` of every page stays erased when programmed, and the
+  // write still succeeds: a worn cell that only a read-back finds.
+  void wear_out_byte(std::size_t offset) { worn_offset_ = offset; }
   void power_on() {
     powered_off_ = false;
     limited_ = false;
@@ -224,6 +229,7 @@ class FakeFlash final : public hal::FlashPages {
   bool powered_off_ = false;
   std::size_t operations_ = 0;
   int erase_count_ = 0;
+  std::size_t worn_offset_ = static_cast<std::size_t>(-1);
 };
 
 class FakeDriverLines final : public hal::DriverLines {

@@ -21,7 +21,6 @@ import threading
 import time
 import zlib
 
-from . import protocol
 from .errors import KiwidriveError, NoResponse
 
 SAMPLE_BYTES = 18
@@ -94,9 +93,11 @@ class CaptureReader:
     def _send(self, operation, **values):
         self._drive.network.send("CaptureRequest", self._drive.node_id, operation=operation, **values)
 
-    def status(self, timeout_s=1.0):
+    def status(self, timeout_s=1.0, tries=3):
         """The capture header's values (state, crc_ready, excitation, capture_id, ticks_per_sample,
-        sample_count, crc32)."""
+        sample_count, crc32). Asks up to `tries` times, timeout_s each: a request or an answer can be
+        lost on a busy bus, and a drive whose CAN poll runs once per HIL sample answers late when
+        the plant stalls."""
         parts = {}
 
         def take(frame):
@@ -108,11 +109,12 @@ class CaptureReader:
                 if len(parts) == HEADER_FRAMES:
                     return parse_header(parts[0] + parts[1])
             return None
-        header = self._drive.exchange(lambda: self._send("status"), take, timeout_s)
-        if header is None:
-            raise NoResponse(f"node {self._drive.node_id}: no capture header within {timeout_s:g} s "
-                             f"({self._drive._describe()})")
-        return header
+        for _ in range(tries):
+            header = self._drive.exchange(lambda: self._send("status"), take, timeout_s)
+            if header is not None:
+                return header
+        raise NoResponse(f"node {self._drive.node_id}: no capture header after {tries} requests of "
+                         f"{timeout_s:g} s ({self._drive._describe()})")
 
     def wait_complete(self, timeout_s=30.0):
         """Waits until the capture is complete and its CRC computed; the header's values."""

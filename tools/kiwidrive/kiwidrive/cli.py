@@ -6,7 +6,6 @@ or a check failed; 2 usage error; 3 no heartbeat or no answer from the node;
 """
 
 import argparse
-import json
 import os
 import sys
 import time

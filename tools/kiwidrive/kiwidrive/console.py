@@ -18,7 +18,6 @@ import itertools
 import json
 import sys
 import threading
-import time
 from pathlib import Path
 
 from aiohttp import WSMsgType, web

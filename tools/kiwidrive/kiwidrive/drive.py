@@ -36,8 +36,10 @@ MOTION_MESSAGES = {
 EMERGENCY_STOP_CONFIRM = MESSAGES["EmergencyStop"].signals[0].raw_min  # the only value in range
 
 
-class Frame(collections.namedtuple("Frame", "timestamp node_id name values")):
-    """One decoded frame: bus timestamp (s), node id, message name, physical values by signal name."""
+class Frame(collections.namedtuple("Frame", "timestamp node_id name values arrival", defaults=(0,))):
+    """One decoded frame: bus timestamp (s), node id, message name, physical values by signal name,
+    and its arrival number on this host (1, 2, ...; 0 for a frame this host sent). The timestamp is
+    the interface's clock, which need not be time.time(): order answers by arrival."""
 
 
 def default_interface(channel):
@@ -190,7 +192,7 @@ class Network:
         frame = None
         if message is not None:
             try:
-                frame = Frame(msg.timestamp, node_id, message.name, message.decode(msg.data))
+                frame = Frame(msg.timestamp, node_id, message.name, message.decode(msg.data), self.frames_received)
             except ProtocolError:
                 self.frames_undecodable += 1
         with self._lock:
@@ -387,10 +389,10 @@ class Drive:
         answer."""
         answer = []
         arrived = threading.Condition()
-        sent_at = [float("inf")]
+        arrived_before_send = [float("inf")]
 
         def on_frame(frame):
-            if frame.timestamp < sent_at[0]:
+            if frame.arrival <= arrived_before_send[0]:
                 return
             value = take(frame)
             if value is not None:
@@ -399,7 +401,7 @@ class Drive:
                     arrived.notify_all()
         remove = self.on_frame(on_frame)
         try:
-            sent_at[0] = time.time()
+            arrived_before_send[0] = self.network.frames_received
             send()
             with arrived:
                 arrived.wait_for(lambda: answer, timeout_s)
@@ -680,6 +682,7 @@ class Drive:
                 "unknown_index": "see `kiwidrive params dump` for the indices",
                 "storage_failed": "the drive's flash refused the write",
                 "inconsistent": "the new value contradicts another parameter",
+                "busy": "the drive is writing its flash: ask again in a moment",
             }.get(status, "")
             raise ParameterRefused(f"node {self.node_id}: {operation} {name}"
                                    + (f" = {value:g}" if operation == "write" else "")

@@ -23,6 +23,8 @@ VALUE_COUNT = 273      # control::packed_gain_count(), firmware kGainValueCount
 PI_PERIOD_INDEX = 239  # pi.ts_s, after the MIMO controller's values
 SLOT = 3               # the gain_set value that selects the uploaded set
 WINDOW_FRAMES = 32     # the frames the drive takes in one CAN poll (AppConfig.max_frames_per_poll)
+TRIES = 3  # requests before NoResponse: a frame can be lost, a drive in HIL answer late
+
 HINTS = {
     "crc_mismatch": "frames were corrupted on the way: upload again",
     "format_version": "the drive's firmware takes another payload format: use its kiwidrive and kiwi-gains",
@@ -36,6 +38,9 @@ HINTS = {
     "not_while_enabled": "disable the drive first (switched_on or below)",
     "storage_failed": "the drive's flash refused the write",
     "no_transfer": "the transfer was ended (refused or aborted): upload again",
+    "busy": "the drive is writing its flash (a parameter save or another commit): ask again in a moment",
+    "out_of_limits": "a limit or resistance in the set is zero or negative, or its current limit is above "
+                     "the drive's over_current_a: design the set for this drive's parameters",
 }
 
 
@@ -85,16 +90,25 @@ class GainUploader:
         self.max_rounds = max_rounds
         self.rounds = 0  # status requests of the last upload
 
+    def _exchange(self, operation, take, values):
+        """Sends a GainUploadRequest up to TRIES times (every operation may be repeated: the same
+        begin resumes, a repeated commit is answered once the set is written); take's first value."""
+        for _ in range(TRIES):
+            answer = self._drive.exchange(
+                lambda: self._drive.network.send("GainUploadRequest", self._drive.node_id, operation=operation,
+                                                 **values), take, self.timeout_s)
+            if answer is not None:
+                return answer
+        return None
+
     def _ask(self, operation, **values):
         """Sends a GainUploadRequest; the GainUploadStatus that answers it."""
         def take(frame):
             return dict(frame.values) if frame.name == "GainUploadStatus" else None
-        status = self._drive.exchange(
-            lambda: self._drive.network.send("GainUploadRequest", self._drive.node_id, operation=operation,
-                                             **values), take, self.timeout_s)
+        status = self._exchange(operation, take, values)
         if status is None:
-            raise NoResponse(f"node {self._drive.node_id}: no GainUploadStatus to {operation} within "
-                             f"{self.timeout_s:g} s ({self._drive._describe()})")
+            raise NoResponse(f"node {self._drive.node_id}: no GainUploadStatus to {operation} after {TRIES} "
+                             f"requests of {self.timeout_s:g} s ({self._drive._describe()})")
         return _named(status)
 
     def status(self):
@@ -104,9 +118,7 @@ class GainUploader:
         """The gain set the drive runs (GainSetInUse): gain_set, uploaded, format, payload_crc."""
         def take(frame):
             return dict(frame.values) if frame.name == "GainSetInUse" else None
-        values = self._drive.exchange(
-            lambda: self._drive.network.send("GainUploadRequest", self._drive.node_id, operation="status"),
-            take, self.timeout_s)
+        values = self._exchange("status", take, {})
         if values is None:
             raise NoResponse(f"node {self._drive.node_id}: no GainSetInUse within {self.timeout_s:g} s")
         return values

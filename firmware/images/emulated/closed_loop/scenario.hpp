@@ -272,7 +272,7 @@ RunResult run(Controller& controller, const hal::MonotonicClock& clock, std::uin
       }
     }
     simulated.advance_plant();
-    app.update_pose();  // the main loop's odometry, outside the tick and the CAN poll
+    app.run_background();  // the main loop's odometry, outside the tick and the CAN poll
 
     if (app.state() == protocol::DriveState::operation_enabled && enabled_at_tick == 0) {
       enabled_at_tick = tick;
@@ -287,7 +287,7 @@ RunResult run(Controller& controller, const hal::MonotonicClock& clock, std::uin
           static_cast<unsigned>(app.state()));
       const auto speed = plant.wheel_speed_rad_s();
       const auto current = plant.current_a();
-      const auto& voltage = app.tick_report().applied_voltage_v;
+      const auto& voltage = app.tick().report().applied_voltage_v;
       const auto twist = plant.body_twist();
       for (int w = 0; w < 3; ++w) {
         line.text(" ").fixed(static_cast<double>(speed(w)), 5);

@@ -10,9 +10,9 @@
 //   capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
 //   capture download     the capture over CAN, by frame, CRC-checked (capture_download.hpp)
 //   excitation run       excitations the drive runs itself, bounded (excitation_run.hpp)
-//   gain upload          a gain set over CAN into the parameter store (gain_upload.hpp)
-//   gain selector        compiled-in or uploaded gains, chosen at enable (gain_selector.hpp)
-//   link counters        a HIL board's sensor-link counters in the drive's (link_counters.hpp)
+//   gain sets            compiled-in or uploaded over CAN, chosen at enable (gain_sets.hpp)
+//   store job            flash writes in the main loop, answered by the CAN poll (store_job.hpp)
+//   HIL link             a HIL board's sensor link: its node id and counters (hil_link.hpp)
 // and the CiA 402 state machine (state_machine.hpp). The controller is any
 // DriveControllerContract (drive_controller_contract.hpp).
 //
@@ -20,10 +20,11 @@
 // preempt each other. Call both from one context: e.g. the tick interrupt runs
 // on_tick() then poll_can(), or a main loop runs poll_can() and calls on_tick()
 // when the tick is due (a host process does that; a HIL board calls on_tick()
-// once per sensor sample). update_pose() is the main loop's: it shares nothing
-// with the other two but the lock-free slots (spsc_slot.hpp) of the encoder
-// totals (from the tick) and of the pose report (to the telemetry), so the
-// tick and the CAN poll may preempt it.
+// once per sensor sample). run_background() is the main loop's: it shares
+// nothing with the other two but lock-free hand-overs: the slots
+// (spsc_slot.hpp) of the encoder totals and the pose report, and the store
+// job, whose data the CAN poll leaves alone while it is pending. So the tick
+// and the CAN poll may preempt it.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,15 +40,15 @@
 #include "kiwi/firmware/excitation_run.hpp"
 #include "kiwi/firmware/frame_dispatcher.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
-#include "kiwi/firmware/gain_selector.hpp"
-#include "kiwi/firmware/gain_upload.hpp"
-#include "kiwi/firmware/link_counters.hpp"
+#include "kiwi/firmware/gain_sets.hpp"
+#include "kiwi/firmware/hil_link.hpp"
 #include "kiwi/firmware/motion_command.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
 #include "kiwi/firmware/spsc_slot.hpp"
 #include "kiwi/firmware/state_machine.hpp"
 #include "kiwi/firmware/stop_supervisor.hpp"
+#include "kiwi/firmware/store_job.hpp"
 #include "kiwi/firmware/telemetry_scheduler.hpp"
 #include "kiwi/hal/board.hpp"
 #include "kiwi/hal/sensor_link.hpp"
@@ -78,10 +79,9 @@ class DriveApplication final : public hal::TickHandler {
         capture_(capture_storage),
         download_(capture_),
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
-        excitation_(capture_, motion_, wheel_from_twist_, config.tick_period_us),
+        excitation_(capture_, motion_, state_machine_, wheel_from_twist_, config.tick_period_us),
         tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, excitation_}),
-        gain_upload_(GainUploadTarget{config.tick_period_us, GainSelector<Controller>::kTakesUploadedGains}),
-        gains_(controller),
+        gains_(controller, parameters_.store(), parameters_.limits(), config.tick_period_us),
         odometry_(Odometry::for_drive(config.geometry, config.encoder_counts_per_wheel_rev,
                                       config.tick_period_us)) {}
 
@@ -90,9 +90,8 @@ class DriveApplication final : public hal::TickHandler {
   // start the tick: start() does, or the board calls on_tick() itself.
   void begin() {
     parameters_.load(sender_);
-    gain_upload_.load(parameters_.store());
-    gains_.take_stored(gain_upload_);
-    address_link();
+    gains_.load();
+    link_.address(sender_.node_id());
     dispatcher_.program_filters();
     tick_.begin();
     if (config_.watchdog_timeout_ms > 0) {
@@ -111,12 +110,11 @@ class DriveApplication final : public hal::TickHandler {
 
   // Handles up to max_frames_per_poll received frames and sends what is due.
   void poll_can() {
+    store_job_.answer(sender_);  // first: a request in this poll sees the write done
     dispatcher_.poll(*this, sender_.node_id(), config_.max_frames_per_poll);
-    if (link_ != nullptr) {
-      link_counters_.take(link_->counters(), bad_input_, dispatcher_, sender_);
-    }
+    link_.poll(bad_input_, dispatcher_, sender_);
     const DriveStatus status{state_machine_.state(),           state_machine_.faults(), motion_.mode(),
-                             tick_.report().voltage_saturated, motion_.limited(),       link_ != nullptr,
+                             tick_.report().voltage_saturated, motion_.limited(),       link_.present(),
                              parameters_.from_defaults(),      motion_.seen()};
     const BusReport bus{board_.can.state(), board_.can.error_counters(), dispatcher_.bus_off_count(),
                         dispatcher_.received_frames(), sender_.sent_frames()};
@@ -128,14 +126,16 @@ class DriveApplication final : public hal::TickHandler {
   }
 
   // The main loop's work: integrates the pose from the encoder totals the
-  // tick published (double precision, off the tick and the CAN poll) and
-  // hands the telemetry its float copy after each integrated batch.
-  void update_pose() {
+  // tick published (double precision, off the tick and the CAN poll), hands
+  // the telemetry its float copy after each integrated batch, and runs a
+  // queued flash write.
+  void run_background() {
     if (tick_.encoder_totals().take() && odometry_.update(tick_.encoder_totals().readable())) {
       pose_reports_.writable() = odometry_.report();
       pose_reports_.publish();
       excitation_.check_excursion(odometry_.pose());
     }
+    store_job_.run();
   }
 
   [[nodiscard]] DriveState state() const { return state_machine_.state(); }
@@ -145,14 +145,10 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] bool parameters_from_defaults() const { return parameters_.from_defaults(); }
   [[nodiscard]] const BadInputCounters& bad_input() const { return bad_input_; }
   [[nodiscard]] std::uint8_t node_id() const { return sender_.node_id(); }
-  [[nodiscard]] std::uint64_t tick_count() const { return tick_.tick_count(); }
-  // The last tick's signals and the tick times (tick_report.hpp).
-  [[nodiscard]] const TickReport& tick_report() const { return tick_.report(); }
-  // As of the last update_pose() (main loop).
+  // The tick: its count, report (tick_report.hpp) and current offsets.
+  [[nodiscard]] const DriveTick<Controller>& tick() const { return tick_; }
+  // As of the last run_background() (main loop).
   [[nodiscard]] Pose pose() const { return odometry_.pose(); }
-  [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
-    return tick_.current_offset();
-  }
   [[nodiscard]] CaptureRecorder& capture() { return capture_; }
   [[nodiscard]] ExcitationResult excitation_result() const { return excitation_.result(); }
 
@@ -196,63 +192,48 @@ class DriveApplication final : public hal::TickHandler {
   bool on_capture_request(const protocol::CaptureRequest& message) {
     const auto operation = static_cast<protocol::CaptureOperation>(message.operation);
     if (operation == protocol::CaptureOperation::excite || operation == protocol::CaptureOperation::abort) {
-      const bool open_loop_enabled = state_machine_.state() == DriveState::operation_enabled &&
-                                     motion_.mode() == protocol::DriveMode::open_loop_voltage;
-      return excitation_.command(message, open_loop_enabled, parameters_.limits(), bad_input_);
+      return excitation_.command(message, parameters_.limits(), bad_input_);
     }
     return download_.request(message, bad_input_);
   }
 
   bool on_gain_upload_request(const protocol::GainUploadRequest& message) {
-    const bool accepted = gain_upload_.request(message, state_machine_.power_stage_on(), parameters_.store(),
-                                               bad_input_, sender_);
-    if (accepted && static_cast<protocol::GainUploadOperation>(message.operation) ==
-                        protocol::GainUploadOperation::commit) {
-      gains_.take_stored(gain_upload_);
-    }
-    return accepted;
+    return gains_.request(message, state_machine_.power_stage_on(), store_job_, bad_input_, sender_);
   }
 
   bool on_gain_upload_data(const protocol::GainUploadData& message) {
-    return gain_upload_.data(message, bad_input_);
+    return gains_.data(message, bad_input_);
   }
 
-  [[nodiscard]] const GainUpload& gain_upload() const { return gain_upload_; }
-  // Whether the controller runs the uploaded set (since the last enable).
-  [[nodiscard]] bool running_uploaded_gains() const { return gains_.running_uploaded(); }
+  [[nodiscard]] const GainSets<Controller>& gains() const { return gains_; }
 
   bool on_parameter_request(const protocol::ParameterRequest& message) {
-    const bool changed = parameters_.serve(message, state_machine_.power_stage_on(), bad_input_, sender_);
+    const bool changed =
+        parameters_.serve(message, state_machine_.power_stage_on(), store_job_, bad_input_, sender_);
     if (changed) {
       telemetry_.restart(tick_.tick_count());  // a shorter period applies now
-      address_link();
+      link_.address(sender_.node_id());
     }
     return changed;
   }
 
  private:
   // Before transition 4: gain set, fresh controller, zero reference, timers.
+  // Not while a flash write is pending (it may be building the uploaded set).
   bool prepare_enable(protocol::DriveMode mode) {
     const auto gain_set = static_cast<std::size_t>(parameters_.parameters().whole(ParameterIndex::gain_set));
-    if (!gains_.select(controller_, gain_set, gain_upload_)) {
+    if (store_job_.pending() || !gains_.select(controller_, gain_set, sender_)) {
       return false;
     }
     controller_.reset();
     motion_.start(mode);
     stops_.clear();
     tick_.restart_sensor_watch();
-    gain_upload_.applied(static_cast<std::uint8_t>(gain_set), gains_.running_uploaded(), sender_);
     return true;
   }
 
-  void address_link() {
-    if (link_ != nullptr) {
-      link_->address(sender_.node_id());
-    }
-  }
-
   hal::Board board_;
-  hal::SensorLink* link_;
+  HilLink link_;
   Controller& controller_;
   AppConfig config_;
   BadInputCounters bad_input_;
@@ -268,9 +249,8 @@ class DriveApplication final : public hal::TickHandler {
   Eigen::Matrix3f wheel_from_twist_;
   ExcitationRun excitation_;
   DriveTick<Controller> tick_;
-  GainUpload gain_upload_;
-  GainSelector<Controller> gains_;
-  LinkCounters link_counters_;
+  GainSets<Controller> gains_;
+  StoreJob store_job_;
   Odometry odometry_;                  // the main loop's
   SpscSlot<PoseReport> pose_reports_;  // main loop -> CAN poll
   PoseReport pose_report_;             // the CAN poll's copy

@@ -23,6 +23,7 @@
 #include "kiwi/firmware/motion_command.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
+#include "kiwi/firmware/state_machine.hpp"
 #include "kiwi/model/odometry.hpp"
 #include "kiwi/protocol/frames.hpp"
 
@@ -41,15 +42,17 @@ class ExcitationRun {
   static constexpr float kMaxDistanceM = 0.5F;
   static constexpr float kMaxHeadingRad = 1.0F;
 
-  ExcitationRun(CaptureRecorder& capture, MotionCommand& motion, const Eigen::Matrix3f& wheel_from_twist,
-                std::uint32_t tick_period_us)
+  ExcitationRun(CaptureRecorder& capture, MotionCommand& motion, const DriveStateMachine& state_machine,
+                const Eigen::Matrix3f& wheel_from_twist, std::uint32_t tick_period_us)
       : capture_(capture),
         motion_(motion),
+        state_machine_(state_machine),
         wheel_from_twist_(wheel_from_twist),
         tick_period_us_(tick_period_us) {}
 
-  // An excite or abort request (CaptureRequest); false when refused (and counted).
-  bool command(const protocol::CaptureRequest& message, bool open_loop_enabled, const DriveLimits& limits,
+  // An excite or abort request (CaptureRequest); false when refused (and
+  // counted). An excitation runs only operation enabled in open-loop voltage.
+  bool command(const protocol::CaptureRequest& message, const DriveLimits& limits,
                BadInputCounters& bad_input) {
     if (static_cast<protocol::CaptureOperation>(message.operation) == protocol::CaptureOperation::abort) {
       if (running_) {
@@ -57,6 +60,8 @@ class ExcitationRun {
       }
       return true;
     }
+    const bool open_loop_enabled = state_machine_.state() == DriveState::operation_enabled &&
+                                   motion_.mode() == protocol::DriveMode::open_loop_voltage;
     if (!open_loop_enabled || running_) {
       count(bad_input.wrong_state);
       return false;
@@ -184,6 +189,7 @@ class ExcitationRun {
 
   CaptureRecorder& capture_;
   MotionCommand& motion_;
+  const DriveStateMachine& state_machine_;
   const Eigen::Matrix3f& wheel_from_twist_;
   std::uint32_t tick_period_us_;
   ExcitationShape shape_;

@@ -80,6 +80,24 @@ inline protocol::GainUploadReason check_gain_payload(const std::uint8_t* bytes, 
   return period_matches ? GainUploadReason::none : GainUploadReason::rate_mismatch;
 }
 
+// Why gains that check_gain_payload() accepted do not fit the drive's
+// parameters (none: they do). The controller clamps its drive voltage to
+// R·current_limit_a and its references to its own limits, so each must be
+// positive and the current limit inside the over-current trip, or an upload
+// would take the controller's own clamps away. (The motion command clamps
+// wheel speeds to the parameter's limit whatever the gains say.)
+template <typename Scalar>
+protocol::GainUploadReason check_gain_limits(const control::ControllerGains<Scalar>& gains,
+                                             float over_current_a) {
+  const auto fits = [over_current_a](const auto& set) {
+    return set.current_limit_a > Scalar(0) && static_cast<float>(set.current_limit_a) <= over_current_a &&
+           set.resistance_ohm.minCoeff() > Scalar(0) && set.wheel_speed_limit_rad_s > Scalar(0) &&
+           set.twist_accel_limit > Scalar(0) && set.twist_jerk_limit > Scalar(0);
+  };
+  const bool fit = fits(gains.mimo) && fits(gains.pi) && gains.mimo.integrator_limit_rad > Scalar(0);
+  return fit ? protocol::GainUploadReason::none : protocol::GainUploadReason::out_of_limits;
+}
+
 // The gains of a payload that check_gain_payload() accepted.
 template <typename Scalar>
 control::ControllerGains<Scalar> decode_gain_payload(const GainPayload& payload) {

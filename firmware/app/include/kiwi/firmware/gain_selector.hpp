@@ -1,13 +1,14 @@
 // Which gains the controller runs: one of its compiled-in sets, or the set
-// uploaded over CAN into the parameter store (gain_upload.hpp). The choice
-// is made only at rest, before enabling.
+// uploaded over CAN (gain_sets.hpp). The choice is made only at rest, before
+// enabling.
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <type_traits>
 
+#include "kiwi/control/drive_gains.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
-#include "kiwi/firmware/gain_payload.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
 
 namespace kiwi::firmware {
@@ -26,21 +27,23 @@ class GainSelector {
   explicit GainSelector(const Controller& compiled)
       : compiled_(copy_of(compiled)), uploaded_(copy_of(compiled)) {}
 
-  // The controller of the stored set, built once (at start and after a
-  // commit, at rest), so an enable onto it is one copy.
-  void take_stored(const GainUpload& upload) {
+  // The controller of the uploaded set, built once (at start and after a
+  // commit, in the main loop), so an enable onto it is one copy.
+  void take(const control::ControllerGains<Scalar>& gains) {
     if constexpr (kTakesUploadedGains) {
-      if (upload.has_stored()) {
-        uploaded_ = Controller(decode_gain_payload<Scalar>(upload.payload()));
-      }
+      // Built in place: a temporary would add a whole controller to the main
+      // loop's frame, on a stack the tick interrupt shares (CCM on the G474).
+      std::destroy_at(&uploaded_);
+      std::construct_at(&uploaded_, gains);
     }
   }
 
   // Puts `controller` on `gain_set`; false if it has no such set.
-  bool select(Controller& controller, std::size_t gain_set, const GainUpload& upload) {
+  // `have_uploaded`: take() has been given the stored set.
+  bool select(Controller& controller, std::size_t gain_set, bool have_uploaded) {
     if (gain_set == GainUpload::kSlot) {
       if constexpr (kTakesUploadedGains) {
-        if (!upload.has_stored()) {
+        if (!have_uploaded) {
           return false;
         }
         controller = uploaded_;

@@ -5,11 +5,10 @@
 // host that restarted and begins the same transfer again, resumes there) and
 // commits. The commit checks the CRC, the format, the size and dimensions,
 // finite values, the period against the drive's tick and that the controller
-// takes uploaded gains, then stores the set (ParameterStore::save_gains,
-// power-loss safe). A refusal says why (GainUploadReason), is counted, and
-// leaves the stored set as it was. The set is run only from an
-// enable_operation with gain_set = kSlot (drive_application.hpp), never in
-// motion; nothing here touches the controller.
+// takes uploaded gains; then the owner (gain_sets.hpp) has the set written
+// off the CAN poll (store_job.hpp) and store() and stored() finish it. A
+// refusal says why (GainUploadReason), is counted, and leaves the stored set
+// as it was. Nothing here touches the controller.
 #pragma once
 
 #include <cstddef>
@@ -38,20 +37,24 @@ class GainUpload {
   // The stored set, if any, from the store (at start) into payload().
   void load(const ParameterStore& store);
 
-  // A GainUploadRequest; answers GainUploadStatus (and GainSetInUse on a
-  // status request). false when refused (and counted).
-  bool request(const protocol::GainUploadRequest& message, bool power_stage_on, ParameterStore& store,
+  // A GainUploadRequest; answers GainUploadStatus, except for a commit that
+  // starts storing (state() == storing), answered by stored(). false when
+  // refused (and counted). `store_busy`: a flash write is pending.
+  bool request(const protocol::GainUploadRequest& message, bool power_stage_on, bool store_busy,
                BadInputCounters& bad_input, FrameSender& out);
   // A GainUploadData frame: taken when it is the next one of the transfer.
   bool data(const protocol::GainUploadData& message, BadInputCounters& bad_input);
 
-  // What enable_operation applied, reported in GainSetInUse.
-  void applied(std::uint8_t gain_set, bool uploaded, FrameSender& out);
+  // The main loop's, while storing: writes the set; none when written.
+  [[nodiscard]] protocol::GainUploadReason store(ParameterStore& store) const;
+  // The CAN poll's, after store() (or a check of the owner's) gave `reason`:
+  // the set is stored (none) or refused, and the host is answered.
+  void stored(protocol::GainUploadReason reason, FrameSender& out);
 
   [[nodiscard]] bool has_stored() const { return has_stored_; }
-  // The bytes of the transfer; the stored set right after load() and after
-  // a commit that returned true (the application decodes it then: one
-  // buffer, not two, on a board whose application lives on main's stack).
+  // The bytes of the transfer: the stored set right after load() and while
+  // storing (the owner decodes it then: one buffer, not two, on a board whose
+  // application lives on main's stack).
   [[nodiscard]] const GainPayload& payload() const { return receiving_; }
   [[nodiscard]] std::uint32_t stored_crc() const { return stored_crc_; }
   [[nodiscard]] protocol::GainUploadState state() const { return state_; }
@@ -60,14 +63,14 @@ class GainUpload {
   [[nodiscard]] std::uint8_t refused_count() const { return refused_count_; }
 
  private:
-  bool begin(const protocol::GainUploadRequest& message, bool power_stage_on);
-  bool commit(bool power_stage_on, ParameterStore& store);
+  bool begin(const protocol::GainUploadRequest& message, bool power_stage_on, bool store_busy);
+  bool commit(bool power_stage_on, bool store_busy);
   bool refuse(protocol::GainUploadReason reason);
+  bool decline(protocol::GainUploadReason reason);
   [[nodiscard]] std::uint16_t frames_needed() const {
     return static_cast<std::uint16_t>((size_bytes_ + kFrameBytes - 1) / kFrameBytes);
   }
   void send_status(FrameSender& out) const;
-  void send_in_use(FrameSender& out) const;
 
   static constexpr std::size_t kFrameBytes = 6;
 
@@ -80,9 +83,6 @@ class GainUpload {
   std::uint16_t next_frame_ = 0;
   std::uint8_t slot_ = kSlot;
   std::uint8_t refused_count_ = 0;
-  std::uint8_t in_use_set_ = 0;
-  bool in_use_uploaded_ = false;
-  std::uint32_t in_use_crc_ = 0;
   bool has_stored_ = false;
   protocol::GainUploadState state_ = protocol::GainUploadState::idle;
   protocol::GainUploadReason reason_ = protocol::GainUploadReason::none;

@@ -10,6 +10,7 @@
 #include "kiwi/firmware/parameter_store.hpp"
 #include "kiwi/firmware/parameters.hpp"
 #include "kiwi/firmware/safety_monitor.hpp"
+#include "kiwi/firmware/store_job.hpp"
 #include "kiwi/hal/storage.hpp"
 #include "kiwi/protocol/frames.hpp"
 
@@ -33,7 +34,7 @@ struct DriveLimits {
   SafetyLimits safety;
 };
 
-class ParameterServer {
+class ParameterServer final : public StoreWriter {
  public:
   ParameterServer(hal::FlashPages& flash, std::uint32_t tick_period_us)
       : store_(flash), tick_period_us_(tick_period_us) {}
@@ -47,33 +48,42 @@ class ParameterServer {
   }
 
   // Answers one request; true when the parameters changed (and apply now).
-  // Writes are refused while the power stage is on.
-  bool serve(const protocol::ParameterRequest& message, bool power_stage_on, BadInputCounters& bad_input,
-             FrameSender& out) {
-    protocol::ParameterResponse response;
-    response.operation = message.operation;
-    response.index = message.index;
+  // Writes are refused while the power stage is on and while a flash write
+  // is pending. A save is queued on `job` and answered once it is written.
+  bool serve(const protocol::ParameterRequest& message, bool power_stage_on, StoreJob& job,
+             BadInputCounters& bad_input, FrameSender& out) {
     const auto operation = static_cast<protocol::ParameterOperation>(message.operation);
-    const bool refused = operation != protocol::ParameterOperation::read && power_stage_on;
-    const ParameterStatus status = refused ? ParameterStatus::not_while_enabled : execute(operation, message);
-    std::uint8_t new_node_id = out.node_id();
-    if (refused) {
+    const bool changes = operation != protocol::ParameterOperation::read;
+    ParameterStatus status = ParameterStatus::ok;
+    if (changes && (power_stage_on || job.pending())) {
+      status = power_stage_on ? ParameterStatus::not_while_enabled : ParameterStatus::busy;
       count(bad_input.wrong_state);
+    } else if (operation == protocol::ParameterOperation::save) {
+      saving_index_ = message.index;
+      job.queue(*this);
+      return false;
     } else {
+      status = execute(operation, message);
       if (status == ParameterStatus::unknown_index || status == ParameterStatus::out_of_range ||
           status == ParameterStatus::inconsistent) {
         count(bad_input.out_of_range);
       }
-      if (status == ParameterStatus::ok) {
-        new_node_id = static_cast<std::uint8_t>(parameters_.whole(ParameterIndex::node_id));
-        apply();
-      }
     }
-    response.status = static_cast<std::uint8_t>(status);
-    response.value_milli = message.index < kParameterCount ? parameters_.read(message.index) : 0;
-    out.send(response);  // from the old node id, so the host sees the answer
-    out.address(new_node_id);
+    const std::uint8_t old_node_id = out.node_id();
+    if (status == ParameterStatus::ok) {
+      apply();
+    }
+    respond(message.operation, message.index, status, old_node_id, out);
     return status == ParameterStatus::ok;
+  }
+
+  // The save, in the main loop (StoreJob).
+  bool write() override { return store_.save(parameters_); }
+
+  void written(bool succeeded, FrameSender& out) override {
+    from_defaults_ = from_defaults_ && !succeeded;
+    respond(static_cast<std::uint8_t>(protocol::ParameterOperation::save), saving_index_,
+            succeeded ? ParameterStatus::ok : ParameterStatus::storage_failed, out.node_id(), out);
   }
 
   [[nodiscard]] const Parameters& parameters() const { return parameters_; }
@@ -97,19 +107,27 @@ class ParameterServer {
         return message.index < kParameterCount ? ParameterStatus::ok : ParameterStatus::unknown_index;
       case protocol::ParameterOperation::write:
         return parameters_.write(message.index, message.value_milli);
-      case protocol::ParameterOperation::save: {
-        const ParameterStatus status =
-            store_.save(parameters_) ? ParameterStatus::ok : ParameterStatus::storage_failed;
-        if (status == ParameterStatus::ok) {
-          from_defaults_ = false;
-        }
-        return status;
-      }
+      case protocol::ParameterOperation::save:
+        return ParameterStatus::ok;  // serve() queues it
       case protocol::ParameterOperation::restore_defaults:
         parameters_.restore_defaults();
         return ParameterStatus::ok;
     }
     return ParameterStatus::ok;
+  }
+
+  // From the old node id, so the host sees the answer; then the new one.
+  void respond(std::uint8_t operation, std::uint8_t index, ParameterStatus status, std::uint8_t old_node_id,
+               FrameSender& out) const {
+    protocol::ParameterResponse response;
+    response.operation = operation;
+    response.index = index;
+    response.status = static_cast<std::uint8_t>(status);
+    response.value_milli = index < kParameterCount ? parameters_.read(index) : 0;
+    const auto new_node_id = static_cast<std::uint8_t>(parameters_.whole(ParameterIndex::node_id));
+    out.address(old_node_id);
+    out.send(response);
+    out.address(new_node_id);
   }
 
   void apply() {
@@ -151,6 +169,7 @@ class ParameterServer {
 
   Parameters parameters_;
   ParameterStore store_;
+  std::uint8_t saving_index_ = 0;  // the index the save request named, echoed in its answer
   std::uint32_t tick_period_us_;
   bool from_defaults_ = true;
   DriveLimits limits_;

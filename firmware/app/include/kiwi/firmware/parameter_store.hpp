@@ -82,6 +82,7 @@ class ParameterStore {
   bool write_page(const Parameters::Values& values, const GainSource& gains);
   bool copy_gains(std::size_t from_page, std::size_t to_page);
   [[nodiscard]] bool read_gain_header(std::size_t page, std::size_t& bytes, std::uint32_t& crc) const;
+  [[nodiscard]] bool gains_read_back(std::size_t page) const;
 
   hal::FlashPages& flash_;
   bool have_current_ = false;

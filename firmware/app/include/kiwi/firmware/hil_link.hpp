@@ -1,6 +1,8 @@
-// A HIL board's sensor-link counters joined to the drive's: the link's frames
-// count with the dispatcher's and the sender's, its lost samples and dropped
-// answers with the bad-input counters, so the diagnostics see them.
+// The drive's side of a HIL board's sensor link (boards/hil), when its
+// sensors arrive over one: the link answers from the drive's node id, and its
+// counters join the drive's (its frames with the dispatcher's and the
+// sender's, its lost samples and dropped answers with the bad-input
+// counters), so the diagnostics see them. Without a link it does nothing.
 #pragma once
 
 #include <cstdint>
@@ -11,8 +13,25 @@
 
 namespace kiwi::firmware {
 
-class LinkCounters {
+class HilLink {
  public:
+  explicit HilLink(hal::SensorLink* link = nullptr) : link_(link) {}
+
+  [[nodiscard]] bool present() const { return link_ != nullptr; }
+
+  void address(std::uint8_t node_id) {
+    if (link_ != nullptr) {
+      link_->address(node_id);
+    }
+  }
+
+  // The CAN poll's: the link's counters since the last poll.
+  void poll(BadInputCounters& bad_input, FrameDispatcher& dispatcher, FrameSender& sender) {
+    if (link_ != nullptr) {
+      take(link_->counters(), bad_input, dispatcher, sender);
+    }
+  }
+
   // Adds what the link counted since the last call.
   void take(const hal::SensorLinkCounters& now, BadInputCounters& bad_input, FrameDispatcher& dispatcher,
             FrameSender& sender) {
@@ -26,6 +45,7 @@ class LinkCounters {
   }
 
  private:
+  hal::SensorLink* link_;
   hal::SensorLinkCounters seen_{};
 };
 

@@ -3,7 +3,7 @@
 #include <cstdint>
 
 #include "fake_hal.hpp"
-#include "kiwi/firmware/link_counters.hpp"
+#include "kiwi/firmware/hil_link.hpp"
 
 // CppUTest last: it redefines new.
 #include "CppUTest/TestHarness.h"
@@ -11,15 +11,15 @@
 using kiwi::firmware::BadInputCounters;
 using kiwi::hal::SensorLinkCounters;
 
-TEST_GROUP(LinkCounters) {
+TEST_GROUP(HilLink) {
   kiwi::fakes::FakeCan can;
   BadInputCounters bad_input;
   kiwi::firmware::FrameDispatcher dispatcher{can, bad_input};
   kiwi::firmware::FrameSender sender{can, bad_input};
-  kiwi::firmware::LinkCounters link;
+  kiwi::firmware::HilLink link;
 };
 
-TEST(LinkCounters, TheFirstCallAddsEverythingTheLinkCounted) {
+TEST(HilLink, TheFirstCallAddsEverythingTheLinkCounted) {
   link.take(SensorLinkCounters{2, 100, 98, 1}, bad_input, dispatcher, sender);
   LONGS_EQUAL(2, bad_input.hil_sequence_error);
   LONGS_EQUAL(1, bad_input.tx_dropped);
@@ -27,7 +27,7 @@ TEST(LinkCounters, TheFirstCallAddsEverythingTheLinkCounted) {
   LONGS_EQUAL(98, sender.sent_frames());
 }
 
-TEST(LinkCounters, ALaterCallAddsOnlyTheDifference) {
+TEST(HilLink, ALaterCallAddsOnlyTheDifference) {
   dispatcher.add_received(5);  // frames the dispatcher took itself
   link.take(SensorLinkCounters{2, 100, 98, 1}, bad_input, dispatcher, sender);
   link.take(SensorLinkCounters{3, 130, 126, 1}, bad_input, dispatcher, sender);
@@ -37,7 +37,7 @@ TEST(LinkCounters, ALaterCallAddsOnlyTheDifference) {
   LONGS_EQUAL(126, sender.sent_frames());
 }
 
-TEST(LinkCounters, TheLinksWrapIsNotACountOfSixtyFiveThousandFrames) {
+TEST(HilLink, TheLinksWrapIsNotACountOfSixtyFiveThousandFrames) {
   link.take(SensorLinkCounters{0, 65530, 0, 0}, bad_input, dispatcher, sender);
   link.take(SensorLinkCounters{0, 4, 0, 0}, bad_input, dispatcher, sender);  // 10 more, wrapped
   LONGS_EQUAL(static_cast<std::uint16_t>(65530 + 10), dispatcher.received_frames());
