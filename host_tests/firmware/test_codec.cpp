@@ -1,5 +1,6 @@
 // The CAN codec: layouts, scaling, rounding, saturation and rejection. The
 // DBC agreement is checked separately (protocol.dbc_cross_check).
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -31,7 +32,132 @@ Message decoded(const CanFrame& frame) {
   return message;
 }
 
+// The encoder's rounding, specified in float arithmetic: lround((value -
+// offset) / factor), saturated below raw_min - 0.5 and above raw_max + 0.5.
+// The codec computes it in integers; every result must be this one.
+bool float_physical_to_raw(const protocol::SignalSpec& spec, float value, std::int64_t& raw) {
+  if (!std::isfinite(value)) {
+    raw = spec.raw_min > 0 ? spec.raw_min : (spec.raw_max < 0 ? spec.raw_max : 0);
+    return false;
+  }
+  const float steps = (value - spec.offset) / spec.factor;
+  if (steps < static_cast<float>(spec.raw_min) - 0.5F) {
+    raw = spec.raw_min;
+    return false;
+  }
+  if (steps > static_cast<float>(spec.raw_max) + 0.5F) {
+    raw = spec.raw_max;
+    return false;
+  }
+  raw = std::lround(steps);
+  raw = raw < spec.raw_min ? spec.raw_min : (raw > spec.raw_max ? spec.raw_max : raw);
+  return true;
+}
+
+// Compares one value; keeps the first disagreement's description.
+struct RoundingCheck {
+  long compared = 0;
+  long disagreements = 0;
+  SimpleString first;
+
+  void operator()(const protocol::SignalSpec& spec, float value) {
+    std::int64_t expected = 0;
+    std::int64_t raw = 0;
+    const bool expected_exact = float_physical_to_raw(spec, value, expected);
+    const bool exact = protocol::physical_to_raw(spec, value, raw);
+    ++compared;
+    if (raw == expected && exact == expected_exact) {
+      return;
+    }
+    if (disagreements++ == 0) {
+      first = StringFromFormat("%s: %.9g (0x%08x) encodes as %lld (%s), the float rounding gives %lld (%s)",
+                               spec.name, static_cast<double>(value), std::bit_cast<std::uint32_t>(value),
+                               static_cast<long long>(raw), exact ? "exact" : "saturated",
+                               static_cast<long long>(expected), expected_exact ? "exact" : "saturated");
+    }
+  }
+};
+
+// The floats within 32 steps of the float nearest to x.
+void check_around(RoundingCheck& check_rounding, const protocol::SignalSpec& spec, double x) {
+  float below = static_cast<float>(x);
+  float above = below;
+  check_rounding(spec, below);
+  for (int step = 0; step < 32; ++step) {
+    below = std::nextafter(below, -std::numeric_limits<float>::infinity());
+    above = std::nextafter(above, std::numeric_limits<float>::infinity());
+    check_rounding(spec, below);
+    check_rounding(spec, above);
+  }
+}
+
+template <typename Visitor>
+void for_each_float_signal(Visitor&& visit) {
+  std::apply(
+      [&](auto... prototypes) {
+        const auto signals = [&](auto prototype) {
+          for_each_signal(prototype, [&](const protocol::SignalSpec& spec, auto& field) {
+            if constexpr (std::is_same_v<std::remove_reference_t<decltype(field)>, float>) {
+              visit(spec);
+            }
+          });
+        };
+        (signals(prototypes), ...);
+      },
+      protocol::AllMessages{});
+}
+
 }  // namespace
+
+TEST_GROUP(CodecRounding){};
+
+// Every step's rounding boundary (k + 0.5) * factor is where an inexact
+// method would round the other way: the floats next to it, at both range
+// ends, around zero and at 512 raw values across each signal's range.
+TEST(CodecRounding, MatchesTheFloatDivisionNextToEveryKindOfBoundary) {
+  RoundingCheck check;
+  for_each_float_signal([&](const protocol::SignalSpec& spec) {
+    const auto around_raw = [&](std::int64_t k) {
+      for (const double half : {-0.5, 0.0, 0.5}) {
+        check_around(check, spec,
+                     (static_cast<double>(k) + half) * static_cast<double>(spec.factor) +
+                         static_cast<double>(spec.offset));
+      }
+    };
+    for (std::int64_t k = -3; k <= 3; ++k) {
+      around_raw(spec.raw_min + k);
+      around_raw(k);
+      around_raw(spec.raw_max + k);
+    }
+    const double span = static_cast<double>(spec.raw_max) - static_cast<double>(spec.raw_min);
+    for (int sample = 1; sample < 512; ++sample) {
+      around_raw(spec.raw_min + static_cast<std::int64_t>(span * sample / 512.0));
+    }
+  });
+  CHECK(check.compared > 1000000);
+  LONGS_EQUAL_TEXT(0, check.disagreements, check.first.asCharString());
+}
+
+// Floats of every exponent, sign and payload (NaN, infinities, subnormals
+// included), from a fixed pseudo-random sequence.
+TEST(CodecRounding, MatchesTheFloatDivisionForArbitraryBitPatterns) {
+  RoundingCheck check;
+  for_each_float_signal([&](const protocol::SignalSpec& spec) {
+    std::uint32_t state = 0x2545F491U;
+    for (int sample = 0; sample < 100000; ++sample) {
+      state ^= state << 13U;
+      state ^= state >> 17U;
+      state ^= state << 5U;
+      check(spec, std::bit_cast<float>(state));
+    }
+    for (std::uint32_t subnormal = 1U; subnormal < 0x00800000U; subnormal = subnormal * 3U + 1U) {
+      check(spec, std::bit_cast<float>(subnormal));
+      check(spec, std::bit_cast<float>(subnormal | 0x80000000U));
+    }
+  });
+  CHECK(check.compared > 1000000);
+  LONGS_EQUAL_TEXT(0, check.disagreements, check.first.asCharString());
+}
 
 TEST_GROUP(Codec){};
 

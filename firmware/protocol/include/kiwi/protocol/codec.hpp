@@ -5,7 +5,7 @@
 #pragma once
 
 #include <array>
-#include <cmath>
+#include <bit>
 #include <cstdint>
 #include <type_traits>
 
@@ -14,7 +14,33 @@
 namespace kiwi::protocol {
 
 // One signal: little-endian (Intel) bit field, physical = raw * factor + offset.
+// factor must be a normal float; the constructor derives what the encoder's
+// integer rounding needs from it, at compile time for the generated tables.
 struct SignalSpec {
+  constexpr SignalSpec(const char* signal_name, std::uint8_t start, std::uint8_t length, bool is_signed_raw,
+                       float scale, float physical_offset, std::int64_t lowest_raw, std::int64_t highest_raw)
+      : name(signal_name),
+        start_bit(start),
+        bit_length(length),
+        is_signed(is_signed_raw),
+        factor(scale),
+        offset(physical_offset),
+        raw_min(lowest_raw),
+        raw_max(highest_raw),
+        factor_mantissa((std::bit_cast<std::uint32_t>(scale) & 0x007FFFFFU) | 0x00800000U),
+        factor_exponent(static_cast<std::int32_t>((std::bit_cast<std::uint32_t>(scale) >> 23U) & 0xFFU) -
+                        150),
+        factor_negative(std::bit_cast<std::uint32_t>(scale) >> 31U != 0U),
+        has_offset((std::bit_cast<std::uint32_t>(physical_offset) & 0x7FFFFFFFU) != 0U),
+        lowest_steps_key(float_order_key(static_cast<float>(lowest_raw) - 0.5F)),
+        highest_steps_key(float_order_key(static_cast<float>(highest_raw) + 0.5F)) {}
+
+  // A float's bits as an integer that orders like the float (NaN aside).
+  static constexpr std::int32_t float_order_key(float value) {
+    const auto bits = std::bit_cast<std::uint32_t>(value);
+    return std::bit_cast<std::int32_t>((bits >> 31U) != 0U ? bits ^ 0x7FFFFFFFU : bits);
+  }
+
   const char* name;
   std::uint8_t start_bit;
   std::uint8_t bit_length;
@@ -23,6 +49,15 @@ struct SignalSpec {
   float offset;
   std::int64_t raw_min;  // decode rejects raw values outside [raw_min, raw_max]
   std::int64_t raw_max;
+  // Derived: |factor| = factor_mantissa * 2^factor_exponent, and the encoder's
+  // saturation thresholds raw_min - 0.5 and raw_max + 0.5 (as floats) in
+  // float_order_key form.
+  std::uint32_t factor_mantissa;
+  std::int32_t factor_exponent;
+  bool factor_negative;
+  bool has_offset;
+  std::int32_t lowest_steps_key;
+  std::int32_t highest_steps_key;
 };
 
 enum class DecodeStatus : std::uint8_t { ok, wrong_length, out_of_range };
@@ -66,26 +101,109 @@ constexpr std::int64_t get_raw(const Payload& data, const SignalSpec& spec) {
   return static_cast<std::int64_t>(bits);
 }
 
+// (value - offset) / factor as a float, in integers: sign, mantissa and
+// exponent, |steps| = mantissa * 2^exponent with mantissa in [2^23, 2^24), or
+// mantissa 0 when |steps| < 0.5. Rounded to nearest even as the float
+// division rounds, so lround() of it is the float code's result bit for bit;
+// one hardware division per 8 quotient bits instead of a soft-float division
+// on a core without an FPU.
+struct Steps {
+  bool negative;
+  bool infinite;
+  std::uint32_t mantissa;
+  std::int32_t exponent;
+};
+
+inline Steps steps_of(const SignalSpec& spec, float shifted) {
+  const auto bits = std::bit_cast<std::uint32_t>(shifted);
+  const bool negative = ((bits >> 31U) != 0U) != spec.factor_negative;
+  const std::uint32_t biased = (bits >> 23U) & 0xFFU;
+  std::uint32_t mantissa = bits & 0x007FFFFFU;
+  if (biased == 0xFFU) {
+    return {negative, true, 0, 0};  // value - offset overflowed
+  }
+  std::int32_t exponent = static_cast<std::int32_t>(biased) - 150;
+  if (biased == 0U) {
+    if (mantissa == 0U) {
+      return {negative, false, 0, 0};
+    }
+    const int shift = std::countl_zero(mantissa) - 8;  // subnormal: normalise
+    mantissa <<= static_cast<unsigned>(shift);
+    exponent = -149 - shift;
+  } else {
+    mantissa |= 0x00800000U;
+  }
+  // quotient = floor(mantissa * 2^26 / factor_mantissa), in [2^25, 2^27):
+  // 24 bits, the round bit and at least one sticky bit, and the remainder.
+  const std::uint32_t divisor = spec.factor_mantissa;
+  std::uint32_t quotient = mantissa >= divisor ? 1U : 0U;
+  std::uint32_t remainder = mantissa - quotient * divisor;
+  for (const unsigned digits : {8U, 8U, 8U, 2U}) {
+    const std::uint32_t dividend = remainder << digits;  // remainder < 2^24
+    const std::uint32_t digit = dividend / divisor;
+    remainder = dividend - digit * divisor;
+    quotient = (quotient << digits) | digit;
+  }
+  const unsigned extra = quotient >= (1U << 26U) ? 3U : 2U;
+  std::uint32_t rounded = quotient >> extra;
+  const bool round_bit = ((quotient >> (extra - 1U)) & 1U) != 0U;
+  const bool sticky = (quotient & ((1U << (extra - 1U)) - 1U)) != 0U || remainder != 0U;
+  std::int32_t result_exponent = exponent - spec.factor_exponent - 26 + static_cast<std::int32_t>(extra);
+  if (round_bit && (sticky || (rounded & 1U) != 0U)) {
+    ++rounded;
+    if (rounded == (1U << 24U)) {
+      rounded = 1U << 23U;
+      ++result_exponent;
+    }
+  }
+  if (result_exponent <= -25) {
+    return {negative, false, 0, 0};  // below 0.5 (the float may be subnormal there)
+  }
+  if (result_exponent + 150 >= 0xFF) {
+    return {negative, true, 0, 0};  // the float division overflows
+  }
+  return {negative, false, rounded, result_exponent};
+}
+
 // Physical value to raw: rounded to the nearest step, saturated at the valid
 // range. Returns false when the value had to be saturated or was not finite
-// (non-finite values encode as the raw value closest to zero).
+// (non-finite values encode as the raw value closest to zero). The result is
+// that of lround((value - offset) / factor) in float arithmetic, computed in
+// integers (steps_of).
 inline bool physical_to_raw(const SignalSpec& spec, float value, std::int64_t& raw) {
-  if (!std::isfinite(value)) {
+  if ((std::bit_cast<std::uint32_t>(value) & 0x7F800000U) == 0x7F800000U) {
     raw = spec.raw_min > 0 ? spec.raw_min : (spec.raw_max < 0 ? spec.raw_max : 0);
     return false;
   }
-  const float steps = (value - spec.offset) / spec.factor;
-  const auto lowest = static_cast<float>(spec.raw_min);
-  const auto highest = static_cast<float>(spec.raw_max);
-  if (steps < lowest - 0.5F) {
+  const Steps steps = steps_of(spec, spec.has_offset ? value - spec.offset : value);
+  // The float comparisons with raw_min - 0.5 and raw_max + 0.5 (never inside
+  // (-0.5, 0.5), so a steps below 0.5 compares as zero does).
+  std::uint32_t bits = 0;
+  if (steps.infinite) {
+    bits = 0x7F800000U;
+  } else if (steps.mantissa != 0U) {
+    bits = (static_cast<std::uint32_t>(steps.exponent + 150) << 23U) | (steps.mantissa & 0x007FFFFFU);
+  }
+  const std::int32_t key = std::bit_cast<std::int32_t>(steps.negative ? bits ^ 0xFFFFFFFFU : bits);
+  if (key < spec.lowest_steps_key) {
     raw = spec.raw_min;
     return false;
   }
-  if (steps > highest + 0.5F) {
+  if (key > spec.highest_steps_key) {
     raw = spec.raw_max;
     return false;
   }
-  raw = std::lround(steps);
+  // lround: half away from zero. In range, |steps| < 2^33, so exponent < 10.
+  std::int64_t magnitude = 0;
+  if (steps.mantissa == 0U) {
+    magnitude = 0;
+  } else if (steps.exponent >= 0) {
+    magnitude = static_cast<std::int64_t>(steps.mantissa) << static_cast<unsigned>(steps.exponent);
+  } else if (steps.exponent > -25) {
+    const auto shift = static_cast<unsigned>(-steps.exponent);
+    magnitude = static_cast<std::int64_t>((steps.mantissa + (1U << (shift - 1U))) >> shift);
+  }
+  raw = steps.negative ? -magnitude : magnitude;
   if (raw < spec.raw_min) {
     raw = spec.raw_min;
   }
