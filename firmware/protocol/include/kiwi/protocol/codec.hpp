@@ -23,6 +23,8 @@ struct SignalSpec {
         start_bit(start),
         bit_length(length),
         is_signed(is_signed_raw),
+        factor_negative(std::bit_cast<std::uint32_t>(scale) >> 31U != 0U),
+        has_offset((std::bit_cast<std::uint32_t>(physical_offset) & 0x7FFFFFFFU) != 0U),
         factor(scale),
         offset(physical_offset),
         raw_min(lowest_raw),
@@ -30,8 +32,6 @@ struct SignalSpec {
         factor_mantissa((std::bit_cast<std::uint32_t>(scale) & 0x007FFFFFU) | 0x00800000U),
         factor_exponent(static_cast<std::int32_t>((std::bit_cast<std::uint32_t>(scale) >> 23U) & 0xFFU) -
                         150),
-        factor_negative(std::bit_cast<std::uint32_t>(scale) >> 31U != 0U),
-        has_offset((std::bit_cast<std::uint32_t>(physical_offset) & 0x7FFFFFFFU) != 0U),
         lowest_steps_key(float_order_key(static_cast<float>(lowest_raw) - 0.5F)),
         highest_steps_key(float_order_key(static_cast<float>(highest_raw) + 0.5F)) {}
 
@@ -45,6 +45,8 @@ struct SignalSpec {
   std::uint8_t start_bit;
   std::uint8_t bit_length;
   bool is_signed;
+  bool factor_negative;  // derived (the sign of factor, whether offset is nonzero)
+  bool has_offset;
   float factor;
   float offset;
   std::int64_t raw_min;  // decode rejects raw values outside [raw_min, raw_max]
@@ -54,8 +56,6 @@ struct SignalSpec {
   // float_order_key form.
   std::uint32_t factor_mantissa;
   std::int32_t factor_exponent;
-  bool factor_negative;
-  bool has_offset;
   std::int32_t lowest_steps_key;
   std::int32_t highest_steps_key;
 };
