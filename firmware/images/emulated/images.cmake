@@ -16,6 +16,9 @@
 # that costs instructions on purpose updates these and that table (scripts/figures).
 set(KIWI_TICK_CEILING_float 2034 1958)  # measured: worst 1910, mean 1840 (+6.5 %, +6.4 %: never loosened)
 set(KIWI_TICK_CEILING_fixed 19536 17402)  # measured: worst 17760, mean 15869 (+10 %, +9.7 %)
+# The worst CAN poll (frames in, telemetry out), the same way: measured + 10 %.
+set(KIWI_CAN_POLL_CEILING_float 1576)  # measured: worst 1433
+set(KIWI_CAN_POLL_CEILING_fixed 1963)  # measured: worst 1785
 
 function(kiwi_emulated_images controller)
   set(here ${CMAKE_CURRENT_FUNCTION_LIST_DIR})
@@ -80,7 +83,8 @@ function(kiwi_emulated_images controller)
   list(GET KIWI_TICK_CEILING_${controller} 1 mean_ceiling)
   add_test(NAME ${closed_loop}.instruction_ceiling
            COMMAND ${KIWI_SYSTEM_PYTHON} ${here}/closed_loop/compare_trajectory.py
-                   --check-log ${log} --worst-tick-ceiling ${worst_ceiling} --mean-tick-ceiling ${mean_ceiling})
+                   --check-log ${log} --worst-tick-ceiling ${worst_ceiling} --mean-tick-ceiling ${mean_ceiling}
+                   --worst-can-poll-ceiling ${KIWI_CAN_POLL_CEILING_${controller}})
   set_tests_properties(${closed_loop}.instruction_ceiling PROPERTIES LABELS "target;qemu"
                        FIXTURES_REQUIRED ${closed_loop}-run)
   # Proves the comparison fails on a departing trajectory: the same run (its

@@ -5,6 +5,7 @@
                           --reference "closed_loop_reference float" [--target-log FILE] \
                           (--exact | --tolerance speed=...,current=...,voltage=...,twist=...)
     compare_trajectory.py --check-log FILE --worst-tick-ceiling N [--mean-tick-ceiling M]
+                          [--worst-can-poll-ceiling P]
 
 Both must report 'closed-loop: passed' (no fault, no bad input, state
 operation_enabled at the end) and exit 0. Their 'trace' lines (tick, state,
@@ -14,8 +15,9 @@ wheel speeds rad/s, currents A, applied voltages V, body twist) and the
 rounding differs: the target fuses multiply-adds, the host does not). Prints
 the largest difference per group and the target's 'instructions' lines, and
 the wall time of each run. --target-log keeps the target's output; the second
-form reads such a log and fails if the worst whole tick exceeds N instructions
-or the mean M (deterministic under -icount shift=0, so a regression fails).
+form reads such a log and fails if the worst whole tick exceeds N instructions,
+the mean M, or the worst CAN poll P (deterministic under -icount shift=0, so a
+regression fails).
 """
 import argparse
 import os
@@ -40,21 +42,28 @@ def run(command):
 
 
 WHOLE_TICK = re.compile(r"^instructions whole tick.*: mean (\d+) worst (\d+) ")
+CAN_POLL = re.compile(r"^instructions CAN poll.*: mean (\d+) worst (\d+) ")
 
 
-def check_ceiling(log, worst_ceiling, mean_ceiling):
+def check_ceiling(log, worst_ceiling, mean_ceiling, worst_poll_ceiling=None):
     with open(log, encoding="utf-8") as file:
         lines = file.read().splitlines()
-    counts = [(int(m.group(1)), int(m.group(2))) for m in map(WHOLE_TICK.match, lines) if m]
-    if len(counts) != 1:
-        print(f"error: {log} has {len(counts)} whole-tick lines, expected 1")
-        return 1
+    sections = {"whole tick": WHOLE_TICK, "CAN poll": CAN_POLL}
+    counts = {}
+    for section, pattern in sections.items():
+        found = [(int(m.group(1)), int(m.group(2))) for m in map(pattern.match, lines) if m]
+        if len(found) != 1:
+            print(f"error: {log} has {len(found)} {section} lines, expected 1")
+            return 1
+        counts[section] = found[0]
     ok = True
-    for name, value, ceiling in (("worst", counts[0][1], worst_ceiling), ("mean", counts[0][0], mean_ceiling)):
+    for section, name, value, ceiling in (("whole tick", "worst", counts["whole tick"][1], worst_ceiling),
+                                          ("whole tick", "mean", counts["whole tick"][0], mean_ceiling),
+                                          ("CAN poll", "worst", counts["CAN poll"][1], worst_poll_ceiling)):
         if ceiling is None:
             continue
         verdict = "within" if value <= ceiling else "ABOVE"
-        print(f"{name} whole tick {value} instructions: {verdict} the ceiling of {ceiling}")
+        print(f"{name} {section} {value} instructions: {verdict} the ceiling of {ceiling}")
         ok = ok and value <= ceiling
     return 0 if ok else 1
 
@@ -109,6 +118,7 @@ def main():
     parser.add_argument("--check-log", help="target output to check against --worst-tick-ceiling")
     parser.add_argument("--worst-tick-ceiling", type=int)
     parser.add_argument("--mean-tick-ceiling", type=int)
+    parser.add_argument("--worst-can-poll-ceiling", type=int)
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--exact", action="store_true")
     mode.add_argument("--tolerance", type=parse_tolerance)
@@ -116,7 +126,8 @@ def main():
     if arguments.check_log:
         if arguments.worst_tick_ceiling is None:
             parser.error("--check-log needs --worst-tick-ceiling")
-        return check_ceiling(arguments.check_log, arguments.worst_tick_ceiling, arguments.mean_tick_ceiling)
+        return check_ceiling(arguments.check_log, arguments.worst_tick_ceiling, arguments.mean_tick_ceiling,
+                             arguments.worst_can_poll_ceiling)
     if not arguments.target or not arguments.reference or not (arguments.exact or arguments.tolerance):
         parser.error("--target, --reference and --exact or --tolerance are required")
 
