@@ -163,18 +163,17 @@ class AppHarness {
 
   protocol::ParameterResponse parameter(protocol::ParameterOperation operation, std::uint8_t index,
                                         std::int32_t value_milli = 0, std::uint8_t node_id = 1) {
-    protocol::ParameterRequest request;
-    request.operation = static_cast<std::uint8_t>(operation);
-    request.index = index;
-    request.value_milli = value_milli;
-    deliver(request, node_id);
-    fake.can.sent().clear();
-    app().poll_can();
+    send_parameter_request(operation, index, value_milli, node_id);
     app().run_background();  // a save is written in the main loop
     app().poll_can();        // and answered by the next CAN poll
-    protocol::ParameterResponse response{};
-    CHECK_TEXT(last_sent(response), "no ParameterResponse");
-    return response;
+    return last_parameter_response();
+  }
+
+  // One request and one CAN poll, without the main loop: a save stays pending.
+  protocol::ParameterResponse request_parameter(protocol::ParameterOperation operation, ParameterIndex index,
+                                                std::int32_t value_milli = 0) {
+    send_parameter_request(operation, static_cast<std::uint8_t>(index), value_milli, 1);
+    return last_parameter_response();
   }
 
   // One control period, one CAN poll and the main loop's odometry, as a
@@ -223,6 +222,23 @@ class AppHarness {
   std::array<firmware::CaptureSample, 4000> capture_storage{};
 
  private:
+  void send_parameter_request(protocol::ParameterOperation operation, std::uint8_t index,
+                              std::int32_t value_milli, std::uint8_t node_id) {
+    protocol::ParameterRequest request;
+    request.operation = static_cast<std::uint8_t>(operation);
+    request.index = index;
+    request.value_milli = value_milli;
+    deliver(request, node_id);
+    fake.can.sent().clear();
+    app().poll_can();
+  }
+
+  protocol::ParameterResponse last_parameter_response() {
+    protocol::ParameterResponse response{};
+    CHECK_TEXT(last_sent(response), "no ParameterResponse");
+    return response;
+  }
+
   firmware::AppConfig config_;
   std::optional<board::HilBoard> hil_;
   std::optional<firmware::DriveApplication<Controller>> app_;

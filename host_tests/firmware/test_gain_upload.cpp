@@ -390,18 +390,22 @@ TEST_GROUP(GainStore) {
     std::size_t bytes = 0;
     return store.load_gains(read.data(), read.size(), bytes, crc) && bytes == read.size();
   }
+  // The set a drive finds in this flash when it starts: its bytes into `read`, its CRC.
+  std::uint32_t stored_after_restart(GainPayload & read) {
+    ParameterStore reopened{flash};
+    Parameters parameters;
+    CHECK(reopened.load(parameters).loaded);
+    std::uint32_t crc = 0;
+    CHECK(loads(reopened, read, crc));
+    return crc;
+  }
 };
 
 TEST(GainStore, AStoredSetReadsBackAfterARestart) {
   ParameterStore store{flash};
   CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
-  ParameterStore reopened{flash};
-  Parameters parameters;
-  CHECK(reopened.load(parameters).loaded);
   GainPayload read{};
-  std::uint32_t crc = 0;
-  CHECK(loads(reopened, read, crc));
-  LONGS_EQUAL(crc_of(payload), crc);
+  LONGS_EQUAL(crc_of(payload), stored_after_restart(read));
   MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
 }
 
@@ -411,13 +415,8 @@ TEST(GainStore, AGainSetThatDoesNotReadBackIsNotCommitted) {
   const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
   flash.wear_out_byte(ParameterStore::kGainRecordOffset + ParameterStore::kGainHeaderBytes + 600);
   CHECK_FALSE(store.save_gains(other.data(), other.size(), crc_of(other)));
-  ParameterStore reopened{flash};
-  Parameters parameters;
-  CHECK(reopened.load(parameters).loaded);
   GainPayload read{};
-  std::uint32_t crc = 0;
-  CHECK(loads(reopened, read, crc));
-  LONGS_EQUAL(crc_of(payload), crc);  // the previous set, whole
+  LONGS_EQUAL(crc_of(payload), stored_after_restart(read));  // the previous set, whole
 }
 
 TEST(GainStore, StoringGainsKeepsTheSavedParameterValues) {
@@ -528,13 +527,18 @@ TEST(GainSelector, AControllerWithOneCompiledInSetHasOnlySetZero) {
 
 namespace {
 
-void upload_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) {
+// Begin and every frame, not yet the commit.
+void transfer_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) {
   h.deliver(request_of(GainUploadOperation::begin, static_cast<std::uint16_t>(payload.size()), crc));
   h.app().poll_can();
   for (std::uint16_t i = 0; i < kFrames; ++i) {
     h.deliver(frame_of(payload, i));
     h.app().poll_can();
   }
+}
+
+void upload_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) {
+  transfer_over_can(h, payload, crc);
   h.deliver(request_of(GainUploadOperation::commit));
   h.app().poll_can();
   h.app().run_background();  // the main loop writes it
@@ -631,12 +635,7 @@ TEST(GainUploadInTheDrive, TheStoredSetSurvivesARestart) {
 }
 
 TEST(GainUploadInTheDrive, TheCommitIsWrittenInTheMainLoopAndAnsweredAfter) {
-  h.deliver(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)));
-  h.app().poll_can();
-  for (std::uint16_t i = 0; i < kFrames; ++i) {
-    h.deliver(frame_of(payload, i));
-    h.app().poll_can();
-  }
+  transfer_over_can(h, payload, crc_of(payload));
   const int erases_before = h.fake.flash.erase_count();
   h.fake.can.sent().clear();
   h.deliver(request_of(GainUploadOperation::commit));
@@ -654,12 +653,7 @@ TEST(GainUploadInTheDrive, TheCommitIsWrittenInTheMainLoopAndAnsweredAfter) {
 
 TEST(GainUploadInTheDrive, NothingIsEnabledOrChangedWhileAWriteIsPending) {
   select_gain_set(h, GainUpload::kSlot);
-  h.deliver(request_of(GainUploadOperation::begin, kPayloadBytes, crc_of(payload)));
-  h.app().poll_can();
-  for (std::uint16_t i = 0; i < kFrames; ++i) {
-    h.deliver(frame_of(payload, i));
-    h.app().poll_can();
-  }
+  transfer_over_can(h, payload, crc_of(payload));
   h.deliver(request_of(GainUploadOperation::commit));
   h.app().poll_can();
   const auto wrong_state_before = h.app().bad_input().wrong_state;
@@ -667,15 +661,8 @@ TEST(GainUploadInTheDrive, NothingIsEnabledOrChangedWhileAWriteIsPending) {
   h.command(kiwi::firmware::StateCommandCode::switch_on);
   h.command(kiwi::firmware::StateCommandCode::enable_operation);
   CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
-  protocol::ParameterRequest write;
-  write.operation = static_cast<std::uint8_t>(protocol::ParameterOperation::write);
-  write.index = static_cast<std::uint8_t>(ParameterIndex::gain_set);
-  write.value_milli = 0;
-  h.deliver(write);
-  h.app().poll_can();
-  protocol::ParameterResponse response;
-  CHECK(h.last_sent(response));
-  LONGS_EQUAL(static_cast<int>(kiwi::firmware::ParameterStatus::busy), response.status);
+  LONGS_EQUAL(static_cast<int>(kiwi::firmware::ParameterStatus::busy),
+              h.request_parameter(protocol::ParameterOperation::write, ParameterIndex::gain_set).status);
   LONGS_EQUAL(wrong_state_before + 2, h.app().bad_input().wrong_state);
   h.app().run_background();
   h.app().poll_can();

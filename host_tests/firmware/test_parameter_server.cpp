@@ -69,18 +69,12 @@ TEST(ParameterServer, ASaveIsWrittenInTheMainLoopAndAnsweredAfter) {
   h.app().poll_can();
   LONGS_EQUAL(0, h.fake.flash.erase_count());  // not in the CAN poll (the tick interrupt)
   LONGS_EQUAL(0, h.count_sent<protocol::ParameterResponse>());
-  protocol::ParameterRequest write;
-  write.operation = static_cast<std::uint8_t>(Operation::write);
-  write.index = static_cast<std::uint8_t>(ParameterIndex::max_linear_speed_m_s);
-  write.value_milli = 800;
-  h.deliver(write);
-  h.app().poll_can();
-  protocol::ParameterResponse response;
-  CHECK(h.last_sent(response));
-  LONGS_EQUAL(static_cast<int>(Status::busy), response.status);
+  LONGS_EQUAL(static_cast<int>(Status::busy),
+              h.request_parameter(Operation::write, ParameterIndex::max_linear_speed_m_s, 800).status);
   h.app().run_background();
   LONGS_EQUAL(1, h.fake.flash.erase_count());
   h.app().poll_can();
+  protocol::ParameterResponse response;
   CHECK(h.last_sent(response));
   LONGS_EQUAL(static_cast<int>(Operation::save), response.operation);
   LONGS_EQUAL(static_cast<int>(Status::ok), response.status);

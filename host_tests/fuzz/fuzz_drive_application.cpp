@@ -159,6 +159,7 @@ struct Snapshot {
   std::uint8_t node_id;
   std::uint16_t bad_input_total;
   std::array<std::vector<std::uint8_t>, 2> flash;
+  bool storing;  // a flash write pending: every parameter change is refused (busy)
 };
 
 Snapshot snapshot(const Application& app, kiwi::fakes::FakeBoard& fake) {
@@ -167,7 +168,8 @@ Snapshot snapshot(const Application& app, kiwi::fakes::FakeBoard& fake) {
                   app.parameters().values(),
                   app.node_id(),
                   app.bad_input().total(),
-                  {fake.flash.page(0), fake.flash.page(1)}};
+                  {fake.flash.page(0), fake.flash.page(1)},
+                  app.storing()};
 }
 
 template <typename Message>
@@ -244,8 +246,9 @@ void check_frame_effects(const Snapshot& before, const Snapshot& after, const ki
     }
   }
 
-  // Parameters: nothing changes while the power stage is on; only in-range,
-  // consistent writes change a value, and only their own.
+  // Parameters: nothing changes while the power stage is on or a flash write
+  // is pending; only in-range, consistent writes change a value, and only
+  // their own.
   if ((frame.id & 0x7F0U) == protocol::ParameterRequest::kBaseId && for_us) {
     protocol::ParameterRequest request;
     if (protocol::decode(frame, request) == protocol::DecodeStatus::ok) {
@@ -255,8 +258,8 @@ void check_frame_effects(const Snapshot& before, const Snapshot& after, const ki
         FUZZ_CHECK(after.flash == before.flash);
       } else if (operation == protocol::ParameterOperation::write) {
         auto expected = before.values;
-        if (firmware::Parameters::check(request.index, request.value_milli) ==
-            protocol::ParameterStatus::ok) {
+        if (!before.storing && firmware::Parameters::check(request.index, request.value_milli) ==
+                                   protocol::ParameterStatus::ok) {
           expected[request.index] = request.value_milli;
           if (!firmware::Parameters::consistent(expected)) {
             expected = before.values;

@@ -206,6 +206,8 @@ class DriveApplication final : public hal::TickHandler {
   }
 
   [[nodiscard]] const GainSets<Controller>& gains() const { return gains_; }
+  // A flash write queued or being written (store_job.hpp).
+  [[nodiscard]] bool storing() const { return store_job_.pending(); }
 
   bool on_parameter_request(const protocol::ParameterRequest& message) {
     const bool changed =
