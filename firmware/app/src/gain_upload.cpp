@@ -148,10 +148,8 @@ void GainUpload::stored(GainUploadReason reason, FrameSender& out) {
 // A refused transfer is over: the host begins again.
 bool GainUpload::refuse(GainUploadReason reason) {
   state_ = GainUploadState::refused;
-  reason_ = reason;
   next_frame_ = 0;
-  refused_count_ = static_cast<std::uint8_t>(refused_count_ + 1U);
-  return false;
+  return decline(reason);
 }
 
 // Refused for now, the transfer kept: the host asks again later.
