@@ -246,6 +246,42 @@ TEST(HostThreadCpuClock, NowIsWallTime) {
   CHECK(cpu_clock.now_us() - before_us >= kDescheduledNs / 1000U);
 }
 
+// The same clock's arithmetic, with readings chosen by the test: under
+// user-mode Linux the thread's CPU time moves in 10 ms steps.
+TEST_GROUP(TickCostCounter) {
+  static constexpr std::uint64_t kStartNs = 5'000'000'000;
+  static constexpr std::uint64_t kCoarseCpuStepNs = 10'000'000;
+  static constexpr std::uint64_t kTickWorkNs = 50'000;
+  kiwi::board::TickCostCounter counter;
+
+  std::uint32_t cost_of(std::uint64_t cpu_step_ns, std::uint64_t wall_step_ns) {
+    const std::uint32_t start = counter.advance(kStartNs, kStartNs);
+    return counter.advance(kStartNs + cpu_step_ns, kStartNs + wall_step_ns) - start;
+  }
+};
+
+TEST(TickCostCounter, AFineCpuClockGivesTheCpuTime) {
+  LONGS_EQUAL(kTickWorkNs, cost_of(kTickWorkNs, kTickWorkNs + 3'000));
+}
+
+TEST(TickCostCounter, TimeDescheduledCostsNothing) {
+  LONGS_EQUAL(kTickWorkNs, cost_of(kTickWorkNs, 20'000'000));
+}
+
+TEST(TickCostCounter, ACoarseCpuStepIsBoundedByTheWallTime) {
+  LONGS_EQUAL(kTickWorkNs, cost_of(kCoarseCpuStepNs, kTickWorkNs));
+}
+
+TEST(TickCostCounter, TheFirstReadingStartsTheCount) {
+  LONGS_EQUAL(0, counter.advance(kStartNs, 2 * kStartNs));
+}
+
+TEST(TickCostCounter, CostsAddUpAcrossReadings) {
+  counter.advance(kStartNs, kStartNs);
+  counter.advance(kStartNs + kTickWorkNs, kStartNs + kTickWorkNs);
+  LONGS_EQUAL(2 * kTickWorkNs, counter.advance(kStartNs + kCoarseCpuStepNs, kStartNs + 2 * kTickWorkNs));
+}
+
 TEST_GROUP(HostWatchdog) {
   std::string marker = temporary_path("kiwi-watchdog-");
   void teardown() override {

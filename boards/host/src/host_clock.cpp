@@ -3,6 +3,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
+
 namespace kiwi::board {
 namespace {
 
@@ -43,8 +45,19 @@ std::uint64_t HostThreadCpuClock::now_us() const {
   return monotonic_ns() / 1000U;
 }
 
+std::uint32_t TickCostCounter::advance(std::uint64_t thread_cpu_ns, std::uint64_t wall_ns) {
+  if (started_) {
+    const std::uint64_t step_ns = std::min(thread_cpu_ns - last_thread_cpu_ns_, wall_ns - last_wall_ns_);
+    count_ns_ += static_cast<std::uint32_t>(step_ns);
+  }
+  started_ = true;
+  last_thread_cpu_ns_ = thread_cpu_ns;
+  last_wall_ns_ = wall_ns;
+  return count_ns_;
+}
+
 std::uint32_t HostThreadCpuClock::cycle_count() const {
-  return static_cast<std::uint32_t>(thread_cpu_ns());
+  return cost_.advance(thread_cpu_ns(), monotonic_ns());
 }
 
 }  // namespace kiwi::board
