@@ -178,8 +178,7 @@ TEST(SpscSlot, NothingToTakeBeforeThePublication) {
 TEST(SpscSlot, TheNewestPublicationIsTakenOnce) {
   kiwi::firmware::SpscSlot<Value> slot;
   for (std::uint32_t n = 1; n <= 3; ++n) {
-    slot.writable() = {n, n};
-    slot.publish();
+    slot.publish({n, n});
   }
   CHECK_TRUE(slot.take());
   LONGS_EQUAL(3, slot.readable().first);

@@ -59,9 +59,6 @@ namespace kiwi::firmware {
 template <DriveControllerContract Controller>
 class DriveApplication final : public hal::TickHandler {
  public:
-  using Scalar = ControllerScalar<Controller>;
-  using Vector = Eigen::Matrix<Scalar, 3, 1>;
-
   // `link`: the board's sensor link when its sensors arrive over one (HIL).
   // `capture_storage`: the capture buffer, sized and owned by the composition
   // root (empty: this image records nothing).
@@ -131,8 +128,7 @@ class DriveApplication final : public hal::TickHandler {
   // queued flash write.
   void run_background() {
     if (tick_.encoder_totals().take() && odometry_.update(tick_.encoder_totals().readable())) {
-      pose_reports_.writable() = odometry_.report();
-      pose_reports_.publish();
+      pose_reports_.publish(odometry_.report());
       excitation_.check_excursion(odometry_.pose());
     }
     store_job_.run();
@@ -151,6 +147,8 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] Pose pose() const { return odometry_.pose(); }
   [[nodiscard]] CaptureRecorder& capture() { return capture_; }
   [[nodiscard]] ExcitationResult excitation_result() const { return excitation_.result(); }
+  [[nodiscard]] const GainSets<Controller>& gains() const { return gains_; }
+  [[nodiscard]] bool storing() const { return store_job_.pending(); }  // a flash write queued or running
 
   // What the frame dispatcher hands over (FrameReceiver).
   void on_emergency_stop() { stops_.raise(protocol::fault::emergency_stop); }
@@ -159,17 +157,11 @@ class DriveApplication final : public hal::TickHandler {
     const auto command = static_cast<StateCommandCode>(message.command);
     const auto mode = static_cast<protocol::DriveMode>(message.mode);
     const DriveState before = state_machine_.state();
-    if (command == StateCommandCode::enable_operation && before == DriveState::switched_on &&
-        !prepare_enable(mode)) {
-      count(bad_input_.wrong_state);
-      return false;
-    }
-    if (command == StateCommandCode::enable_operation && before == DriveState::operation_enabled &&
-        mode != motion_.mode()) {
-      count(bad_input_.wrong_state);  // change modes through switched on
-      return false;
-    }
-    const RequestResult result = state_machine_.request(command);
+    // An enable needs its gain set (prepare_enable); modes change through switched on.
+    const bool enable_refused = command == StateCommandCode::enable_operation &&
+                                ((before == DriveState::switched_on && !prepare_enable(mode)) ||
+                                 (before == DriveState::operation_enabled && mode != motion_.mode()));
+    const RequestResult result = enable_refused ? RequestResult::refused : state_machine_.request(command);
     if (result == RequestResult::refused) {
       count(bad_input_.wrong_state);
       return false;
@@ -204,10 +196,6 @@ class DriveApplication final : public hal::TickHandler {
   bool on_gain_upload_data(const protocol::GainUploadData& message) {
     return gains_.data(message, bad_input_);
   }
-
-  [[nodiscard]] const GainSets<Controller>& gains() const { return gains_; }
-  // A flash write queued or being written (store_job.hpp).
-  [[nodiscard]] bool storing() const { return store_job_.pending(); }
 
   bool on_parameter_request(const protocol::ParameterRequest& message) {
     const bool changed =

@@ -339,8 +339,7 @@ class DriveTick {
       totals_.counts[w] += static_cast<std::uint32_t>(static_cast<std::int32_t>(delta_counts[w]));
     }
     ++totals_.ticks;
-    encoder_totals_.writable() = totals_;
-    encoder_totals_.publish();
+    encoder_totals_.publish(totals_);
   }
 
   void write_outputs(const std::array<float, 3>& duty, hal::BridgeMode bridge) {

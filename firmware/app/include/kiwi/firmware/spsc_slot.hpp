@@ -33,6 +33,10 @@ class SpscSlot {
         middle_.exchange(static_cast<std::uint8_t>(write_ | kFresh), std::memory_order_acq_rel);
     write_ = static_cast<std::uint8_t>(previous & kIndex);
   }
+  void publish(const T& value) {
+    writable() = value;
+    publish();
+  }
 
   // Consumer: take() makes the newest published value readable(); false when
   // nothing was published since the last take (readable() is then unchanged).
