@@ -2,7 +2,7 @@
 # directory, process bookkeeping and the start/stop of drive and plant.
 #
 # The sourcing script sets build_dir and source_dir first; this file sets
-# iface, params, dbc, fw, plant, ctl, work and the drive's node id, designs
+# iface, params, dbc, fw, plant, ctl, as_hardware, work and the drive's node id, designs
 # the gains once (about a second) and removes everything again on exit.
 iface="${KIWI_CAN:-vcan0}"
 params="${source_dir}/model/params/ethon-realistic.csv"
@@ -10,6 +10,7 @@ dbc="${source_dir}/firmware/protocol/kiwidrive.dbc"
 fw="${build_dir}/tools/kiwi-fw/kiwi-fw"
 plant="${build_dir}/tools/kiwi-plant/kiwi-plant"
 ctl="${build_dir}/tools/kiwi-ctl/kiwi-ctl"
+as_hardware="${source_dir}/host_tests/hil/as-hardware"
 work="$(mktemp -d "${TMPDIR:-/tmp}/kiwi-hil.XXXXXX")"
 pids=()
 
@@ -69,7 +70,7 @@ wait_for_line() {
 }
 
 start_drive() {  # start_drive sim|hil: sets fw_pid
-  "$fw" --can "$iface" --plant "$1" --params "$params" --gains "$work/gains.txt" --flash "$work/flash.bin" \
+  "$as_hardware" "$fw" --can "$iface" --plant "$1" --params "$params" --gains "$work/gains.txt" --flash "$work/flash.bin" \
     >"$work/fw.log" 2>&1 &
   fw_pid=$!
   pids+=("$fw_pid")
@@ -77,7 +78,7 @@ start_drive() {  # start_drive sim|hil: sets fw_pid
   wait_for_line "$work/fw.log" '^kiwi-fw: node ' "$fw_pid" "kiwi-fw did not start"
 }
 start_plant() {  # start_plant [extra kiwi-plant options]: sets plant_pid, returns once the exchange runs
-  "$plant" --can "$iface" --params "$params" "$@" >"$work/plant.log" 2>&1 &
+  "$as_hardware" "$plant" --can "$iface" --params "$params" "$@" >"$work/plant.log" 2>&1 &
   plant_pid=$!
   pids+=("$plant_pid")
   # Ready once 0.1 s of drive time has been reported (kiwi-ctl gives up after

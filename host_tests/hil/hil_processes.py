@@ -1,5 +1,6 @@
 """The processes a Python HIL test starts (kiwi-fw, kiwi-plant): each logs to
-a file in the test's own work directory; close() stops them all and prints
+a file in the test's own work directory and runs below the test's priority
+(as-hardware: they stand in for hardware); close() stops them all and prints
 their logs, so a failing test shows what the drive and the plant said."""
 
 import shutil
@@ -9,6 +10,9 @@ import tempfile
 from pathlib import Path
 
 
+AS_HARDWARE = Path(__file__).resolve().parent / "as-hardware"
+
+
 class Processes:
     def __init__(self, prefix):
         self.work = Path(tempfile.mkdtemp(prefix=prefix))
@@ -16,7 +20,7 @@ class Processes:
 
     def start(self, name, *argv):
         log = open(self.work / f"{name}.log", "w+")
-        process = subprocess.Popen([str(a) for a in argv], stdout=log, stderr=subprocess.STDOUT)
+        process = subprocess.Popen([str(AS_HARDWARE)] + [str(a) for a in argv], stdout=log, stderr=subprocess.STDOUT)
         self._started.append((name, process, log))
         return process, log
 

@@ -104,13 +104,13 @@ case "$scenario" in
         { cat "$work/client.log"; fail "docs client run $run of $runs"; }
       alive "$fw_pid" kiwi-fw
       signal_all
-      echo "docs client run $run of $runs: $(grep -E 'reported|twist reached' "$work/client.log" | tr '\n' ' ')"
+      echo "docs client run $run of $runs: $(grep -E 'reported|twist reached|longest gap' "$work/client.log" | tr '\n' ' ')"
     done
     echo "docs client: $runs of $runs runs enabled the drive, streamed after the heartbeat and reached the twist"
     ;;
   lockstep-60s)
     start_drive hil
-    "$plant" --can "$iface" --params "$params" --duration-s 60 --pace 0 >"$work/plant.log" 2>&1 &
+    "$as_hardware" "$plant" --can "$iface" --params "$params" --duration-s 60 --pace 0 >"$work/plant.log" 2>&1 &
     plant_pid=$!
     # A commander keeps the drive busy. Unpaced, simulated time may outrun it,
     # so the command timeout (parameter 1) is raised to 1 s for this run.
@@ -153,7 +153,7 @@ case "$scenario" in
       "$ctl" --can "$iface" param-read 1 >/dev/null 2>&1 || true
     done
     grep -q " ${response_id}#" "$work/candump.log" || fail "candump logged no ParameterResponse"
-    "$plant" --can "$iface" --params "$params" --wall-limit-s "$seconds" --pace 0 >"$work/plant.log" 2>&1 &
+    "$as_hardware" "$plant" --can "$iface" --params "$params" --wall-limit-s "$seconds" --pace 0 >"$work/plant.log" 2>&1 &
     plant_pid=$!
     "$ctl" --can "$iface" enable twist 0.2 0 0.3 100000 >"$work/ctl.log" 2>&1 &
     ctl_pid=$!

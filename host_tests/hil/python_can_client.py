@@ -125,6 +125,8 @@ class Client:
         self.counts = {}
         self.alive = 0
         self.faults_seen = 0
+        self.longest_gap_s = 0.0
+        self.longest_gap_telemetry = 0
 
     def send(self, name, **values):
         message = self.dbc.messages[name]
@@ -173,13 +175,21 @@ class Client:
         seen = []
         first = self.counts.get("EstimatedTwist", 0)
         wall_limit = time.monotonic() + 20.0 * drive_seconds + 2.0 * self.SILENT_DRIVE_S
+        last_send = None
         while (self.counts.get("EstimatedTwist", 0) - first) * telemetry_period_s < drive_seconds:
-            if time.monotonic() > wall_limit:
+            now = time.monotonic()
+            if now > wall_limit:
                 return None
             self.twist(xi, eta, omega)
-            before = self.counts.get("EstimatedTwist", 0)
+            telemetry = self.counts.get("EstimatedTwist", 0)
+            if last_send is not None:
+                # Why a command_timeout latched, if one does: the client late
+                # in wall time, or drive time passing faster than the wall.
+                self.longest_gap_s = max(self.longest_gap_s, now - last_send[0])
+                self.longest_gap_telemetry = max(self.longest_gap_telemetry, telemetry - last_send[1])
+            last_send = (now, telemetry)
             self.pump(0.02)
-            if self.counts.get("EstimatedTwist", 0) != before:
+            if self.counts.get("EstimatedTwist", 0) != telemetry:
                 seen.append(self.latest["EstimatedTwist"])
         return seen
 
@@ -245,6 +255,8 @@ def main():
         print("python-can client: commanded " + ", ".join(f"{k}={v:+.3f}" for k, v in wanted.items()))
         print("python-can client: reported  " + ", ".join(f"{k}={v:+.3f}" for k, v in reached.items()))
         print(f"python-can client: final state {client.state()}, fault_bits seen while driving {faults:#06x}")
+        print(f"python-can client: longest gap between motion frames {client.longest_gap_s * 1e3:.0f} ms wall, "
+              f"{client.longest_gap_telemetry} EstimatedTwist frames")
         if faults != 0:
             print("python-can client: a fault was latched while streaming")
             return 1
