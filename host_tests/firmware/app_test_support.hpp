@@ -38,6 +38,19 @@ inline constexpr int kHeartbeatPeriodTicks = 100;       // heartbeat_period_ms d
 inline constexpr int kQuickStopFromFullSpeedTicks = 250;
 inline constexpr int kRampFromFullSpeedTicks = 500;
 inline constexpr int kSettleTicks = 10;  // from a zero reference to the estimates at rest
+// A ramp between rest and 1 m/s, with a margin for the reference to sit at its end.
+inline constexpr int kFullRampTicks = kRampFromFullSpeedTicks + 100;
+// A client streaming at 50 Hz, as docs/protocol.md advises; hold_twist sends at this rate.
+inline constexpr int kStreamPeriodTicks = 20;
+inline constexpr int kOverCurrentTripTicks = 5;       // over_current_trip_ms default
+inline constexpr int kInnovationTripTicks = 20;       // innovation_trip_ms default
+inline constexpr int kBusVoltageTripTicks = 10;       // bus_voltage_trip_ms default
+inline constexpr int kStallTimeTicks = 500;           // stall_time_ms default
+inline constexpr int kOverrunTripCount = 3;           // overrun_trip_count default: consecutive overrun ticks
+inline constexpr int kBusTimingPeriodTicks = 100;     // bus_timing_period_ms default
+inline constexpr int kDiagnosticsPeriodTicks = 1000;  // diagnostics_period_ms default
+// The main loop integrates the odometry in batches of this many ticks (of 1000 us).
+inline constexpr int kOdometryBatchTicks = static_cast<int>(firmware::Odometry::kDriveBatchUs / 1000U);
 }  // namespace ticks
 
 // The paper's robot at 1 kHz on a cycle counter in µs. The fake board has no
@@ -186,10 +199,10 @@ class AppHarness {
     }
   }
 
-  // Ticks while sending a twist every 20 ms, so the command never times out.
+  // Ticks while streaming a twist, so the command never times out.
   void hold_twist(float xi_dot, float eta_dot, float omega, int ticks) {
     for (int i = 0; i < ticks; ++i) {
-      if (i % 20 == 0) {
+      if (i % ticks::kStreamPeriodTicks == 0) {
         twist(xi_dot, eta_dot, omega);
       }
       tick();

@@ -12,14 +12,15 @@ TEST_GROUP(DriveTick) {
 
   void reach_full_speed() {
     h.enable();
-    h.hold_twist(1.0F, 0.0F, 0.0F, 600);
+    h.hold_twist(1.0F, 0.0F, 0.0F, kFullRampTicks);
     DOUBLES_EQUAL(1.0, h.controller.last_twist(0), 1e-6);
   }
 };
 
 TEST(DriveTick, NothingMovesBeforeEnable) {
+  constexpr int kDisabledTicks = 10;
   h.twist(0.5F, 0.0F, 0.0F);
-  h.tick(10);
+  h.tick(kDisabledTicks);
   LONGS_EQUAL(0, h.controller.steps);
   LONGS_EQUAL(1, h.app().bad_input().wrong_state);
   check_outputs_off(h, BridgeMode::coast);
@@ -74,7 +75,7 @@ TEST(DriveTick, ChangingAnEncoderDirectionIsNoJumpInTheOdometry) {
   CHECK_EQUAL(
       static_cast<int>(Status::ok),
       static_cast<int>(h.parameter(Operation::write, ParameterIndex::encoder_1_direction, -1000).status));
-  h.tick(20);
+  h.tick(2 * kOdometryBatchTicks);
   DOUBLES_EQUAL(0.0, h.app().pose().x_m, 0.0);
   DOUBLES_EQUAL(0.0, h.app().pose().heading_rad, 0.0);
 }
@@ -93,7 +94,7 @@ TEST(DriveTick, DutiesSaturateAtOneAndReportIt) {
   h.enable();
   h.tick();
   DOUBLES_EQUAL(1.0, h.fake.pwm.duty()[0], 0.0);
-  h.tick(100);
+  h.tick(kHeartbeatPeriodTicks);
   protocol::Heartbeat heartbeat;
   CHECK_TRUE(h.last_sent(heartbeat));
   CHECK_TRUE(heartbeat.voltage_saturated);
@@ -125,16 +126,17 @@ TEST(DriveTick, WheelSpeedModeDrivesTheTwistOfThoseWheelSpeeds) {
   const Vector3f twist(0.2F, -0.1F, 0.3F);
   const Vector3f wheels = kiwi::model::wheel_speeds_from_twist_matrix<float>(geometry) * twist;
   h.enable(protocol::DriveMode::wheel_speed);
-  for (int i = 0; i < 40; ++i) {
+  constexpr int kCommandsStreamed = 40;
+  for (int i = 0; i < kCommandsStreamed; ++i) {
     h.wheel_speeds(wheels);
-    h.tick(20);
+    h.tick(kStreamPeriodTicks);
   }
   CHECK_MATRIX_NEAR(twist, h.controller.last_twist, 1e-3);
 }
 
 TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
   h.fake.clock.set_cycles_per_read(400);  // two reads a tick: 400 us
-  h.tick(100);
+  h.tick(kBusTimingPeriodTicks);
   DOUBLES_EQUAL(400.0, h.app().tick().report().last_tick_time_us(kiwi::test::test_config().cycles_per_us),
                 0.0);
   LONGS_EQUAL(0, h.app().tick().report().overrun_count);
@@ -144,8 +146,8 @@ TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
   DOUBLES_EQUAL(400.0, timing.tick_time_max_us, 0.05);
   DOUBLES_EQUAL(24.0, timing.bus_voltage_v, 0.005);
   h.fake.clock.set_cycles_per_read(1200);
-  h.tick(2);
-  LONGS_EQUAL(2, h.app().tick().report().overrun_count);
+  h.tick(kOverrunTripCount - 1);  // counted, one short of the trip
+  LONGS_EQUAL(kOverrunTripCount - 1, h.app().tick().report().overrun_count);
   LONGS_EQUAL(0, h.app().faults());
 }
 
@@ -162,7 +164,7 @@ TEST(DriveTick, BusTimingReportsTheMeanAndTheLongestTickSinceTheLastFrame) {
 
 TEST(DriveTick, BusOverVoltageInAnyState) {
   h.fake.analog.sample().bus_voltage_v = 31.0F;
-  h.tick(10);
+  h.tick(kBusVoltageTripTicks);
   LONGS_EQUAL(fault::bus_over_voltage, h.app().faults());
   h.tick(1);
   CHECK(h.app().state() == DriveState::fault);
@@ -170,10 +172,10 @@ TEST(DriveTick, BusOverVoltageInAnyState) {
 
 TEST(DriveTick, BusUnderVoltageWhileEnabled) {
   h.fake.analog.sample().bus_voltage_v = 8.0F;
-  h.tick(100);  // disabled: no fault
+  h.tick(10 * kBusVoltageTripTicks);  // disabled: no fault
   LONGS_EQUAL(0, h.app().faults());
   h.enable();
-  h.tick(9);
+  h.tick(kBusVoltageTripTicks - 1);
   LONGS_EQUAL(0, h.app().faults());
   h.tick(1);
   LONGS_EQUAL(fault::bus_under_voltage, h.app().faults());
@@ -182,8 +184,8 @@ TEST(DriveTick, BusUnderVoltageWhileEnabled) {
 TEST(DriveTick, ConsecutiveTickOverruns) {
   h.enable();
   h.fake.clock.set_cycles_per_read(1200);  // 1200 us a tick
-  h.hold_twist(0.1F, 0.0F, 0.0F, 3);
-  LONGS_EQUAL(0, h.app().faults());  // the third overrun is seen by the next tick
+  h.hold_twist(0.1F, 0.0F, 0.0F, kOverrunTripCount);
+  LONGS_EQUAL(0, h.app().faults());  // the last overrun is seen by the next tick
   h.tick(1);
   LONGS_EQUAL(fault::tick_overrun, h.app().faults());
 }
@@ -191,7 +193,7 @@ TEST(DriveTick, ConsecutiveTickOverruns) {
 TEST(DriveTick, EncoderFaultFromTheObserverInnovation) {
   h.enable();
   h.controller.innovation_rad = Vector3f(0.0F, 0.6F, 0.0F);
-  h.hold_twist(0.1F, 0.0F, 0.0F, 19);
+  h.hold_twist(0.1F, 0.0F, 0.0F, kInnovationTripTicks - 1);
   LONGS_EQUAL(0, h.app().faults());
   h.tick(1);
   LONGS_EQUAL(fault::encoder_fault, h.app().faults());
@@ -227,7 +229,7 @@ TEST(DriveTick, NonFiniteSensorReading) {
 TEST(DriveTick, OverCurrentCoastsAtOnce) {
   reach_full_speed();
   h.fake.analog.sample().motor_current_a = {0.0F, 15.5F, 0.0F};
-  h.hold_twist(1.0F, 0.0F, 0.0F, 4);
+  h.hold_twist(1.0F, 0.0F, 0.0F, kOverCurrentTripTicks - 1);
   LONGS_EQUAL(0, h.app().faults());
   h.tick(1);
   LONGS_EQUAL(fault::over_current, h.app().faults());
@@ -240,11 +242,11 @@ TEST(DriveTick, OverCurrentUsesTheEstimateWithoutShunts) {
   h.fake.analog.sample().current_sensing_available = false;
   h.fake.analog.sample().motor_current_a = {50.0F, 50.0F, 50.0F};  // meaningless without shunts
   h.enable();
-  h.hold_twist(0.1F, 0.0F, 0.0F, 20);
+  h.hold_twist(0.1F, 0.0F, 0.0F, 4 * kOverCurrentTripTicks);  // long past the trip time
   LONGS_EQUAL(0, h.app().faults());
   CHECK_FALSE(h.controller.last_input.currents_valid);
   h.controller.estimated_current_a = Vector3f(0.0F, 0.0F, -16.0F);
-  h.hold_twist(0.1F, 0.0F, 0.0F, 5);
+  h.hold_twist(0.1F, 0.0F, 0.0F, kOverCurrentTripTicks);
   LONGS_EQUAL(fault::over_current, h.app().faults());
 }
 
@@ -252,7 +254,7 @@ TEST(DriveTick, StalledWheel) {
   h.parameter(Operation::write, ParameterIndex::command_timeout_ms, 5000 * 1000);
   h.controller.voltage_offset_v = Vector3f(8.0F, 0.0F, 0.0F);  // the encoders do not move
   h.enable();
-  h.tick(499);
+  h.tick(kStallTimeTicks - 1);
   LONGS_EQUAL(0, h.app().faults());
   h.tick(1);
   LONGS_EQUAL(fault::stalled_wheel, h.app().faults());

@@ -13,14 +13,14 @@ TEST_GROUP(StopSupervisor) {
 
   void reach_full_speed() {
     h.enable();
-    h.hold_twist(1.0F, 0.0F, 0.0F, 600);
+    h.hold_twist(1.0F, 0.0F, 0.0F, kFullRampTicks);
     DOUBLES_EQUAL(1.0, h.controller.last_twist(0), 1e-6);
   }
 };
 
 TEST(StopSupervisor, QuickStopRampsDownThenDisablesVoltage) {
   h.enable();
-  h.hold_twist(1.0F, 0.0F, 0.0F, 600);
+  h.hold_twist(1.0F, 0.0F, 0.0F, kFullRampTicks);
   h.command(StateCommandCode::quick_stop);
   h.tick();
   CHECK(h.app().state() == DriveState::quick_stop_active);
@@ -35,8 +35,9 @@ TEST(StopSupervisor, QuickStopRampsDownThenDisablesVoltage) {
 }
 
 TEST(StopSupervisor, DisableOperationCoastsAtOnce) {
+  constexpr int kDrivingTicks = 100;
   h.enable();
-  h.hold_twist(0.5F, 0.0F, 0.0F, 100);
+  h.hold_twist(0.5F, 0.0F, 0.0F, kDrivingTicks);
   h.command(StateCommandCode::disable_operation);
   h.tick();
   CHECK(h.app().state() == DriveState::switched_on);
@@ -44,11 +45,12 @@ TEST(StopSupervisor, DisableOperationCoastsAtOnce) {
 }
 
 TEST(StopSupervisor, AFaultDuringAControlledStopCoastsAtOnce) {
+  constexpr int kIntoTheStopTicks = 10;
   reach_full_speed();
   h.deliver(protocol::EmergencyStop{});
-  h.tick(10);
+  h.tick(kIntoTheStopTicks);
   h.fake.analog.sample().motor_current_a = {20.0F, 0.0F, 0.0F};
-  h.tick(5);
+  h.tick(kOverCurrentTripTicks);
   LONGS_EQUAL(fault::emergency_stop | fault::over_current, h.app().faults());
   h.tick(1);
   CHECK(h.app().state() == DriveState::fault);
@@ -57,8 +59,8 @@ TEST(StopSupervisor, AFaultDuringAControlledStopCoastsAtOnce) {
 
 TEST(StopSupervisor, CommandTimeoutDeceleratesAtTheLimitThenHolds) {
   reach_full_speed();
-  // The last command came 20 ticks before the end of hold_twist.
-  h.tick(kCommandTimeoutTicks - 20);
+  // The last command came a stream period before the end of hold_twist.
+  h.tick(kCommandTimeoutTicks - kStreamPeriodTicks);
   CHECK(h.app().state() == DriveState::operation_enabled);
   h.tick(1);
   CHECK(h.app().state() == DriveState::fault_reaction_active);
@@ -73,9 +75,10 @@ TEST(StopSupervisor, CommandTimeoutDeceleratesAtTheLimitThenHolds) {
 }
 
 TEST(StopSupervisor, EmergencyStopNeedsItsConfirmationCode) {
+  constexpr int kStillDrivingTicks = 10;
   reach_full_speed();
   h.deliver_raw(protocol::EmergencyStop::kBaseId + 1, 3, 0x00);
-  h.hold_twist(1.0F, 0.0F, 0.0F, 10);
+  h.hold_twist(1.0F, 0.0F, 0.0F, kStillDrivingTicks);
   LONGS_EQUAL(0, h.app().faults());
   LONGS_EQUAL(1, h.app().bad_input().out_of_range);
 }
@@ -94,8 +97,8 @@ TEST(StopSupervisor, EmergencyStopRampsAtTheQuickStopLimitThenHolds) {
 
 TEST(StopSupervisor, EnablingAfterAFaultResetStartsFresh) {
   reach_full_speed();
-  h.tick(200);  // timeout
-  h.tick(600);
+  h.tick(2 * kCommandTimeoutTicks);  // timed out
+  h.tick(kFullRampTicks);            // ramped to rest and holding
   CHECK(h.app().state() == DriveState::fault);
   h.command(StateCommandCode::fault_reset);
   h.enable();
@@ -105,18 +108,19 @@ TEST(StopSupervisor, EnablingAfterAFaultResetStartsFresh) {
 }
 
 TEST(StopSupervisor, FaultsStayLatchedUntilResetAndResetNeedsTheCauseGone) {
+  constexpr int kCauseGoneTicks = 100;
   h.fake.analog.sample().bus_voltage_v = 31.0F;
-  h.tick(20);
+  h.tick(2 * kBusVoltageTripTicks);
   h.fake.analog.sample().bus_voltage_v = 24.0F;
-  h.tick(100);  // the cause is gone, the bit stays
+  h.tick(kCauseGoneTicks);  // the cause is gone, the bit stays
   LONGS_EQUAL(fault::bus_over_voltage, h.app().faults());
   h.command(StateCommandCode::fault_reset);
   CHECK(h.app().state() == DriveState::switch_on_disabled);
   LONGS_EQUAL(0, h.app().faults());
 
   h.fake.analog.sample().bus_voltage_v = 31.0F;
-  h.tick(20);
+  h.tick(2 * kBusVoltageTripTicks);
   h.command(StateCommandCode::fault_reset);  // the cause is still there: trips again
-  h.tick(10);
+  h.tick(kBusVoltageTripTicks);
   LONGS_EQUAL(fault::bus_over_voltage, h.app().faults());
 }
