@@ -10,14 +10,17 @@
 TEST_GROUP(FrameDispatcher) {
   AppHarness<> h;
 
+  // 0.4 m/s at the 2 m/s^2 ramp takes 200 ticks.
+  static constexpr int kReachSpeedTicks = 400;
+
   void setup() override {
     h.enable();
-    h.hold_twist(0.4F, 0.0F, 0.0F, 400);
+    h.hold_twist(0.4F, 0.0F, 0.0F, kReachSpeedTicks);
   }
 
   // The motion did not change and exactly `expected` was counted once.
   void check_ignored(std::uint16_t kiwi::firmware::BadInputCounters::*counter) {
-    h.hold_twist(0.4F, 0.0F, 0.0F, 20);
+    h.hold_twist(0.4F, 0.0F, 0.0F, kStreamPeriodTicks);
     CHECK(h.app().state() == DriveState::operation_enabled);
     DOUBLES_EQUAL(0.4, h.controller.last_twist(0), 1e-6);
     LONGS_EQUAL(1, h.app().bad_input().*counter);
@@ -90,7 +93,7 @@ TEST(FrameDispatcher, CountersAreReportedInTheDiagnosticsFrames) {
   h.deliver_raw(protocol::TwistCommand::kBaseId + 1, 2);
   h.deliver_raw(0x0A1, 8);
   h.deliver_raw(0x0A2, 8);
-  h.hold_twist(0.4F, 0.0F, 0.0F, 1000);
+  h.hold_twist(0.4F, 0.0F, 0.0F, kDiagnosticsPeriodTicks);
   protocol::DiagnosticsInput input;
   CHECK_TRUE(h.last_sent(input));
   LONGS_EQUAL(1, input.wrong_length_count);
@@ -153,11 +156,12 @@ TEST(FrameDispatcherStates, ModeChangesOnlyThroughSwitchedOn) {
 }
 
 TEST(FrameDispatcherStates, BusOffStartsRecoveryOnceAndIsCounted) {
+  constexpr int kBusOffTicks = 5;
   h.fake.can.set_state(kiwi::hal::CanBusState::bus_off);
-  h.tick(5);
+  h.tick(kBusOffTicks);
   LONGS_EQUAL(1, h.fake.can.recovery_requests());
   h.fake.can.set_state(kiwi::hal::CanBusState::error_active);
-  h.tick(995);
+  h.tick(kDiagnosticsPeriodTicks - kBusOffTicks);
   protocol::DiagnosticsBus bus;
   CHECK_TRUE(h.last_sent(bus));
   LONGS_EQUAL(1, bus.bus_off_count);
@@ -165,6 +169,6 @@ TEST(FrameDispatcherStates, BusOffStartsRecoveryOnceAndIsCounted) {
 
 TEST(FrameDispatcherStates, FramesThatCannotBeQueuedAreCounted) {
   h.fake.can.refuse_sends(true);
-  h.tick(100);
+  h.tick(kHeartbeatPeriodTicks);
   CHECK(h.app().bad_input().tx_dropped > 0);
 }

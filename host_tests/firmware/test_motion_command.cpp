@@ -12,14 +12,15 @@ TEST_GROUP(MotionCommand) {
 
   void reach_full_speed() {
     h.enable();
-    h.hold_twist(1.0F, 0.0F, 0.0F, 600);
+    h.hold_twist(1.0F, 0.0F, 0.0F, kFullRampTicks);
     DOUBLES_EQUAL(1.0, h.controller.last_twist(0), 1e-6);
   }
 };
 
 TEST(MotionCommand, NothingMovesAfterEnableUntilACommandArrives) {
+  constexpr int kWaitingTicks = 50;  // well inside the first-command window
   h.enable();
-  h.tick(50);
+  h.tick(kWaitingTicks);
   CHECK_MATRIX_NEAR(Vector3f::Zero(), h.controller.last_twist, 0.0);
   LONGS_EQUAL(1, h.controller.resets);
   CHECK(h.fake.pwm.mode() == BridgeMode::drive);
@@ -27,8 +28,9 @@ TEST(MotionCommand, NothingMovesAfterEnableUntilACommandArrives) {
 }
 
 TEST(MotionCommand, TwistAboveTheSpeedLimitIsLimitedAndFlagged) {
+  constexpr int kRampToTheLimitTicks = 1000;  // 1.5 m/s at 2 m/s^2 takes 750
   h.enable();
-  h.hold_twist(0.0F, 3.0F, 0.0F, 1000);
+  h.hold_twist(0.0F, 3.0F, 0.0F, kRampToTheLimitTicks);
   DOUBLES_EQUAL(1.5, h.controller.last_twist(1), 1e-5);
   protocol::Heartbeat heartbeat;
   CHECK_TRUE(h.last_sent(heartbeat));
@@ -36,13 +38,14 @@ TEST(MotionCommand, TwistAboveTheSpeedLimitIsLimitedAndFlagged) {
 }
 
 TEST(MotionCommand, TwistIsRampedAtTheAccelerationLimit) {
+  constexpr int kSecondHalfTicks = 300;  // the ramp's other 250 ticks, with a margin
   h.enable();
   h.twist(1.0F, 0.0F, 0.0F);
   h.tick(1);
-  DOUBLES_EQUAL(2.0 * kTickS, h.controller.last_twist(0), 1e-6);  // 2 m/s^2 default
-  h.hold_twist(1.0F, 0.0F, 0.0F, 249);
+  DOUBLES_EQUAL(2.0 * kTickS, h.controller.last_twist(0), 1e-6);    // 2 m/s^2 default
+  h.hold_twist(1.0F, 0.0F, 0.0F, kRampFromFullSpeedTicks / 2 - 1);  // with the tick above, half the ramp
   DOUBLES_EQUAL(0.5, h.controller.last_twist(0), 1e-4);
-  h.hold_twist(1.0F, 0.0F, 0.0F, 300);
+  h.hold_twist(1.0F, 0.0F, 0.0F, kSecondHalfTicks);
   DOUBLES_EQUAL(1.0, h.controller.last_twist(0), 1e-6);
 }
 
@@ -67,8 +70,9 @@ TEST(MotionCommand, UntilTheFirstMotionFrameTheDriveHoldsZeroForTheFirstCommandW
 }
 
 TEST(MotionCommand, TheFirstCommandWindowStartsAgainWithEachEnable) {
+  constexpr int kDrivingTicks = 50;
   h.enable();
-  h.hold_twist(0.2F, 0.0F, 0.0F, 50);
+  h.hold_twist(0.2F, 0.0F, 0.0F, kDrivingTicks);
   h.command(StateCommandCode::disable_operation);
   h.command(StateCommandCode::enable_operation);
   h.tick(kFirstCommandTimeoutTicks);
@@ -79,6 +83,7 @@ TEST(MotionCommand, TheFirstCommandWindowStartsAgainWithEachEnable) {
 // wait until the heartbeat shows operation_enabled, react (40 ms here) and
 // stream at 50 Hz.
 TEST(MotionCommand, ADocumentedClientThatWaitsForTheHeartbeatBeforeStreamingIsNotTimedOut) {
+  constexpr int kClientReactionTicks = 40;
   for (int phase_ticks = 0; phase_ticks < kHeartbeatPeriodTicks; phase_ticks += 7) {
     h.restart();
     h.tick(phase_ticks);  // the enable lands anywhere in the heartbeat period
@@ -95,7 +100,7 @@ TEST(MotionCommand, ADocumentedClientThatWaitsForTheHeartbeatBeforeStreamingIsNo
       CHECK(ticks_until_state_seen <= kHeartbeatPeriodTicks);
     }
     LONGS_EQUAL(0, ticks_until_state_seen);  // reported at once, not at the next period
-    h.tick(40);
+    h.tick(kClientReactionTicks);
     h.hold_twist(0.2F, 0.0F, 0.0F, kTicksPerSecond);
     LONGS_EQUAL(0, h.app().faults());
     CHECK(h.app().state() == DriveState::operation_enabled);

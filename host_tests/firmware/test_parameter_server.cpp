@@ -19,11 +19,13 @@ TEST(ParameterServer, ReadAnswersWithTheValue) {
 }
 
 TEST(ParameterServer, WriteChangesTheBehaviour) {
-  CHECK_EQUAL(static_cast<int>(Status::ok),
-              h.parameter(Operation::write, ParameterIndex::command_timeout_ms, 50000).status);
+  constexpr int kWrittenTimeoutTicks = kCommandTimeoutTicks / 2;
+  CHECK_EQUAL(
+      static_cast<int>(Status::ok),
+      h.parameter(Operation::write, ParameterIndex::command_timeout_ms, kWrittenTimeoutTicks * 1000).status);
   h.enable();
   h.twist(0.0F, 0.0F, 0.0F);
-  h.tick(50);
+  h.tick(kWrittenTimeoutTicks);
   LONGS_EQUAL(0, h.app().faults());
   h.tick(1);
   LONGS_EQUAL(fault::command_timeout, h.app().faults());
@@ -113,7 +115,7 @@ TEST(ParameterServer, NodeIdChangesAfterTheAnswer) {
   LONGS_EQUAL(static_cast<int>(Status::ok), response.status);  // answered from node 1
   LONGS_EQUAL(5, h.app().node_id());
   h.fake.can.sent().clear();
-  h.tick(100);
+  h.tick(kHeartbeatPeriodTicks);
   LONGS_EQUAL(1, h.count_sent<protocol::Heartbeat>(5));
   LONGS_EQUAL(0, h.count_sent<protocol::Heartbeat>(1));
   h.command(StateCommandCode::shutdown);  // node 1 is not us any more

@@ -79,7 +79,8 @@ TEST(TelemetryScheduler, EstimatesAndOdometryAreReported) {
 }
 
 TEST(TelemetryScheduler, AStateChangeIsReportedAtOnce) {
-  h.tick(5);
+  constexpr int kBetweenHeartbeatsTicks = 5;
+  h.tick(kBetweenHeartbeatsTicks);  // not at a periodic heartbeat
   h.fake.can.sent().clear();
   h.command(StateCommandCode::shutdown);
   LONGS_EQUAL(1, h.count_sent<protocol::Heartbeat>());
