@@ -44,6 +44,12 @@ std::array<std::uint8_t, 6> bytes_of(const protocol::CaptureData& f) {
 TEST_GROUP(CaptureDownload) {
   AppHarness<> h;
 
+  // The ticks, one CAN poll each, until the CRC over `samples` is ready.
+  static int crc_ticks(int samples) {
+    constexpr int kPerPoll = static_cast<int>(CaptureDownload::kCrcSamplesPerPoll);
+    return (samples + kPerPoll - 1) / kPerPoll;
+  }
+
   // Records `samples` ticks with sensor values that differ per tick.
   void record(int samples) {
     CHECK_TRUE(h.app().capture().start(1));
@@ -133,7 +139,7 @@ TEST_GROUP(CaptureDownload) {
 
 TEST(CaptureDownload, TheHeaderReportsTheCaptureItsLengthAndCrc) {
   record(50);
-  h.tick(20);  // the CRC follows a few samples per poll
+  h.tick(crc_ticks(50));  // the CRC follows a few samples per poll
   const Header s = status();
   LONGS_EQUAL(static_cast<int>(kiwi::firmware::CaptureRecorder::State::complete), s.state);
   CHECK_TRUE(s.crc_ready);
@@ -159,7 +165,7 @@ TEST(CaptureDownload, TheNibbleCrcIsTheBitwiseCrc) {
 
 TEST(CaptureDownload, AReadSendsEverySampleFrameAFewPerPoll) {
   record(10);
-  h.tick(5);
+  h.tick(crc_ticks(10));
   collect();  // the header the completion sent
   deliver(request(Operation::read, 1, kCaptureHeaderFrames));
   h.fake.can.sent().clear();
@@ -172,7 +178,7 @@ TEST(CaptureDownload, AReadSendsEverySampleFrameAFewPerPoll) {
 
 TEST(CaptureDownload, AReadSendsOneWindowOfFrames) {
   record(100);
-  h.tick(30);
+  h.tick(crc_ticks(100));
   collect();
   deliver(request(Operation::read, 1, kCaptureHeaderFrames));
   const auto window = collect();
@@ -185,7 +191,7 @@ TEST(CaptureDownload, AReadSendsOneWindowOfFrames) {
 
 TEST(CaptureDownload, AHostResumesFromTheFirstFrameItMissed) {
   record(10);
-  h.tick(5);
+  h.tick(crc_ticks(10));
   collect();
   deliver(request(Operation::read, 1, kCaptureHeaderFrames));
   auto first = collect();
@@ -203,7 +209,7 @@ TEST(CaptureDownload, AHostResumesFromTheFirstFrameItMissed) {
 
 TEST(CaptureDownload, AFullTransmitQueueDelaysFramesAndDropsNone) {
   record(4);
-  h.tick(5);
+  h.tick(crc_ticks(4));
   collect();
   const std::uint16_t dropped_before = h.app().bad_input().tx_dropped;
   h.fake.can.refuse_sends(true);  // the queue is full
@@ -223,7 +229,7 @@ TEST(CaptureDownload, BadRequestsAreCountedAndIgnored) {
   h.app().poll_can();
   LONGS_EQUAL(1, h.app().bad_input().wrong_state);
   record(4);
-  h.tick(5);
+  h.tick(crc_ticks(4));
   collect();
   deliver(request(Operation::read, 2, 0));  // another capture
   h.app().poll_can();
@@ -242,7 +248,7 @@ TEST(CaptureDownload, BadRequestsAreCountedAndIgnored) {
 
 TEST(CaptureDownload, ANewRecordingEndsTheDownloadOfTheOldOne) {
   record(10);
-  h.tick(5);
+  h.tick(crc_ticks(10));
   collect();
   deliver(request(Operation::read, 1, 0));
   h.app().poll_can();

@@ -118,8 +118,9 @@ TEST(CaptureInTheTick, TheTickRecordsWhatItAppliedAndMeasuredInTheWheelsDirectio
 }
 
 TEST(CaptureInTheTick, TicksAtRestRecordZeroVoltage) {
+  constexpr int kRecordedTicks = 5;
   CHECK_TRUE(h.app().capture().start(1));
-  h.tick(5);
-  LONGS_EQUAL(5, h.app().capture().count());
-  LONGS_EQUAL(0, h.app().capture().sample(4).voltage_mv[0]);
+  h.tick(kRecordedTicks);
+  LONGS_EQUAL(kRecordedTicks, h.app().capture().count());
+  LONGS_EQUAL(0, h.app().capture().sample(kRecordedTicks - 1).voltage_mv[0]);
 }
