@@ -47,6 +47,7 @@ inline constexpr int kInnovationTripTicks = 20;       // innovation_trip_ms defa
 inline constexpr int kBusVoltageTripTicks = 10;       // bus_voltage_trip_ms default
 inline constexpr int kStallTimeTicks = 500;           // stall_time_ms default
 inline constexpr int kOverrunTripCount = 3;           // overrun_trip_count default: consecutive overrun ticks
+inline constexpr int kWheelSpeedPeriodTicks = 10;     // wheel_speed_period_ms default
 inline constexpr int kBusTimingPeriodTicks = 100;     // bus_timing_period_ms default
 inline constexpr int kDiagnosticsPeriodTicks = 1000;  // diagnostics_period_ms default
 // The main loop integrates the odometry in batches of this many ticks (of 1000 us).

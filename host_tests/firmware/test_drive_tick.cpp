@@ -152,7 +152,9 @@ TEST(DriveTick, TickTimeIsMeasuredAndOverrunsCounted) {
 }
 
 TEST(DriveTick, BusTimingReportsTheMeanAndTheLongestTickSinceTheLastFrame) {
-  for (int i = 0; i < 250; ++i) {  // BusTiming every 100 ticks: 50 of each since the last
+  // BusTiming every period: the last frame saw a period of ticks, 50 of each.
+  constexpr int kTicks = 2 * kBusTimingPeriodTicks + kBusTimingPeriodTicks / 2;
+  for (int i = 0; i < kTicks; ++i) {
     h.fake.clock.set_cycles_per_read(i % 2 == 0 ? 300 : 500);
     h.tick();
   }

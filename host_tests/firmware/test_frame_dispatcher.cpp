@@ -112,8 +112,9 @@ TEST(FrameDispatcher, AFloodOfRandomFramesChangesNothing) {
     return random >> 8U;
   };
   int delivered = 0;
-  for (int tick = 0; tick < 2000; ++tick) {
-    if (tick % 20 == 0) {
+  constexpr int kFloodTicks = 2 * kTicksPerSecond;
+  for (int tick = 0; tick < kFloodTicks; ++tick) {
+    if (tick % kStreamPeriodTicks == 0) {
       h.twist(0.4F, 0.0F, 0.0F);
     }
     for (int k = 0; k < 5; ++k) {

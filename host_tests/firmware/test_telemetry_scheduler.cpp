@@ -36,11 +36,12 @@ TEST(TelemetryScheduler, TelemetryAtTheDefaultRates) {
 }
 
 TEST(TelemetryScheduler, PollingTwiceInATickSendsNothingTwice) {
-  for (int i = 0; i < 100; ++i) {
+  constexpr int kPeriods = 10;
+  for (int i = 0; i < kPeriods * kWheelSpeedPeriodTicks; ++i) {
     h.tick();
     h.app().poll_can();
   }
-  LONGS_EQUAL(10, h.count_sent<protocol::WheelSpeeds>());
+  LONGS_EQUAL(kPeriods, h.count_sent<protocol::WheelSpeeds>());
 }
 
 TEST(TelemetryScheduler, EstimatesAndOdometryAreReported) {
@@ -52,7 +53,7 @@ TEST(TelemetryScheduler, EstimatesAndOdometryAreReported) {
   Eigen::Vector3f carry = Eigen::Vector3f::Zero();
   h.enable();
   for (int i = 0; i < kTicksPerSecond; ++i) {
-    if (i % 20 == 0) {
+    if (i % kStreamPeriodTicks == 0) {
       h.twist(0.5F, 0.0F, 0.0F);
     }
     const Eigen::Vector3f total = counts_per_tick + carry;
