@@ -6,8 +6,10 @@ host_tests/hil/python_can_client.py) and takes the parameter table from
 protocol.json, never from the library's generated table: the library and the
 fake meet only on the wire, so a codec error on either side shows.
 It follows the firmware's state machine (firmware/app/src/state_machine.cpp),
-the alive-counter rule, the command timeout, parameter statuses and the
-emergency stop; the estimated twist follows the commanded one at once.
+the alive-counter rule, the command timeout, parameter statuses, the
+emergency stop and the refused enable onto an uploaded gain set it does not
+hold (it holds none; a gain status request is answered); the estimated twist
+follows the commanded one at once.
 """
 
 import importlib.util
@@ -33,6 +35,8 @@ FAULTS = {entry["name"]: entry["bit"] for entry in PROTOCOL["fault_bits"]}
 PARAMETER_INDEX = {entry["name"]: entry["index"] for entry in PROTOCOL["parameters"]}
 COMMAND_TIMEOUT = PARAMETER_INDEX["command_timeout_ms"]
 FIRST_COMMAND_TIMEOUT = PARAMETER_INDEX["first_command_timeout_ms"]
+GAIN_SET = PARAMETER_INDEX["gain_set"]
+UPLOADED_GAIN_SET = 3  # the gain_set value of the set uploaded over CAN
 STATUS = {name: int(code) for code, name in PROTOCOL["value_tables"]["ParameterStatus"].items()}
 
 # (state, command) -> next state; pairs not listed are refused, "same" leaves the state.
@@ -153,6 +157,9 @@ class FakeDrive:
                 self._parameter(int(values["operation"]), int(values["index"]), values["value"])
             elif message.name == "CaptureRequest":
                 self._capture_request(values)
+            elif message.name == "GainUploadRequest" and int(values["operation"]) == 0:  # status
+                self.send("GainUploadStatus", state=0, reason=0, slot=UPLOADED_GAIN_SET, next_frame=0,
+                          refused_count=0, stored=0)
 
     def _state_command(self, command, mode, now):
         if self.ignore_state_commands:
@@ -167,6 +174,9 @@ class FakeDrive:
         target = TRANSITIONS.get((self.state, command))
         if target is None or target == "same":
             return
+        if target == "operation_enabled" and self.state == "switched_on" and \
+                self.params[GAIN_SET] == UPLOADED_GAIN_SET:
+            return  # no uploaded set to run
         if target == "operation_enabled":
             self.mode = mode
             self.last_motion_s = now

@@ -8,7 +8,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import unittest
 import uuid
@@ -184,6 +183,16 @@ class StateMachine(WithFake):
         self.assertRegex(str(caught.exception), "fault_reset did not reach switch_on_disabled .* "
                                                 "the drive is in fault, faults over_current")
         self.assertEqual(["over_current"], caught.exception.faults)
+
+    def test_enable_onto_a_missing_uploaded_gain_set_says_what_to_do(self):
+        self.drive.params.write("gain_set", 3)
+        self.drive.state_timeout_s = 0.5
+        with self.assertRaises(kiwidrive.TransitionRefused) as caught:
+            self.drive.enable("twist")
+        self.assertIn("enable_operation refused: gain_set is 3, the uploaded set, and the drive holds none",
+                      str(caught.exception))
+        self.assertIn("write gain_set 0", str(caught.exception))
+        self.assertEqual("switched_on", caught.exception.state)
 
     def test_refused_transition_reports_the_state(self):
         self.drive.wait_heartbeat()

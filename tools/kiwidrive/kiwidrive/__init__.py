@@ -17,5 +17,5 @@ from .recorder import Recorder
 
 __all__ = ["Drive", "Network", "Frame", "Telemetry", "Recorder", "KiwidriveError", "NoHeartbeat",
            "TransitionRefused", "ParameterRefused", "NoResponse", "BusError", "ProtocolError", "Capture",
-           "CaptureError", "CaptureReader", "GainUploader", "GainUploadError"]
+           "CaptureError", "CaptureReader", "GainUploader", "GainUploadError", "capture"]
 __version__ = "0.1.0"

@@ -17,7 +17,7 @@ import can
 
 from . import protocol
 from .capture import CaptureReader
-from .gains import GainUploader
+from .gains import SLOT as GAIN_SLOT, GainUploader
 from .errors import BusError, KiwidriveError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
 from .protocol import MESSAGES, ProtocolError
 
@@ -517,10 +517,34 @@ class Drive:
             self._command("shutdown", "ready_to_switch_on")
             self._command("switch_on", "switched_on")
             self._command("enable_operation", "operation_enabled", mode)
+        except TransitionRefused as refused:
+            self._stop_stream()
+            raise self._why_enable_refused(refused) from refused
         except KiwidriveError:
             self._stop_stream()
             raise
         self._start_stream(mode)
+
+    def _why_enable_refused(self, refused):
+        """An enable_operation refused in switched_on: the drive needs the gain set that the gain_set
+        parameter selects and no flash write pending. Names which is missing, else the refusal as it was."""
+        if refused.state != "switched_on":
+            return refused
+        try:
+            status = self.gains.status()
+            gain_set = self.params.read("gain_set")
+        except KiwidriveError:
+            return refused
+        if status["state"] == "storing":
+            why = "the drive is writing its flash: enable again in a moment"
+        elif gain_set == GAIN_SLOT and not status["stored"]:
+            why = (f"gain_set is {GAIN_SLOT}, the uploaded set, and the drive holds none it can run (none was "
+                   "uploaded, or the stored one does not fit this firmware): upload one with "
+                   "`kiwidrive gains upload FILE`, or write gain_set 0 for the compiled-in set")
+        else:
+            return refused
+        return TransitionRefused(f"node {self.node_id}: enable_operation refused: {why}", refused.state,
+                                 refused.faults)
 
     def disable(self):
         """Bridges off (the robot coasts): disable_operation then shutdown; ends in ready_to_switch_on."""
