@@ -341,7 +341,7 @@ NODE_MASK = 0x00F
 
 def cpp_filters(table):
     """Acceptance filters per receiving node, by the policy protocol.json names for it."""
-    out = [f"// Identifier blocks: 8 message bases x 16 node ids, selected by kBlockMask.",
+    out = ["// Identifier blocks: 8 message bases x 16 node ids, selected by kBlockMask.",
            f"inline constexpr std::uint16_t kBlockMask = {BLOCK_MASK:#05x};", ""]
     all_blocks = sorted({m["base_id"] & BLOCK_MASK for m in table["messages"]})
     for node, spec in table["acceptance_filters"].items():

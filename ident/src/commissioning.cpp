@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "kiwi/ident/fit.hpp"
@@ -271,8 +272,8 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
       coupled = coupled || j != wheel;
     }
   }
-  int best_mismatch = 1 << 30;
-  int best_faults = 1 << 30;
+  int best_mismatch = std::numeric_limits<int>::max();  // no candidate yet
+  int best_faults = best_mismatch;
   int ties = 0;
   std::array<int, 3> best_s{1, 1, 1};
   std::array<int, 3> best_p{1, 1, 1};

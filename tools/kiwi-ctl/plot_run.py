@@ -57,7 +57,7 @@ def gnuplot_script(out_png, work, have_truth):
     if have_truth:
         path_plots.append(f"'{work}/truth.dat' with lines dt 3 lw 2 lc rgb '#2ca02c' title 'driven (plant truth)'")
     lines = [
-        f"set terminal pngcairo size 1200,700 font ',10'",
+        "set terminal pngcairo size 1200,700 font ',10'",
         f"set output '{out_png}'",
         "set multiplot",
         "set grid",
