@@ -259,6 +259,28 @@ TEST(GainUpload, ACompleteUploadIsVerifiedAndStored) {
   CHECK(status.stored);
 }
 
+TEST(GainUpload, AnAnswerCarriesTheRequestIdOfTheRequest) {
+  protocol::GainUploadRequest status_request = request_of(GainUploadOperation::status);
+  status_request.request_id = 9;
+  ask(status_request);
+  LONGS_EQUAL(9, last_status().request_id);
+}
+
+TEST(GainUpload, ACommitIsAnsweredWithItsOwnRequestIdWhenWritten) {
+  begin(payload, crc_of(payload));
+  send(payload, 0, kFrames);
+  protocol::GainUploadRequest commit = request_of(GainUploadOperation::commit);
+  commit.request_id = 5;
+  upload.request(commit, false, false, bad_input, out);
+  protocol::GainUploadRequest status_request = request_of(GainUploadOperation::status);
+  status_request.request_id = 6;
+  upload.request(status_request, false, true, bad_input, out);  // while it is written
+  LONGS_EQUAL(6, last_status().request_id);
+  upload.stored(upload.store(store), out);
+  LONGS_EQUAL(static_cast<int>(GainUploadState::stored), last_status().state);
+  LONGS_EQUAL(5, last_status().request_id);
+}
+
 TEST(GainUpload, AWrongCrcIsRefusedCountedAndNotStored) {
   CHECK_FALSE(upload_all(payload, crc_of(payload) ^ 1U));
   CHECK(upload.state() == GainUploadState::refused);
@@ -608,8 +630,12 @@ TEST(GainUploadInTheDrive, EnablingTheUploadSlotWithNothingStoredIsRefused) {
   select_gain_set(h, GainUpload::kSlot);
   h.command(kiwi::firmware::StateCommandCode::shutdown);
   h.command(kiwi::firmware::StateCommandCode::switch_on);
+  h.fake.can.sent().clear();
   h.command(kiwi::firmware::StateCommandCode::enable_operation);
   CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
+  const protocol::GainUploadStatus why = last_status(h);  // says why: nothing stored
+  CHECK_FALSE(why.stored);
+  LONGS_EQUAL(0, why.request_id);
 }
 
 TEST(GainUploadInTheDrive, ARefusedUploadIsNeverApplied) {

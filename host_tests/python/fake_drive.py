@@ -69,6 +69,7 @@ class FakeDrive:
         self.fault_bits = 0
         self.persistent_fault = None  # a fault name whose cause does not go away
         self.ignore_state_commands = False
+        self.late_gain_answer = False  # answer each gain status request after a stale answer
         self.params = {p["index"]: float(p["default"]) for p in PROTOCOL["parameters"]}
         self.flash = dict(self.params)
         self.twist = (0.0, 0.0, 0.0)
@@ -158,8 +159,12 @@ class FakeDrive:
             elif message.name == "CaptureRequest":
                 self._capture_request(values)
             elif message.name == "GainUploadRequest" and int(values["operation"]) == 0:  # status
+                request_id = int(values["request_id"])
+                if self.late_gain_answer:  # first a late answer to the request before this one
+                    self.send("GainUploadStatus", state=1, reason=0, slot=UPLOADED_GAIN_SET, next_frame=7,
+                              refused_count=0, stored=0, request_id=(request_id - 1) % 16)
                 self.send("GainUploadStatus", state=0, reason=0, slot=UPLOADED_GAIN_SET, next_frame=0,
-                          refused_count=0, stored=0)
+                          refused_count=0, stored=0, request_id=request_id)
 
     def _state_command(self, command, mode, now):
         if self.ignore_state_commands:

@@ -194,6 +194,13 @@ class StateMachine(WithFake):
         self.assertIn("write gain_set 0", str(caught.exception))
         self.assertEqual("switched_on", caught.exception.state)
 
+    def test_a_late_answer_to_an_earlier_gain_request_is_not_taken(self):
+        self.drive.wait_heartbeat()
+        self.fake.late_gain_answer = True
+        status = self.drive.gains.status()
+        self.assertEqual("idle", status["state"])
+        self.assertEqual(0, status["next_frame"])
+
     def test_refused_transition_reports_the_state(self):
         self.drive.wait_heartbeat()
         self.fake.ignore_state_commands = True

@@ -46,8 +46,10 @@ bool GainUpload::request(const protocol::GainUploadRequest& message, bool power_
                     reason_ == GainUploadReason::not_while_enabled || reason_ == GainUploadReason::busy)) {
     count(bad_input.wrong_state);
   }
-  if (operation != GainUploadOperation::commit || state_ != GainUploadState::storing) {
-    send_status(out);  // a commit being written is answered by stored()
+  if (operation == GainUploadOperation::commit && state_ == GainUploadState::storing) {
+    commit_request_id_ = message.request_id;  // a commit being written is answered by stored()
+  } else {
+    send_status(out, message.request_id);
   }
   return accepted;
 }
@@ -142,7 +144,7 @@ void GainUpload::stored(GainUploadReason reason, FrameSender& out) {
   } else {
     refuse(reason);
   }
-  send_status(out);
+  send_status(out, commit_request_id_);
 }
 
 // A refused transfer is over: the host begins again.
@@ -159,8 +161,9 @@ bool GainUpload::decline(GainUploadReason reason) {
   return false;
 }
 
-void GainUpload::send_status(FrameSender& out) const {
+void GainUpload::send_status(FrameSender& out, std::uint8_t request_id) const {
   protocol::GainUploadStatus status;
+  status.request_id = request_id;
   status.state = static_cast<std::uint8_t>(state_);
   status.reason = static_cast<std::uint8_t>(reason_);
   status.slot = slot_;

@@ -89,14 +89,22 @@ class GainUploader:
         self.timeout_s = timeout_s
         self.max_rounds = max_rounds
         self.rounds = 0  # status requests of the last upload
+        self._request_id = 0
 
     def _exchange(self, operation, take, values):
         """Sends a GainUploadRequest up to TRIES times (every operation may be repeated: the same
-        begin resumes, a repeated commit is answered once the set is written); take's first value."""
+        begin resumes, a repeated commit is answered once the set is written); take's first value
+        from an answer to this request. Its request_id, echoed by the drive, tells a late answer to
+        an earlier request apart; the repeats of one request share it."""
+        self._request_id = self._request_id % 15 + 1  # 1..15: the drive's own frames carry 0
+        request_id = self._request_id
+
+        def answer_to_this(frame):
+            return take(frame) if frame.values.get("request_id") == request_id else None
         for _ in range(TRIES):
             answer = self._drive.exchange(
                 lambda: self._drive.network.send("GainUploadRequest", self._drive.node_id, operation=operation,
-                                                 **values), take, self.timeout_s)
+                                                 request_id=request_id, **values), answer_to_this, self.timeout_s)
             if answer is not None:
                 return answer
         return None

@@ -57,7 +57,8 @@ class GainSets final : public StoreWriter {
       job.queue(*this);
     }
     if (operation == protocol::GainUploadOperation::status) {
-      send_in_use(out);  // after the status: a host waiting for either sees its own answer
+      send_in_use(out,
+                  message.request_id);  // after the status: a host waiting for either sees its own answer
     }
     return accepted;
   }
@@ -67,14 +68,17 @@ class GainSets final : public StoreWriter {
   }
 
   // Puts `controller` on `gain_set` at enable and reports it in GainSetInUse;
-  // false if there is no such set.
+  // false if there is no such set (for the uploaded slot, GainUploadStatus says so).
   bool select(Controller& controller, std::size_t gain_set, FrameSender& out) {
     if (!selector_.select(controller, gain_set, upload_.has_stored())) {
+      if (gain_set == GainUpload::kSlot) {
+        upload_.send_status(out, 0);  // why the enable is refused: stored = 0
+      }
       return false;
     }
     in_use_set_ = static_cast<std::uint8_t>(gain_set);
     in_use_crc_ = selector_.running_uploaded() ? upload_.stored_crc() : 0U;
-    send_in_use(out);
+    send_in_use(out, 0);  // not an answer
     return true;
   }
 
@@ -104,8 +108,9 @@ class GainSets final : public StoreWriter {
   }
 
  private:
-  void send_in_use(FrameSender& out) const {
+  void send_in_use(FrameSender& out, std::uint8_t request_id) const {
     protocol::GainSetInUse in_use;
+    in_use.request_id = request_id;
     in_use.gain_set = in_use_set_;
     in_use.uploaded = selector_.running_uploaded();
     in_use.format = selector_.running_uploaded() ? static_cast<std::uint8_t>(kGainPayloadFormat) : 0U;

@@ -61,6 +61,9 @@ class GainUpload {
   [[nodiscard]] protocol::GainUploadReason reason() const { return reason_; }
   [[nodiscard]] std::uint16_t next_frame() const { return next_frame_; }
   [[nodiscard]] std::uint8_t refused_count() const { return refused_count_; }
+  // GainUploadStatus; `request_id`: of the request answered (0: not an
+  // answer), so a host tells a late answer to an earlier request apart.
+  void send_status(FrameSender& out, std::uint8_t request_id) const;
 
  private:
   bool begin(const protocol::GainUploadRequest& message, bool power_stage_on, bool store_busy);
@@ -70,7 +73,6 @@ class GainUpload {
   [[nodiscard]] std::uint16_t frames_needed() const {
     return static_cast<std::uint16_t>((size_bytes_ + kFrameBytes - 1) / kFrameBytes);
   }
-  void send_status(FrameSender& out) const;
 
   static constexpr std::size_t kFrameBytes = 6;
 
@@ -83,6 +85,7 @@ class GainUpload {
   std::uint16_t next_frame_ = 0;
   std::uint8_t slot_ = kSlot;
   std::uint8_t refused_count_ = 0;
+  std::uint8_t commit_request_id_ = 0;  // of the commit being written
   bool has_stored_ = false;
   protocol::GainUploadState state_ = protocol::GainUploadState::idle;
   protocol::GainUploadReason reason_ = protocol::GainUploadReason::none;
