@@ -379,7 +379,7 @@ def milli(value):
 
 def cpp_parameters(table):
     out = [CPP_HEADER, "#pragma once", "", "#include <cstddef>", "#include <cstdint>", "",
-           "namespace kiwi::protocol {", ""]
+           '#include "kiwi/protocol/layout_signature.hpp"', "", "namespace kiwi::protocol {", ""]
     out.append("// Every parameter travels and is stored in thousandths of its unit.")
     out.append("struct ParameterSpec {")
     out.append("  const char* name;")
@@ -407,11 +407,13 @@ def cpp_parameters(table):
     out.append("};")
     out.append("")
     out.append("// Identifies the table layout in stored records: changes when parameters change.")
-    signature = 2166136261
-    for parameter in table["parameters"]:
-        for byte in (parameter["name"] + "/").encode():
-            signature = ((signature ^ byte) * 16777619) & 0xFFFFFFFF
-    out.append(f"inline constexpr std::uint32_t kParameterTableSignature = {signature:#010x}U;")
+    out.append("inline constexpr std::uint32_t kParameterTableSignature = [] {")
+    out.append("  LayoutSignature signature;")
+    out.append("  for (const ParameterSpec& spec : kParameterSpecs) {")
+    out.append("    signature.add(spec.name);")
+    out.append("  }")
+    out.append("  return signature.value();")
+    out.append("}();")
     out.append("")
     out.append("}  // namespace kiwi::protocol")
     out.append("")
