@@ -60,6 +60,10 @@ if(TARGET kiwi_control_design)
   target_compile_definitions(firmware_tick_benchmark PRIVATE KIWI_PARAMS_DIR="${KIWI_MODEL_PARAMS_DIR}")
 endif()
 
+# The gain layout kiwidrive checks its signature against (host_tests/python).
+add_executable(gain_layout_vector gain_layout_vector.cpp)
+target_link_libraries(gain_layout_vector PRIVATE kiwi_firmware_app kiwi_warnings)
+
 # DBC cross-check: the firmware codec against an independent decoder (candied).
 add_executable(protocol_vectors protocol_vectors.cpp)
 target_link_libraries(protocol_vectors PRIVATE kiwi_protocol kiwi_warnings)

@@ -16,6 +16,7 @@
 #include "kiwi/firmware/gain_selector.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
 #include "kiwi/firmware/parameter_store.hpp"
+#include "kiwi/protocol/layout_signature.hpp"
 
 // CppUTest last: it redefines new.
 #include "CppUTest/TestHarness.h"
@@ -79,6 +80,7 @@ GainPayload payload_of(const control::ControllerGains<float>& gains, std::uint32
   payload[2] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount & 0xFFU);
   payload[3] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount >> 8U);
   put_u32(&payload[4], period_us);
+  put_u32(&payload[8], kiwi::firmware::kGainLayoutSignature);
   std::size_t at = kiwi::firmware::kGainPayloadHeaderBytes;
   const auto put_float = [&](float value) {
     std::uint32_t bits = 0;
@@ -151,6 +153,32 @@ TEST(GainPayload, CountIsTheControllerGainsPackedCount) {
   LONGS_EQUAL(control::packed_gain_count(), kiwi::firmware::kGainValueCount);
 }
 
+// The signature of the fields as visit_fields() lists them now, walked at run
+// time: the compile-time constant must be the same.
+TEST(GainPayload, TheLayoutSignatureIsThatOfTheFieldNamesAndSizesInOrder) {
+  control::ControllerGains<float> gains;
+  protocol::LayoutSignature signature;
+  control::visit_fields(gains, [&signature](const char* name, const auto& field) {
+    if constexpr (std::is_arithmetic_v<std::remove_cv_t<std::remove_reference_t<decltype(field)>>>) {
+      signature.add(name, 1);
+    } else {
+      signature.add(name, static_cast<std::size_t>(field.size()));
+    }
+  });
+  LONGS_EQUAL(signature.value(), kiwi::firmware::kGainLayoutSignature);
+}
+
+TEST(GainPayload, ReorderedOrResizedFieldsHaveAnotherSignature) {
+  const auto signature_of = [](std::size_t first_size, bool swapped) {
+    protocol::LayoutSignature signature;
+    signature.add(swapped ? "pi.ts_s" : "mimo.ts_s", first_size);
+    signature.add(swapped ? "mimo.ts_s" : "pi.ts_s", 1);
+    return signature.value();
+  };
+  CHECK(signature_of(1, false) != signature_of(1, true));
+  CHECK(signature_of(1, false) != signature_of(3, false));
+}
+
 TEST(GainPayload, PeriodValuesAreTheControllersSampleTimes) {
   const GainPayload payload = payload_for(kTickPeriodUs);
   const auto gains = kiwi::firmware::decode_gain_payload<float>(payload);
@@ -167,7 +195,7 @@ TEST(GainPayload, FitsTheDriveItWasDesignedFor) {
 
 TEST(GainPayload, AnotherFormatVersionIsRefused) {
   GainPayload payload = payload_for(kTickPeriodUs);
-  payload[0] = 2;
+  payload[0] = 1;
   CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
         GainUploadReason::format_version);
 }
@@ -183,6 +211,13 @@ TEST(GainPayload, AShortPayloadIsRefused) {
   const GainPayload payload = payload_for(kTickPeriodUs);
   CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size() - 4, kTickPeriodUs) ==
         GainUploadReason::size);
+}
+
+TEST(GainPayload, ASetPackedForAnotherFieldLayoutIsRefused) {
+  GainPayload payload = payload_for(kTickPeriodUs);
+  put_u32(&payload[8], kiwi::firmware::kGainLayoutSignature ^ 0x100U);
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::layout);
 }
 
 TEST(GainPayload, ANonFiniteGainIsRefused) {
@@ -321,10 +356,43 @@ TEST(GainUpload, BeginningAnotherTransferStartsFromFrameZero) {
 }
 
 TEST(GainUpload, AnotherFormatVersionIsRefusedAtCommit) {
-  GainPayload version_2 = payload;
-  version_2[0] = 2;
-  CHECK_FALSE(upload_all(version_2, crc_of(version_2)));
+  GainPayload version_1 = payload;
+  version_1[0] = 1;
+  CHECK_FALSE(upload_all(version_1, crc_of(version_1)));
   CHECK(upload.reason() == GainUploadReason::format_version);
+}
+
+TEST(GainUpload, ASetOfAnotherFieldLayoutIsRefusedAtCommitAndNotStored) {
+  GainPayload reordered = payload;
+  put_u32(&reordered[8], kiwi::firmware::kGainLayoutSignature + 1U);
+  CHECK_FALSE(upload_all(reordered, crc_of(reordered)));
+  CHECK(upload.reason() == GainUploadReason::layout);
+  LONGS_EQUAL(static_cast<int>(GainUploadReason::layout), last_status().reason);
+  CHECK_FALSE(upload.has_stored());
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  GainPayload read{};
+  CHECK_FALSE(store.load_gains(read.data(), read.size(), bytes, crc));
+}
+
+// As firmware with another visit_fields() order would have stored it: the
+// drive that starts on it finds no usable set and says why.
+TEST(GainUpload, AStoredSetOfAnotherFieldLayoutIsNotLoadedAtStart) {
+  GainPayload reordered = payload;
+  put_u32(&reordered[8], kiwi::firmware::kGainLayoutSignature + 1U);
+  CHECK(store.save_gains(reordered.data(), reordered.size(), crc_of(reordered)));
+  GainUpload restarted{GainUploadTarget{kTickPeriodUs, true}};
+  ParameterStore reopened{flash};
+  Parameters parameters;
+  reopened.load(parameters);
+  restarted.load(reopened);
+  CHECK_FALSE(restarted.has_stored());
+  LONGS_EQUAL(0, restarted.stored_crc());
+  CHECK(restarted.reason() == GainUploadReason::layout);
+  CHECK(restarted.request(request_of(GainUploadOperation::status), false, false, bad_input, out));
+  const protocol::GainUploadStatus status = last_status();
+  CHECK_FALSE(status.stored);
+  LONGS_EQUAL(static_cast<int>(GainUploadReason::layout), status.reason);
 }
 
 TEST(GainUpload, GainsForAnotherRateAreRefusedAtCommit) {
@@ -632,6 +700,27 @@ TEST(GainUploadInTheDrive, TheStoredSetSurvivesARestart) {
   CHECK(h.app().gains().upload().has_stored());
   h.enable();
   DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
+}
+
+TEST(GainUploadInTheDrive, AStoredSetOfAnotherFieldLayoutIsNeverRunAfterARestart) {
+  select_gain_set(h, GainUpload::kSlot);
+  CHECK(h.parameter(protocol::ParameterOperation::save, ParameterIndex::gain_set).status ==
+        static_cast<std::uint8_t>(kiwi::firmware::ParameterStatus::ok));
+  GainPayload reordered = payload;
+  put_u32(&reordered[8], kiwi::firmware::kGainLayoutSignature ^ 0x8000U);
+  {
+    ParameterStore store{h.fake.flash};
+    Parameters parameters;
+    store.load(parameters);
+    CHECK(store.save_gains(reordered.data(), reordered.size(), crc_of(reordered)));
+  }
+  h.restart();
+  CHECK_FALSE(h.app().gains().upload().has_stored());
+  h.command(kiwi::firmware::StateCommandCode::shutdown);
+  h.command(kiwi::firmware::StateCommandCode::switch_on);
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
+  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
 }
 
 TEST(GainUploadInTheDrive, TheCommitIsWrittenInTheMainLoopAndAnsweredAfter) {

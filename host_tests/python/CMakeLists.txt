@@ -14,4 +14,11 @@ if(EXISTS ${KIWI_SYSTEM_PYTHON})
     set_tests_properties(kiwidrive.unit.${group} PROPERTIES LABELS "unit;python" TIMEOUT 120
                          ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+
+  # gains.py's layout signature against the firmware's, as a firmware program prints it.
+  add_test(NAME kiwidrive.unit.GainLayout
+           COMMAND ${KIWI_SYSTEM_PYTHON} -m unittest -v test_kiwidrive.GainLayout
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(kiwidrive.unit.GainLayout PROPERTIES LABELS "unit;python" TIMEOUT 120
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;KIWI_GAIN_LAYOUT_VECTOR=$<TARGET_FILE:gain_layout_vector>")
 endif()

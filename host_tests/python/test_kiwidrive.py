@@ -519,7 +519,7 @@ class Console(WithFake):
 
 
 class GainFile(unittest.TestCase):
-    """The payload of a gain file as the drive takes it (firmware gain_payload.hpp)."""
+    """Gain files that are not of this drive's layout are refused before anything is sent."""
 
     @staticmethod
     def write(directory, pi_at=239, count=273, period_s=0.001):
@@ -531,19 +531,6 @@ class GainFile(unittest.TestCase):
                         f"pi.rest {' '.join(['-2.25'] * rest)}\n", encoding="utf-8")
         return path
 
-    def test_payload_holds_format_count_period_and_the_values_in_file_order(self):
-        import struct
-        from kiwidrive import gains
-        with tempfile.TemporaryDirectory() as directory:
-            data = gains.payload(gains.read_gain_file(self.write(directory)))
-        self.assertEqual(len(data), 8 + 4 * 273)
-        self.assertEqual(struct.unpack_from("<HHI", data), (1, 273, 1000))
-        values = struct.unpack_from("<273f", data, 8)
-        self.assertAlmostEqual(values[0], 0.001, places=9)
-        self.assertEqual(values[1], 0.5)
-        self.assertAlmostEqual(values[239], 0.001, places=9)
-        self.assertEqual(values[272], -2.25)
-
     def test_a_file_of_another_layout_is_refused_before_anything_is_sent(self):
         from kiwidrive import gains
         with tempfile.TemporaryDirectory() as directory:
@@ -551,6 +538,81 @@ class GainFile(unittest.TestCase):
                 gains.payload(gains.read_gain_file(self.write(directory, count=272)))
             with self.assertRaisesRegex(ValueError, "pi.ts_s at value 239"):
                 gains.payload(gains.read_gain_file(self.write(directory, pi_at=238)))
+            # The right count and periods, other fields.
+            with self.assertRaisesRegex(ValueError, "not those of this drive's firmware: layout signature 0x"):
+                gains.payload(gains.read_gain_file(self.write(directory)))
+
+    def test_the_signature_is_fnv_1a_over_name_size_entries(self):
+        from kiwidrive import gains
+        # FNV-1a 32 of the bytes "a:1/": the published offset basis and prime, by hand.
+        expected = 0x811C9DC5
+        for byte in b"a:1/":
+            expected = ((expected ^ byte) * 16777619) % 2**32
+        self.assertEqual(gains.layout_signature([("a", 1)]), expected)
+        self.assertNotEqual(gains.layout_signature([("a", 1), ("b", 9)]), gains.layout_signature([("b", 9), ("a", 1)]))
+        self.assertNotEqual(gains.layout_signature([("a", 1)]), gains.layout_signature([("a", 2)]))
+
+    def test_every_reason_the_drive_gives_has_a_hint(self):
+        from kiwidrive import gains
+        reasons = set(protocol.VALUE_TABLES["GainUploadReason"].values()) - {"none"}
+        self.assertEqual(reasons - set(gains.HINTS), set())
+
+
+class GainLayout(unittest.TestCase):
+    """gains.py against the firmware's gain layout, as host_tests/firmware/gain_layout_vector prints it
+    (ctest passes the program in KIWI_GAIN_LAYOUT_VECTOR)."""
+
+    @classmethod
+    def setUpClass(cls):
+        program = os.environ.get("KIWI_GAIN_LAYOUT_VECTOR")
+        if not program:
+            raise unittest.SkipTest("KIWI_GAIN_LAYOUT_VECTOR is not set: run it with ctest -R kiwidrive.unit.GainLayout")
+        lines = subprocess.run([program], capture_output=True, text=True, check=True).stdout.splitlines()
+        cls.firmware_signature = int(lines[0].split()[1], 16)
+        cls.layout = [(name, int(size)) for name, size in (line.split() for line in lines[1:])]
+
+    def write(self, directory, layout, period_s=0.001):
+        """A gain file of layout: every value distinct, both periods period_s."""
+        path = Path(directory) / "g.txt"
+        rows, value = [], 0.25
+        for name, size in layout:
+            values = []
+            for _ in range(size):
+                values.append(period_s if name.endswith(".ts_s") else value)
+                value += 0.125
+            rows.append(f"{name} {' '.join(repr(v) for v in values)}")
+        path.write_text("# kiwidrive gain set (kiwi-gains)\n" + "\n".join(rows) + "\n", encoding="utf-8")
+        return path
+
+    def test_kiwidrive_computes_the_firmwares_signature(self):
+        from kiwidrive import gains
+        self.assertEqual(len(self.layout), 36)
+        self.assertEqual(gains.layout_signature(self.layout), self.firmware_signature)
+        self.assertEqual(gains.LAYOUT_SIGNATURE, self.firmware_signature)
+
+    def test_payload_holds_format_count_period_signature_and_the_values_in_file_order(self):
+        import struct
+        from kiwidrive import gains
+        with tempfile.TemporaryDirectory() as directory:
+            data = gains.payload(gains.read_gain_file(self.write(directory, self.layout)))
+        self.assertEqual(len(data), 12 + 4 * 273)
+        self.assertEqual(struct.unpack_from("<HHII", data), (2, 273, 1000, self.firmware_signature))
+        values = struct.unpack_from("<273f", data, 12)
+        self.assertAlmostEqual(values[0], 0.001, places=9)
+        self.assertEqual(values[1], 0.375)
+        self.assertAlmostEqual(values[239], 0.001, places=9)
+        self.assertEqual(values[272], 0.25 + 0.125 * 272)
+
+    def test_a_file_with_two_fields_swapped_is_refused_before_anything_is_sent(self):
+        from kiwidrive import gains
+        names = [name for name, _ in self.layout]
+        swapped = list(self.layout)
+        first, second = names.index("mimo.angle_from_voltage"), names.index("mimo.wheel_speeds_from_twist")
+        self.assertEqual(swapped[first][1], swapped[second][1])  # the same size: only the names tell
+        swapped[first], swapped[second] = swapped[second], swapped[first]
+        with tempfile.TemporaryDirectory() as directory:
+            with self.assertRaisesRegex(ValueError, "design the set with the kiwi-gains of the same release"):
+                gains.payload(gains.read_gain_file(self.write(directory, swapped)))
 
 
 class GeneratedTable(unittest.TestCase):

@@ -13,9 +13,12 @@ using protocol::GainUploadState;
 void GainUpload::load(const ParameterStore& store) {
   std::size_t bytes = 0;
   std::uint32_t crc = 0;
-  has_stored_ =
-      store.load_gains(receiving_.data(), receiving_.size(), bytes, crc) &&
-      check_gain_payload(receiving_.data(), bytes, target_.tick_period_us) == GainUploadReason::none;
+  const bool found = store.load_gains(receiving_.data(), receiving_.size(), bytes, crc);
+  // A set stored by firmware of another format, layout or tick is not used,
+  // and the status says why until a transfer begins.
+  reason_ =
+      found ? check_gain_payload(receiving_.data(), bytes, target_.tick_period_us) : GainUploadReason::none;
+  has_stored_ = found && reason_ == GainUploadReason::none;
   stored_crc_ = has_stored_ ? crc : 0U;
 }
 

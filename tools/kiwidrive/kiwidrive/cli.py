@@ -14,7 +14,7 @@ from . import protocol
 from .capture import PHASES, CaptureError
 from .drive import Network
 from .errors import BusError, NoHeartbeat, NoResponse, ParameterRefused, TransitionRefused
-from .gains import SLOT, GainUploadError
+from .gains import HINTS, SLOT, GainUploadError
 from .protocol import ProtocolError
 from .recorder import Recorder
 
@@ -168,7 +168,9 @@ def cmd_gains(args, network, drive):
         return EXIT_OK
     status = drive.gains.status()
     in_use = drive.gains.in_use()
-    print(f"upload: {status['state']}" + (f" ({status['reason']})" if status["reason"] != "none" else "")
+    reason = status["reason"]
+    print(f"upload: {status['state']}"
+          + (f" ({reason}" + (f": {HINTS[reason]}" if reason in HINTS else "") + ")" if reason != "none" else "")
           + f", slot {status['slot']}, next frame {status['next_frame']}, {status['refused_count']} refused, "
           + ("a set stored" if status["stored"] else "nothing stored"))
     print(f"running: gain_set {in_use['gain_set']}, "

@@ -1,9 +1,10 @@
 """A gain set over CAN into the drive's parameter store (firmware gain_upload.hpp).
 
 read_gain_file() reads what `kiwi-gains --gain-file` writes; payload() packs
-it as the drive takes it (format 1, firmware gain_payload.hpp): format, value
-count and control period in µs, then every value as a little-endian float32
-in the file's order (the order kiwi-gains writes, that of visit_fields()).
+it as the drive takes it (format 2, firmware gain_payload.hpp): format, value
+count, control period in µs and the layout signature of the file's names and
+sizes, then every value as a little-endian float32 in the file's order (the
+order kiwi-gains writes, that of visit_fields()).
 drive.gains.upload() begins a transfer with the payload's size and CRC-32,
 sends the payload six bytes a GainUploadData frame a window at a time, asks
 the drive where it stands after each window and goes on from the first frame
@@ -18,9 +19,12 @@ from . import protocol
 from .capture import FRAME_BYTES
 from .errors import KiwidriveError, NoResponse
 
-FORMAT = 1
+FORMAT = 2
 VALUE_COUNT = 273      # control::packed_gain_count(), firmware kGainValueCount
 PI_PERIOD_INDEX = 239  # pi.ts_s, after the MIMO controller's values
+# Firmware kGainLayoutSignature, the layout_signature() of visit_fields() (the
+# test GainLayout holds the two together).
+LAYOUT_SIGNATURE = 0xDCC89A75
 SLOT = 3               # the gain_set value that selects the uploaded set
 WINDOW_FRAMES = 32     # the frames the drive takes in one CAN poll (AppConfig.max_frames_per_poll)
 TRIES = 3  # requests before NoResponse: a frame can be lost, a drive in HIL answer late
@@ -39,6 +43,8 @@ HINTS = {
     "storage_failed": "the drive's flash refused the write",
     "no_transfer": "the transfer was ended (refused or aborted): upload again",
     "busy": "the drive is writing its flash (a parameter save or another commit): ask again in a moment",
+    "layout": "the gain file's fields (names, order, sizes) are not those of the drive's firmware: design the "
+              "set with the kiwi-gains of the drive's firmware release",
     "out_of_limits": "a limit or resistance in the set is zero or negative, or its current limit is above "
                      "the drive's over_current_a: design the set for this drive's parameters",
 }
@@ -67,6 +73,16 @@ def read_gain_file(path):
     return fields
 
 
+def layout_signature(layout):
+    """The signature of [(name, size)] as the firmware computes it (kiwi/protocol/layout_signature.hpp):
+    FNV-1a, 32 bit, over "name:size/" of every field in order."""
+    signature = 0x811C9DC5
+    for name, size in layout:
+        for byte in f"{name}:{size}/".encode():
+            signature = ((signature ^ byte) * 0x01000193) & 0xFFFFFFFF
+    return signature
+
+
 def payload(fields):
     """The drive's payload of a gain file's fields."""
     values = [value for _, field in fields for value in field]
@@ -77,8 +93,13 @@ def payload(fields):
     if len(values) != VALUE_COUNT or starts.get("mimo.ts_s") != 0 or starts.get("pi.ts_s") != PI_PERIOD_INDEX:
         raise ValueError(f"not a gain file of kiwi-gains for this drive: {len(values)} values "
                          f"(the drive takes {VALUE_COUNT}, mimo.ts_s first, pi.ts_s at value {PI_PERIOD_INDEX})")
+    signature = layout_signature((name, len(field)) for name, field in fields)
+    if signature != LAYOUT_SIGNATURE:
+        raise ValueError(f"the gain file's fields (names, order, sizes) are not those of this drive's firmware: "
+                         f"layout signature {signature:#010x}, the firmware takes {LAYOUT_SIGNATURE:#010x}; "
+                         f"design the set with the kiwi-gains of the same release")
     period_us = round(values[0] * 1e6)
-    return struct.pack(f"<HHI{VALUE_COUNT}f", FORMAT, VALUE_COUNT, period_us, *values)
+    return struct.pack(f"<HHII{VALUE_COUNT}f", FORMAT, VALUE_COUNT, period_us, signature, *values)
 
 
 class GainUploader:

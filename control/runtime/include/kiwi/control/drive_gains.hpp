@@ -74,8 +74,9 @@ struct ControllerGains {
 };
 
 // Calls f(name, field) for every field; field is a scalar or an Eigen matrix.
+// constexpr: the gain payload's layout signature walks it at compile time.
 template <typename Gains, typename F>
-void visit_fields(Gains& g, F&& f) {
+constexpr void visit_fields(Gains& g, F&& f) {
   auto& m = g.mimo;
   f("mimo.ts_s", m.ts_s);
   f("mimo.angle_from_dynamics", m.angle_from_dynamics);

@@ -1,9 +1,10 @@
-// The payload of a gain set uploaded over CAN (format 1), little-endian:
-//   0 format (u16) = 1     2 value count (u16)     4 control period in µs (u32)
-//   8 value count x f32: ControllerGains packed in visit_fields() order,
+// The payload of a gain set uploaded over CAN (format 2), little-endian:
+//   0 format (u16) = 2     2 value count (u16)     4 control period in µs (u32)
+//   8 layout signature (u32): of visit_fields()' (name, size) list
+//  12 value count x f32: ControllerGains packed in visit_fields() order,
 //     matrices row-major (the order of a gain file)
-// The drive runs it only when it fits the drive: the format, the size and the
-// count it knows, finite values, and the period of its own tick.
+// The drive runs it only when it fits the drive: the format, the size, the
+// count and the layout it knows, finite values, and the period of its own tick.
 #pragma once
 
 #include <array>
@@ -11,18 +12,20 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <type_traits>
 
 #include "kiwi/control/drive_gains.hpp"
 #include "kiwi/protocol/frames.hpp"
+#include "kiwi/protocol/layout_signature.hpp"
 
 namespace kiwi::firmware {
 
-inline constexpr std::uint16_t kGainPayloadFormat = 1;
+inline constexpr std::uint16_t kGainPayloadFormat = 2;
 // control::packed_gain_count(), as a constant for the buffers (a unit test
 // holds the two together).
 inline constexpr std::size_t kGainValueCount = 273;
-inline constexpr std::size_t kGainPayloadHeaderBytes = 8;
+inline constexpr std::size_t kGainPayloadHeaderBytes = 12;
 inline constexpr std::size_t kGainPayloadBytes = kGainPayloadHeaderBytes + 4 * kGainValueCount;
 // The values of pi.ts_s and mimo.ts_s (the first of each controller's gains).
 inline constexpr std::size_t kMimoPeriodValueIndex = 0;
@@ -31,6 +34,19 @@ inline constexpr std::size_t kPiPeriodValueIndex = 239;
 using GainPayload = std::array<std::uint8_t, kGainPayloadBytes>;
 
 namespace gain_payload_detail {
+
+// visit_fields() only names the fields of the gains it walks, so they need
+// not be constructed (Eigen's matrices cannot be in a constant expression).
+constexpr std::uint32_t layout_signature() {
+  std::allocator<control::ControllerGains<float>> storage;
+  control::ControllerGains<float>* gains = storage.allocate(1);
+  protocol::LayoutSignature signature;
+  control::visit_fields(*gains, [&signature](const char* name, const auto& field) {
+    signature.add(name, control::detail::field_size(field));
+  });
+  storage.deallocate(gains, 1);
+  return signature.value();
+}
 
 inline std::uint32_t u32_at(const std::uint8_t* at) {
   return static_cast<std::uint32_t>(at[0]) | (static_cast<std::uint32_t>(at[1]) << 8U) |
@@ -45,6 +61,11 @@ inline float f32_at(const std::uint8_t* at) {
 }
 
 }  // namespace gain_payload_detail
+
+// Identifies the order, names and sizes of the payload's values: a set
+// packed for another visit_fields() is refused, also when stored before a
+// firmware update.
+inline constexpr std::uint32_t kGainLayoutSignature = gain_payload_detail::layout_signature();
 
 // Why a payload of `size` bytes does not fit a drive ticking every
 // tick_period_us (none: it does). The CRC is the transfer's to check.
@@ -63,6 +84,9 @@ inline protocol::GainUploadReason check_gain_payload(const std::uint8_t* bytes, 
   }
   if (size != kGainPayloadBytes) {
     return GainUploadReason::size;
+  }
+  if (gain_payload_detail::u32_at(&bytes[8]) != kGainLayoutSignature) {
+    return GainUploadReason::layout;
   }
   for (std::size_t i = 0; i < kGainValueCount; ++i) {
     if (!std::isfinite(f32_at(&bytes[kGainPayloadHeaderBytes + 4 * i]))) {
