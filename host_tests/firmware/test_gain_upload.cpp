@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "app_test_support.hpp"
@@ -458,9 +459,23 @@ TEST_GROUP(GainStore) {
     std::size_t bytes = 0;
     return store.load_gains(read.data(), read.size(), bytes, crc) && bytes == read.size();
   }
-  // The set a drive finds in this flash when it starts: its bytes into `read`, its CRC.
-  std::uint32_t stored_after_restart(GainPayload & read) {
-    ParameterStore reopened{flash};
+  // A flash whose newest page holds `gains` (and the default parameters).
+  static FakeFlash holding(const GainPayload& gains) {
+    FakeFlash pages{2048};
+    ParameterStore store{pages};
+    CHECK(store.save_gains(gains.data(), gains.size(), crc_of(gains)));
+    return pages;
+  }
+  // The store of a drive started on `pages`.
+  static ParameterStore reopened(FakeFlash & pages) {
+    ParameterStore store{pages};
+    Parameters parameters;
+    CHECK(store.load(parameters).loaded);
+    return store;
+  }
+  // The set a drive finds in `pages` when it starts: its bytes into `read`, its CRC.
+  static std::uint32_t stored_after_restart(FakeFlash & pages, GainPayload & read) {
+    ParameterStore reopened{pages};
     Parameters parameters;
     CHECK(reopened.load(parameters).loaded);
     std::uint32_t crc = 0;
@@ -473,7 +488,7 @@ TEST(GainStore, AStoredSetReadsBackAfterARestart) {
   ParameterStore store{flash};
   CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
   GainPayload read{};
-  LONGS_EQUAL(crc_of(payload), stored_after_restart(read));
+  LONGS_EQUAL(crc_of(payload), stored_after_restart(flash, read));
   MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
 }
 
@@ -484,7 +499,7 @@ TEST(GainStore, AGainSetThatDoesNotReadBackIsNotCommitted) {
   flash.wear_out_byte(ParameterStore::kGainRecordOffset + ParameterStore::kGainHeaderBytes + 600);
   CHECK_FALSE(store.save_gains(other.data(), other.size(), crc_of(other)));
   GainPayload read{};
-  LONGS_EQUAL(crc_of(payload), stored_after_restart(read));  // the previous set, whole
+  LONGS_EQUAL(crc_of(payload), stored_after_restart(flash, read));  // the previous set, whole
 }
 
 TEST(GainStore, StoringGainsKeepsTheSavedParameterValues) {
@@ -520,28 +535,66 @@ TEST(GainStore, SavingParametersKeepsTheGainSet) {
 
 TEST(GainStore, APowerCutAnywhereInAGainSaveLeavesTheOldSetOrTheNew) {
   const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
-  // Byte operations of a whole save: one erase of the page plus every write.
-  FakeFlash probe{2048};
-  ParameterStore probe_store{probe};
-  CHECK(probe_store.save_gains(payload.data(), payload.size(), crc_of(payload)));
-  const std::size_t operations =
-      2048 + ParameterStore::kGainHeaderBytes + payload.size() + ParameterStore::kRecordBytes;
-  for (std::size_t cut = 0; cut < operations; cut += 7) {
-    FakeFlash cut_flash{2048};
-    {
-      ParameterStore store{cut_flash};
-      CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
-      cut_flash.cut_power_after(cut);
-      store.save_gains(other.data(), other.size(), crc_of(other));
-    }
+  const FakeFlash holding_first = holding(payload);
+  // The byte operations of the save under test (an erase of the page and
+  // every write), counted on the flash it starts from.
+  FakeFlash probe = holding_first;
+  const std::size_t before = probe.operations();
+  CHECK(reopened(probe).save_gains(other.data(), other.size(), crc_of(other)));
+  const std::size_t operations = probe.operations() - before;
+  CHECK(operations > probe.page_size());
+  for (std::size_t cut = 0; cut <= operations; ++cut) {
+    FakeFlash cut_flash = holding_first;
+    ParameterStore store = reopened(cut_flash);
+    cut_flash.cut_power_after(cut);
+    CHECK(store.save_gains(other.data(), other.size(), crc_of(other)) == (cut == operations));
     cut_flash.power_on();
-    ParameterStore reopened{cut_flash};
+    GainPayload read{};
+    const std::uint32_t crc = stored_after_restart(cut_flash, read);
+    // The old set up to the last operation, the new one once it is done.
+    const GainPayload& expected = cut < operations ? payload : other;
+    if (crc != crc_of(expected)) {
+      FAIL_TEST(("power cut after " + std::to_string(cut) + " of " + std::to_string(operations) +
+                 " operations: not the expected set")
+                    .c_str());
+    }
+    MEMCMP_EQUAL(expected.data(), read.data(), expected.size());
+  }
+}
+
+TEST(GainStore, APowerCutAnywhereInAParameterSaveKeepsTheGainSet) {
+  Parameters changed;
+  CHECK(changed.write(static_cast<std::uint8_t>(ParameterIndex::command_timeout_ms), 250000) ==
+        kiwi::firmware::ParameterStatus::ok);
+  const std::int32_t old_timeout = Parameters{}.milli(ParameterIndex::command_timeout_ms);
+  const FakeFlash holding_gains = holding(payload);
+  // The operations of a parameter save that copies the stored gains.
+  FakeFlash probe = holding_gains;
+  const std::size_t before = probe.operations();
+  CHECK(reopened(probe).save(changed));
+  const std::size_t operations = probe.operations() - before;
+  CHECK(operations > probe.page_size() + payload.size());  // the gain record was copied
+  for (std::size_t cut = 0; cut <= operations; ++cut) {
+    FakeFlash cut_flash = holding_gains;
+    ParameterStore store = reopened(cut_flash);
+    cut_flash.cut_power_after(cut);
+    CHECK(store.save(changed) == (cut == operations));
+    cut_flash.power_on();
+    ParameterStore restarted{cut_flash};
     Parameters loaded;
-    CHECK(reopened.load(loaded).loaded);
+    CHECK(restarted.load(loaded).loaded);
+    // The old parameters up to the last operation, the new ones once done;
+    // the same gain set with either.
+    const std::int32_t expected_timeout = cut < operations ? old_timeout : 250000;
     GainPayload read{};
     std::uint32_t crc = 0;
-    CHECK(loads(reopened, read, crc));
-    CHECK(crc == crc_of(payload) || crc == crc_of(other));
+    if (loaded.milli(ParameterIndex::command_timeout_ms) != expected_timeout ||
+        !loads(restarted, read, crc) || crc != crc_of(payload)) {
+      FAIL_TEST(("power cut after " + std::to_string(cut) + " of " + std::to_string(operations) +
+                 " operations: not the expected parameters with the gain set")
+                    .c_str());
+    }
+    MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
   }
 }
 
