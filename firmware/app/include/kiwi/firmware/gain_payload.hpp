@@ -1,6 +1,6 @@
 // The payload of a gain set uploaded over CAN (format 2), little-endian:
 //   0 format (u16) = 2     2 value count (u16)     4 control period in µs (u32)
-//   8 layout signature (u32): of visit_fields()' (name, size) list
+//   8 layout signature (u32) of the (name, size) list of visit_fields()
 //  12 value count x f32: ControllerGains packed in visit_fields() order,
 //     matrices row-major (the order of a gain file)
 // The drive runs it only when it fits the drive: the format, the size, the

@@ -4,11 +4,11 @@
 // for the status to learn the first frame still missing (a lost frame, or a
 // host that restarted and begins the same transfer again, resumes there) and
 // commits. The commit checks the CRC, the format, the size and dimensions,
-// finite values, the period against the drive's tick and that the controller
-// takes uploaded gains; then the owner (gain_sets.hpp) has the set written
-// off the CAN poll (store_job.hpp) and store() and stored() finish it. A
-// refusal says why (GainUploadReason), is counted, and leaves the stored set
-// as it was. Nothing here touches the controller.
+// the field layout, finite values, the period against the drive's tick and
+// that the controller takes uploaded gains; then the owner (gain_sets.hpp)
+// has the set written off the CAN poll (store_job.hpp) and store() and
+// stored() finish it. A refusal says why (GainUploadReason), is counted, and
+// leaves the stored set as it was. Nothing here touches the controller.
 #pragma once
 
 #include <cstddef>
@@ -34,7 +34,9 @@ class GainUpload {
 
   explicit GainUpload(GainUploadTarget target) : target_(target) {}
 
-  // The stored set, if any, from the store (at start) into payload().
+  // The stored set, if any, from the store (at start) into payload(); one
+  // that does not fit (another format, layout or tick) is not used, and
+  // reason() says why.
   void load(const ParameterStore& store);
 
   // A GainUploadRequest; answers GainUploadStatus, except for a commit that
