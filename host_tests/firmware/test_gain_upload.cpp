@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "app_test_support.hpp"
@@ -16,6 +17,7 @@
 #include "kiwi/firmware/gain_selector.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
 #include "kiwi/firmware/parameter_store.hpp"
+#include "kiwi/protocol/layout_signature.hpp"
 
 // CppUTest last: it redefines new.
 #include "CppUTest/TestHarness.h"
@@ -79,6 +81,7 @@ GainPayload payload_of(const control::ControllerGains<float>& gains, std::uint32
   payload[2] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount & 0xFFU);
   payload[3] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount >> 8U);
   put_u32(&payload[4], period_us);
+  put_u32(&payload[8], kiwi::firmware::kGainLayoutSignature);
   std::size_t at = kiwi::firmware::kGainPayloadHeaderBytes;
   const auto put_float = [&](float value) {
     std::uint32_t bits = 0;
@@ -151,6 +154,32 @@ TEST(GainPayload, CountIsTheControllerGainsPackedCount) {
   LONGS_EQUAL(control::packed_gain_count(), kiwi::firmware::kGainValueCount);
 }
 
+// The signature of the fields as visit_fields() lists them now, walked at run
+// time: the compile-time constant must be the same.
+TEST(GainPayload, TheLayoutSignatureIsThatOfTheFieldNamesAndSizesInOrder) {
+  control::ControllerGains<float> gains;
+  protocol::LayoutSignature signature;
+  control::visit_fields(gains, [&signature](const char* name, const auto& field) {
+    if constexpr (std::is_arithmetic_v<std::remove_cv_t<std::remove_reference_t<decltype(field)>>>) {
+      signature.add(name, 1);
+    } else {
+      signature.add(name, static_cast<std::size_t>(field.size()));
+    }
+  });
+  LONGS_EQUAL(signature.value(), kiwi::firmware::kGainLayoutSignature);
+}
+
+TEST(GainPayload, ReorderedOrResizedFieldsHaveAnotherSignature) {
+  const auto signature_of = [](std::size_t first_size, bool swapped) {
+    protocol::LayoutSignature signature;
+    signature.add(swapped ? "pi.ts_s" : "mimo.ts_s", first_size);
+    signature.add(swapped ? "mimo.ts_s" : "pi.ts_s", 1);
+    return signature.value();
+  };
+  CHECK(signature_of(1, false) != signature_of(1, true));
+  CHECK(signature_of(1, false) != signature_of(3, false));
+}
+
 TEST(GainPayload, PeriodValuesAreTheControllersSampleTimes) {
   const GainPayload payload = payload_for(kTickPeriodUs);
   const auto gains = kiwi::firmware::decode_gain_payload<float>(payload);
@@ -167,7 +196,7 @@ TEST(GainPayload, FitsTheDriveItWasDesignedFor) {
 
 TEST(GainPayload, AnotherFormatVersionIsRefused) {
   GainPayload payload = payload_for(kTickPeriodUs);
-  payload[0] = 2;
+  payload[0] = 1;
   CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
         GainUploadReason::format_version);
 }
@@ -183,6 +212,13 @@ TEST(GainPayload, AShortPayloadIsRefused) {
   const GainPayload payload = payload_for(kTickPeriodUs);
   CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size() - 4, kTickPeriodUs) ==
         GainUploadReason::size);
+}
+
+TEST(GainPayload, ASetPackedForAnotherFieldLayoutIsRefused) {
+  GainPayload payload = payload_for(kTickPeriodUs);
+  put_u32(&payload[8], kiwi::firmware::kGainLayoutSignature ^ 0x100U);
+  CHECK(kiwi::firmware::check_gain_payload(payload.data(), payload.size(), kTickPeriodUs) ==
+        GainUploadReason::layout);
 }
 
 TEST(GainPayload, ANonFiniteGainIsRefused) {
@@ -343,10 +379,43 @@ TEST(GainUpload, BeginningAnotherTransferStartsFromFrameZero) {
 }
 
 TEST(GainUpload, AnotherFormatVersionIsRefusedAtCommit) {
-  GainPayload version_2 = payload;
-  version_2[0] = 2;
-  CHECK_FALSE(upload_all(version_2, crc_of(version_2)));
+  GainPayload version_1 = payload;
+  version_1[0] = 1;
+  CHECK_FALSE(upload_all(version_1, crc_of(version_1)));
   CHECK(upload.reason() == GainUploadReason::format_version);
+}
+
+TEST(GainUpload, ASetOfAnotherFieldLayoutIsRefusedAtCommitAndNotStored) {
+  GainPayload reordered = payload;
+  put_u32(&reordered[8], kiwi::firmware::kGainLayoutSignature + 1U);
+  CHECK_FALSE(upload_all(reordered, crc_of(reordered)));
+  CHECK(upload.reason() == GainUploadReason::layout);
+  LONGS_EQUAL(static_cast<int>(GainUploadReason::layout), last_status().reason);
+  CHECK_FALSE(upload.has_stored());
+  std::size_t bytes = 0;
+  std::uint32_t crc = 0;
+  GainPayload read{};
+  CHECK_FALSE(store.load_gains(read.data(), read.size(), bytes, crc));
+}
+
+// As firmware with another visit_fields() order would have stored it: the
+// drive that starts on it finds no usable set and says why.
+TEST(GainUpload, AStoredSetOfAnotherFieldLayoutIsNotLoadedAtStart) {
+  GainPayload reordered = payload;
+  put_u32(&reordered[8], kiwi::firmware::kGainLayoutSignature + 1U);
+  CHECK(store.save_gains(reordered.data(), reordered.size(), crc_of(reordered)));
+  GainUpload restarted{GainUploadTarget{kTickPeriodUs, true}};
+  ParameterStore reopened{flash};
+  Parameters parameters;
+  reopened.load(parameters);
+  restarted.load(reopened);
+  CHECK_FALSE(restarted.has_stored());
+  LONGS_EQUAL(0, restarted.stored_crc());
+  CHECK(restarted.reason() == GainUploadReason::layout);
+  CHECK(restarted.request(request_of(GainUploadOperation::status), false, false, bad_input, out));
+  const protocol::GainUploadStatus status = last_status();
+  CHECK_FALSE(status.stored);
+  LONGS_EQUAL(static_cast<int>(GainUploadReason::layout), status.reason);
 }
 
 TEST(GainUpload, GainsForAnotherRateAreRefusedAtCommit) {
@@ -412,9 +481,23 @@ TEST_GROUP(GainStore) {
     std::size_t bytes = 0;
     return store.load_gains(read.data(), read.size(), bytes, crc) && bytes == read.size();
   }
-  // The set a drive finds in this flash when it starts: its bytes into `read`, its CRC.
-  std::uint32_t stored_after_restart(GainPayload & read) {
-    ParameterStore reopened{flash};
+  // A flash whose newest page holds `gains` (and the default parameters).
+  static FakeFlash holding(const GainPayload& gains) {
+    FakeFlash pages{2048};
+    ParameterStore store{pages};
+    CHECK(store.save_gains(gains.data(), gains.size(), crc_of(gains)));
+    return pages;
+  }
+  // The store of a drive started on `pages`.
+  static ParameterStore reopened(FakeFlash & pages) {
+    ParameterStore store{pages};
+    Parameters parameters;
+    CHECK(store.load(parameters).loaded);
+    return store;
+  }
+  // The set a drive finds in `pages` when it starts: its bytes into `read`, its CRC.
+  static std::uint32_t stored_after_restart(FakeFlash & pages, GainPayload & read) {
+    ParameterStore reopened{pages};
     Parameters parameters;
     CHECK(reopened.load(parameters).loaded);
     std::uint32_t crc = 0;
@@ -427,7 +510,7 @@ TEST(GainStore, AStoredSetReadsBackAfterARestart) {
   ParameterStore store{flash};
   CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
   GainPayload read{};
-  LONGS_EQUAL(crc_of(payload), stored_after_restart(read));
+  LONGS_EQUAL(crc_of(payload), stored_after_restart(flash, read));
   MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
 }
 
@@ -438,7 +521,7 @@ TEST(GainStore, AGainSetThatDoesNotReadBackIsNotCommitted) {
   flash.wear_out_byte(ParameterStore::kGainRecordOffset + ParameterStore::kGainHeaderBytes + 600);
   CHECK_FALSE(store.save_gains(other.data(), other.size(), crc_of(other)));
   GainPayload read{};
-  LONGS_EQUAL(crc_of(payload), stored_after_restart(read));  // the previous set, whole
+  LONGS_EQUAL(crc_of(payload), stored_after_restart(flash, read));  // the previous set, whole
 }
 
 TEST(GainStore, StoringGainsKeepsTheSavedParameterValues) {
@@ -474,28 +557,66 @@ TEST(GainStore, SavingParametersKeepsTheGainSet) {
 
 TEST(GainStore, APowerCutAnywhereInAGainSaveLeavesTheOldSetOrTheNew) {
   const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
-  // Byte operations of a whole save: one erase of the page plus every write.
-  FakeFlash probe{2048};
-  ParameterStore probe_store{probe};
-  CHECK(probe_store.save_gains(payload.data(), payload.size(), crc_of(payload)));
-  const std::size_t operations =
-      2048 + ParameterStore::kGainHeaderBytes + payload.size() + ParameterStore::kRecordBytes;
-  for (std::size_t cut = 0; cut < operations; cut += 7) {
-    FakeFlash cut_flash{2048};
-    {
-      ParameterStore store{cut_flash};
-      CHECK(store.save_gains(payload.data(), payload.size(), crc_of(payload)));
-      cut_flash.cut_power_after(cut);
-      store.save_gains(other.data(), other.size(), crc_of(other));
-    }
+  const FakeFlash holding_first = holding(payload);
+  // The byte operations of the save under test (an erase of the page and
+  // every write), counted on the flash it starts from.
+  FakeFlash probe = holding_first;
+  const std::size_t before = probe.operations();
+  CHECK(reopened(probe).save_gains(other.data(), other.size(), crc_of(other)));
+  const std::size_t operations = probe.operations() - before;
+  CHECK(operations > probe.page_size());
+  for (std::size_t cut = 0; cut <= operations; ++cut) {
+    FakeFlash cut_flash = holding_first;
+    ParameterStore store = reopened(cut_flash);
+    cut_flash.cut_power_after(cut);
+    CHECK(store.save_gains(other.data(), other.size(), crc_of(other)) == (cut == operations));
     cut_flash.power_on();
-    ParameterStore reopened{cut_flash};
+    GainPayload read{};
+    const std::uint32_t crc = stored_after_restart(cut_flash, read);
+    // The old set up to the last operation, the new one once it is done.
+    const GainPayload& expected = cut < operations ? payload : other;
+    if (crc != crc_of(expected)) {
+      FAIL_TEST(("power cut after " + std::to_string(cut) + " of " + std::to_string(operations) +
+                 " operations: not the expected set")
+                    .c_str());
+    }
+    MEMCMP_EQUAL(expected.data(), read.data(), expected.size());
+  }
+}
+
+TEST(GainStore, APowerCutAnywhereInAParameterSaveKeepsTheGainSet) {
+  Parameters changed;
+  CHECK(changed.write(static_cast<std::uint8_t>(ParameterIndex::command_timeout_ms), 250000) ==
+        kiwi::firmware::ParameterStatus::ok);
+  const std::int32_t old_timeout = Parameters{}.milli(ParameterIndex::command_timeout_ms);
+  const FakeFlash holding_gains = holding(payload);
+  // The operations of a parameter save that copies the stored gains.
+  FakeFlash probe = holding_gains;
+  const std::size_t before = probe.operations();
+  CHECK(reopened(probe).save(changed));
+  const std::size_t operations = probe.operations() - before;
+  CHECK(operations > probe.page_size() + payload.size());  // the gain record was copied
+  for (std::size_t cut = 0; cut <= operations; ++cut) {
+    FakeFlash cut_flash = holding_gains;
+    ParameterStore store = reopened(cut_flash);
+    cut_flash.cut_power_after(cut);
+    CHECK(store.save(changed) == (cut == operations));
+    cut_flash.power_on();
+    ParameterStore restarted{cut_flash};
     Parameters loaded;
-    CHECK(reopened.load(loaded).loaded);
+    CHECK(restarted.load(loaded).loaded);
+    // The old parameters up to the last operation, the new ones once done;
+    // the same gain set with either.
+    const std::int32_t expected_timeout = cut < operations ? old_timeout : 250000;
     GainPayload read{};
     std::uint32_t crc = 0;
-    CHECK(loads(reopened, read, crc));
-    CHECK(crc == crc_of(payload) || crc == crc_of(other));
+    if (loaded.milli(ParameterIndex::command_timeout_ms) != expected_timeout ||
+        !loads(restarted, read, crc) || crc != crc_of(payload)) {
+      FAIL_TEST(("power cut after " + std::to_string(cut) + " of " + std::to_string(operations) +
+                 " operations: not the expected parameters with the gain set")
+                    .c_str());
+    }
+    MEMCMP_EQUAL(payload.data(), read.data(), payload.size());
   }
 }
 
@@ -658,6 +779,27 @@ TEST(GainUploadInTheDrive, TheStoredSetSurvivesARestart) {
   CHECK(h.app().gains().upload().has_stored());
   h.enable();
   DOUBLES_EQUAL(4.25, h.controller.built_with_resistance_ohm, 0.0);
+}
+
+TEST(GainUploadInTheDrive, AStoredSetOfAnotherFieldLayoutIsNeverRunAfterARestart) {
+  select_gain_set(h, GainUpload::kSlot);
+  CHECK(h.parameter(protocol::ParameterOperation::save, ParameterIndex::gain_set).status ==
+        static_cast<std::uint8_t>(kiwi::firmware::ParameterStatus::ok));
+  GainPayload reordered = payload;
+  put_u32(&reordered[8], kiwi::firmware::kGainLayoutSignature ^ 0x8000U);
+  {
+    ParameterStore store{h.fake.flash};
+    Parameters parameters;
+    store.load(parameters);
+    CHECK(store.save_gains(reordered.data(), reordered.size(), crc_of(reordered)));
+  }
+  h.restart();
+  CHECK_FALSE(h.app().gains().upload().has_stored());
+  h.command(kiwi::firmware::StateCommandCode::shutdown);
+  h.command(kiwi::firmware::StateCommandCode::switch_on);
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
+  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
 }
 
 TEST(GainUploadInTheDrive, TheCommitIsWrittenInTheMainLoopAndAnsweredAfter) {
