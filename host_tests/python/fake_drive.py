@@ -100,12 +100,22 @@ class FakeDrive:
         self.bus.send(can.Message(arbitration_id=message.frame_id - DBC_NODE + self.node_id,
                                   data=message.encode(values), is_extended_id=False))
 
+    # The fake's clock: wall time, except that one pass of its loop counts at
+    # most this long. A test process descheduled on a loaded machine stops the
+    # fake as it stops the library under test (a lock-step drive does the same),
+    # so the fake's timeouts count only time in which the host could have sent.
+    MAX_PASS_S = 0.01
+
     def _run(self):
-        next_heartbeat = next_telemetry = time.monotonic()
+        now = 0.0
+        next_heartbeat = next_telemetry = now
         alive = 0
+        last_wall = time.monotonic()
         while self.running:
             frame = self.bus.recv(timeout=0.002)
-            now = time.monotonic()
+            wall = time.monotonic()
+            now += min(wall - last_wall, self.MAX_PASS_S)
+            last_wall = wall
             if frame is not None:
                 self._handle(frame, now)
             with self.lock:
