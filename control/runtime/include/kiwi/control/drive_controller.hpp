@@ -113,10 +113,10 @@ class DriveController {
   using Gains = DriveGains<Scalar>;
 
   explicit DriveController(const Gains& gains)
-      : gains_(gains),
-        shaper_(gains.wheel_speeds_from_twist, gains.pitch_radius_m, gains.wheel_speed_limit_rad_s,
+      : shaper_(gains.wheel_speeds_from_twist, gains.pitch_radius_m, gains.wheel_speed_limit_rad_s,
                 gains.twist_accel_limit, gains.twist_jerk_limit, gains.ts_s),
-        drive_limit_v_(gains.resistance_ohm * gains.current_limit_a) {
+        drive_limit_v_(gains.resistance_ohm * gains.current_limit_a),
+        gains_(gains) {
     project_blocks();
     reset();
   }
@@ -379,9 +379,9 @@ class DriveController {
                  std::array<Scalar, 3>{sum(speed), sum(current), sum(integrator)});
   }
 
-  Gains gains_;
-  ReferenceShaper<Scalar> shaper_;
-  Vector drive_limit_v_;  // R·I_max: the drive voltage of the current limit
+  // What every tick reads comes first and the gains (their dense blocks
+  // last) after it, so the tick's loads reach their fields by an immediate
+  // offset (at most 1020 bytes for a float load) from the controller.
   Vector angle_error_rad_;
   Eigen::Matrix<Scalar, 6, 1> dynamics_;  // [ω̂; î]
   Vector integrator_rad_;
@@ -397,6 +397,9 @@ class DriveController {
   std::array<BlockRow<2>, 3> correct_{};         // [e ω i] ← [ν_φ ν_i]
   std::array<BlockRow<1>, 3> correct_angles_{};  // [e ω i] ← ν_φ
   BlockRow<3> feedback_{};                       // u ← [ω̃ ĩ z]
+  ReferenceShaper<Scalar> shaper_;
+  Vector drive_limit_v_;  // R·I_max: the drive voltage of the current limit
+  Gains gains_;
 };
 
 }  // namespace kiwi::control

@@ -24,13 +24,6 @@ using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
 template <typename Scalar>
 struct DriveGains {
   Scalar ts_s{};
-  Eigen::Matrix<Scalar, 3, 6> angle_from_dynamics;      // Ad(φ, [ω i])
-  Eigen::Matrix<Scalar, 3, 3> angle_from_voltage;       // Bd(φ, u)
-  Eigen::Matrix<Scalar, 6, 6> dynamics;                 // Ad([ω i], [ω i])
-  Eigen::Matrix<Scalar, 6, 3> dynamics_from_voltage;    // Bd([ω i], u)
-  Eigen::Matrix<Scalar, 9, 6> observer_gain;            // steady-state Kalman, y = [φ; i]
-  Eigen::Matrix<Scalar, 9, 3> observer_gain_angles;     // steady-state Kalman, y = φ only
-  Eigen::Matrix<Scalar, 3, 9> feedback;                 // LQR over [ω − ω_r, i − i_r, z]
   Eigen::Matrix<Scalar, 3, 3> wheel_speeds_from_twist;  // inverse kinematics
   Eigen::Matrix<Scalar, 3, 3> twist_from_wheel_speeds;  // T_robot
   Eigen::Matrix<Scalar, 3, 3> current_per_wheel_accel;  // diag(n1/k_t)·(Θ_Σ/n1 + M)·n1 … see design.cpp
@@ -45,6 +38,15 @@ struct DriveGains {
   Scalar twist_jerk_limit{};   // m/s³, same norm
   Scalar integrator_limit_rad{};
   Scalar current_limit_a{};
+  // The dense blocks last: the fields every tick reads stay within a load's
+  // immediate offset of the controller (visit_fields fixes the packed order).
+  Eigen::Matrix<Scalar, 3, 6> angle_from_dynamics;    // Ad(φ, [ω i])
+  Eigen::Matrix<Scalar, 3, 3> angle_from_voltage;     // Bd(φ, u)
+  Eigen::Matrix<Scalar, 6, 6> dynamics;               // Ad([ω i], [ω i])
+  Eigen::Matrix<Scalar, 6, 3> dynamics_from_voltage;  // Bd([ω i], u)
+  Eigen::Matrix<Scalar, 9, 6> observer_gain;          // steady-state Kalman, y = [φ; i]
+  Eigen::Matrix<Scalar, 9, 3> observer_gain_angles;   // steady-state Kalman, y = φ only
+  Eigen::Matrix<Scalar, 3, 9> feedback;               // LQR over [ω − ω_r, i − i_r, z]
 };
 
 // Per-wheel cascaded PI (the baseline): current PI inside a speed PI.
