@@ -331,7 +331,8 @@ class DriveController {
   }
 
   // observe() in the wheel-symmetric form; same steps as the dense one.
-  void observe_symmetric(const Input& in) {
+  // Inlined: the form every tick runs pays no second call and register save.
+  [[gnu::always_inline]] void observe_symmetric(const Input& in) {
     const Vector speed = dynamics_.template head<3>();
     const Vector current = dynamics_.template tail<3>();
     const std::array<const Vector*, 3> model_in{&speed, &current, &last_voltage_v_};

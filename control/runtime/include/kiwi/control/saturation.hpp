@@ -63,12 +63,12 @@ Scalar shrink_to_limit(Scalar s, Scalar a, Scalar d, Scalar limit) {
 // settles to) and apply u = h + s·d. A hold current beyond the limit is scaled
 // down first; only when the hold voltage alone exceeds the bus (s = 0) is the
 // voltage vector itself scaled down.
+// Inlined into the tick: its arguments and result then stay in registers.
 template <typename Scalar>
-SaturationResult<Scalar> limit_keeping_torque_direction(const Eigen::Matrix<Scalar, 3, 1>& demand_v,
-                                                        const Eigen::Matrix<Scalar, 3, 1>& back_emf_v,
-                                                        const Eigen::Matrix<Scalar, 3, 1>& hold_drive_v,
-                                                        const Eigen::Matrix<Scalar, 3, 1>& drive_limit_v,
-                                                        Scalar bus_v) {
+[[gnu::always_inline]] inline SaturationResult<Scalar> limit_keeping_torque_direction(
+    const Eigen::Matrix<Scalar, 3, 1>& demand_v, const Eigen::Matrix<Scalar, 3, 1>& back_emf_v,
+    const Eigen::Matrix<Scalar, 3, 1>& hold_drive_v, const Eigen::Matrix<Scalar, 3, 1>& drive_limit_v,
+    Scalar bus_v) {
   // Nothing to limit (most ticks): every wheel's demand within the bus, its
   // drive part within the current limit and the hold current too, which is
   // s = 1 and no scaling below.
