@@ -14,10 +14,10 @@
 # so a regression fails ...closed-loop.instruction_ceiling, measured with every
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
-set(KIWI_TICK_CEILING_float 2034 1958)  # measured: worst 1910, mean 1840 (+6.5 %, +6.4 %: never loosened)
+set(KIWI_TICK_CEILING_float 2014 1938)  # measured: worst 1831, mean 1762 (+10 %)
 set(KIWI_TICK_CEILING_fixed 19536 17402)  # measured: worst 17760, mean 15869 (+10 %, +9.7 %)
 # The worst CAN poll (frames in, telemetry out), the same way: measured + 10 %.
-set(KIWI_CAN_POLL_CEILING_float 1576)  # measured: worst 1433
+set(KIWI_CAN_POLL_CEILING_float 1566)  # measured: worst 1424
 set(KIWI_CAN_POLL_CEILING_fixed 1963)  # measured: worst 1785
 
 function(kiwi_emulated_images controller)
