@@ -271,6 +271,15 @@ TEST_GROUP(GainUpload) {
     send(bytes, 0, kFrames);
     return ask(request_of(GainUploadOperation::commit));
   }
+  // The upload as a drive started on this flash finds it.
+  GainUpload after_restart() {
+    GainUpload restarted{GainUploadTarget{kTickPeriodUs, true}};
+    ParameterStore reopened{flash};
+    Parameters parameters;
+    reopened.load(parameters);
+    restarted.load(reopened);
+    return restarted;
+  }
   protocol::GainUploadStatus last_status() {
     for (auto it = can.sent().rbegin(); it != can.sent().rend(); ++it) {
       protocol::GainUploadStatus status;
@@ -404,11 +413,7 @@ TEST(GainUpload, AStoredSetOfAnotherFieldLayoutIsNotLoadedAtStart) {
   GainPayload reordered = payload;
   put_u32(&reordered[8], kiwi::firmware::kGainLayoutSignature + 1U);
   CHECK(store.save_gains(reordered.data(), reordered.size(), crc_of(reordered)));
-  GainUpload restarted{GainUploadTarget{kTickPeriodUs, true}};
-  ParameterStore reopened{flash};
-  Parameters parameters;
-  reopened.load(parameters);
-  restarted.load(reopened);
+  GainUpload restarted = after_restart();
   CHECK_FALSE(restarted.has_stored());
   LONGS_EQUAL(0, restarted.stored_crc());
   CHECK(restarted.reason() == GainUploadReason::layout);
@@ -464,11 +469,7 @@ TEST(GainUpload, ARefusedUploadLeavesTheStoredSetInUse) {
   const GainPayload other = payload_for(kTickPeriodUs, 2.5F);
   CHECK_FALSE(upload_all(other, crc_of(other) + 1U));
   LONGS_EQUAL(crc_of(payload), upload.stored_crc());
-  GainUpload restarted{GainUploadTarget{kTickPeriodUs, true}};
-  ParameterStore reopened{flash};
-  Parameters parameters;
-  reopened.load(parameters);
-  restarted.load(reopened);
+  GainUpload restarted = after_restart();
   CHECK(restarted.has_stored());
   LONGS_EQUAL(crc_of(payload), restarted.stored_crc());
 }

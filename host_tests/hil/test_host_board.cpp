@@ -1,9 +1,11 @@
 // The host board's HAL pieces that need no CAN bus: file-backed flash,
 // simulated and timerfd tick sources, the clocks, the watchdog, the driver lines.
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <array>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -283,21 +285,32 @@ TEST(TickCostCounter, CostsAddUpAcrossReadings) {
 }
 
 TEST_GROUP(HostWatchdog) {
+  static constexpr std::uint32_t kTimeoutMs = 50;
+  static constexpr int kKicks = 20;
   std::string marker = temporary_path("kiwi-watchdog-");
   void teardown() override {
     std::remove(marker.c_str());
   }
 
-  int status_of_child_that_sleeps(int kicks) {
+  static std::uint64_t process_cpu_ns() {
+    timespec now{};
+    ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+    return static_cast<std::uint64_t>(now.tv_sec) * 1'000'000'000U + static_cast<std::uint64_t>(now.tv_nsec);
+  }
+  // Work as a stuck main loop does: burns CPU time.
+  static void spin_for_cpu_ms(std::uint64_t milliseconds) {
+    const std::uint64_t until = process_cpu_ns() + milliseconds * 1'000'000U;
+    while (process_cpu_ns() < until) {
+    }
+  }
+  // The exit status of a child that starts the watchdog and runs `body`.
+  template <typename Body>
+  int status_of_child(Body body) {
     const pid_t child = ::fork();
     if (child == 0) {
       kiwi::board::HostWatchdog watchdog{marker.c_str()};
-      watchdog.start(50);
-      for (int i = 0; i < kicks; ++i) {
-        ::usleep(10'000);
-        watchdog.kick();
-      }
-      ::usleep(kicks > 0 ? 0 : 1'000'000);
+      watchdog.start(kTimeoutMs);
+      body(watchdog);
       ::_exit(0);
     }
     int status = 0;
@@ -306,18 +319,28 @@ TEST_GROUP(HostWatchdog) {
   }
 };
 
-TEST(HostWatchdog, AnUnkickedWatchdogEndsTheProcessAndTheNextStartKnows) {
-  LONGS_EQUAL(kiwi::board::HostWatchdog::kExitStatus, status_of_child_that_sleeps(0));
+TEST(HostWatchdog, ASpinningProcessThatDoesNotKickEndsAndTheNextStartKnows) {
+  LONGS_EQUAL(kiwi::board::HostWatchdog::kExitStatus,
+              status_of_child([](kiwi::board::HostWatchdog&) { spin_for_cpu_ms(20 * kTimeoutMs); }));
   kiwi::board::HostWatchdog after_reset{marker.c_str()};
   CHECK(after_reset.caused_last_reset());
   kiwi::board::HostWatchdog after_clean_start{marker.c_str()};
   CHECK_FALSE(after_clean_start.caused_last_reset());
 }
 
-TEST(HostWatchdog, KickingKeepsTheProcessAlive) {
-  LONGS_EQUAL(0, status_of_child_that_sleeps(20));
+TEST(HostWatchdog, KickingKeepsAWorkingProcessAlive) {
+  LONGS_EQUAL(0, status_of_child([](kiwi::board::HostWatchdog& watchdog) {
+                for (int i = 0; i < kKicks; ++i) {
+                  spin_for_cpu_ms(kTimeoutMs / 5);
+                  watchdog.kick();
+                }
+              }));
   kiwi::board::HostWatchdog next{marker.c_str()};
   CHECK_FALSE(next.caused_last_reset());
+}
+
+TEST(HostWatchdog, TimeSpentDescheduledOrAsleepIsNotCounted) {
+  LONGS_EQUAL(0, status_of_child([](kiwi::board::HostWatchdog&) { ::usleep(10 * kTimeoutMs * 1000); }));
 }
 
 TEST_GROUP(HostDriverLines){};

@@ -53,7 +53,7 @@ void HostWatchdog::start(std::uint32_t timeout_ms) {
   sigevent event{};
   event.sigev_notify = SIGEV_SIGNAL;
   event.sigev_signo = SIGALRM;
-  if (::timer_create(CLOCK_MONOTONIC, &event, &g_timer) != 0) {
+  if (::timer_create(CLOCK_PROCESS_CPUTIME_ID, &event, &g_timer) != 0) {
     return;
   }
   timeout_ms_ = timeout_ms;

@@ -1,7 +1,10 @@
 // Host stand-ins for the board's simple peripherals.
-// - HostWatchdog: a CLOCK_MONOTONIC POSIX timer; when it expires without a
-//   kick the process prints why and exits with status 86, like a reset. A
-//   marker file (optional) lets the next start report caused_last_reset().
+// - HostWatchdog: a POSIX timer on the process's CPU time; when it expires
+//   without a kick the process prints why and exits with status 86, like a
+//   reset. CPU time, because a board's watchdog counts time in which the
+//   board runs: a process descheduled on a busy host is not hung, one that
+//   spins without kicking is. A marker file (optional) lets the next start
+//   report caused_last_reset().
 // - HostDriverLines: the gate driver's enable output and fault input as
 //   plain state a simulator or test can set.
 #pragma once
