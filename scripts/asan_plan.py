@@ -1,6 +1,6 @@
 """The host-asan run plan (scripts/asan): reads CTest's JSON listing of the
 selected tests on stdin and prints three lines: the build targets their
-commands need, a regex selecting exactly those tests, and their number.
+commands (and environments) need, a regex selecting exactly those tests, and their number.
 
 usage: ctest --show-only=json-v1 ... | asan_plan.py BUILD_DIR
 """
@@ -21,8 +21,13 @@ for directory, _, files in os.walk(build):
 tests, targets = [], set()
 for test in data["tests"]:
     tests.append(test["name"])
-    # Programs named on the command line, also inside a "sh -c '...'" string.
-    for arg in test.get("command") or declared.get(test["name"], []):
+    # Programs named on the command line, also inside a "sh -c '...'" string,
+    # and those handed over in the test's environment (NAME=program).
+    words = list(test.get("command") or declared.get(test["name"], []))
+    for prop in test.get("properties", []):
+        if prop.get("name") == "ENVIRONMENT":
+            words += [value.split("=", 1)[1] for value in prop["value"] if "=" in value]
+    for arg in words:
         for word in shlex.split(arg) if " " in arg else [arg]:
             path = os.path.realpath(word) if os.path.isabs(word) else ""
             if path.startswith(build + os.sep):
