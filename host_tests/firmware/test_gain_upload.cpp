@@ -695,6 +695,15 @@ protocol::GainUploadStatus last_status(Harness& h) {
   return status;
 }
 
+// An enable from switch on disabled stops in switched_on, the compiled-in set untouched.
+void check_enable_refused_on_compiled_set(Harness& h) {
+  h.command(kiwi::firmware::StateCommandCode::shutdown);
+  h.command(kiwi::firmware::StateCommandCode::switch_on);
+  h.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
+  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
+}
+
 void select_gain_set(Harness& h, int gain_set) {
   CHECK(h.parameter(protocol::ParameterOperation::write, ParameterIndex::gain_set, gain_set * 1000).status ==
         static_cast<std::uint8_t>(kiwi::firmware::ParameterStatus::ok));
@@ -764,11 +773,7 @@ TEST(GainUploadInTheDrive, ARefusedUploadIsNeverApplied) {
   select_gain_set(h, GainUpload::kSlot);
   upload_over_can(h, payload, crc_of(payload) ^ 0x80U);
   CHECK_FALSE(h.app().gains().upload().has_stored());
-  h.command(kiwi::firmware::StateCommandCode::shutdown);
-  h.command(kiwi::firmware::StateCommandCode::switch_on);
-  h.command(kiwi::firmware::StateCommandCode::enable_operation);
-  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
-  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
+  check_enable_refused_on_compiled_set(h);
 }
 
 TEST(GainUploadInTheDrive, TheStoredSetSurvivesARestart) {
@@ -796,11 +801,7 @@ TEST(GainUploadInTheDrive, AStoredSetOfAnotherFieldLayoutIsNeverRunAfterARestart
   }
   h.restart();
   CHECK_FALSE(h.app().gains().upload().has_stored());
-  h.command(kiwi::firmware::StateCommandCode::shutdown);
-  h.command(kiwi::firmware::StateCommandCode::switch_on);
-  h.command(kiwi::firmware::StateCommandCode::enable_operation);
-  CHECK(h.app().state() == kiwi::firmware::DriveState::switched_on);
-  DOUBLES_EQUAL(-1.0, h.controller.built_with_resistance_ohm, 0.0);
+  check_enable_refused_on_compiled_set(h);
 }
 
 TEST(GainUploadInTheDrive, TheCommitIsWrittenInTheMainLoopAndAnsweredAfter) {
