@@ -57,8 +57,8 @@ class GainSets final : public StoreWriter {
       job.queue(*this);
     }
     if (operation == protocol::GainUploadOperation::status) {
-      send_in_use(out,
-                  message.request_id);  // after the status: a host waiting for either sees its own answer
+      // After the status: a host waiting for either sees its own answer.
+      send_in_use(out, message.request_id);
     }
     return accepted;
   }
