@@ -13,3 +13,10 @@ if(CLANG_FORMAT)
   add_test(NAME format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(format PROPERTIES LABELS "lint")
 endif()
+# scripts/lint's clang-tidy result cache reuses only clean results of unchanged input.
+find_program(CLANG_TIDY clang-tidy)
+if(CLANG_TIDY AND EXISTS /usr/bin/python3)
+  add_test(NAME lint.tidy-cache COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/lint_tidy_cache_test.py
+                                        ${PROJECT_SOURCE_DIR})
+  set_tests_properties(lint.tidy-cache PROPERTIES LABELS "lint" TIMEOUT 300)
+endif()
