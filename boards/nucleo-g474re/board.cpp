@@ -4,6 +4,7 @@
 
 #include "board_config.hpp"
 #include "core_registers.hpp"
+#include "flash_ecc.hpp"
 #include "pin_map.hpp"
 #include "registers.hpp"
 
@@ -470,6 +471,8 @@ void flush_data_cache() {
   mmio::write(kFlash.ACR_DCEN, 1);
 }
 
+FlashReadErrors g_flash_read_errors;
+
 bool parameter_pages_available(std::size_t page) {
   return page < hal::FlashPages::kPageCount && is_set(kFlash.OPTR_DBANK);
 }
@@ -533,6 +536,10 @@ bool ParameterFlash::read(std::size_t page, std::size_t offset, std::uint8_t* by
   std::memcpy(
       bytes, reinterpret_cast<const void*>(parameter_page_address(static_cast<std::uint32_t>(page)) + offset),
       count);
+  asm volatile("dsb\n isb" ::: "memory");  // the NMI of a double ECC error is taken before the check
+  if (g_flash_read_errors.take(page, offset, count)) {
+    return false;  // a double word torn by a power cut: the store uses the other page
+  }
   writer_.overlay(page, offset, bytes, count);
   return true;
 }
@@ -638,6 +645,21 @@ CycleClock& clock() {
   return g_cycle_clock;
 }
 
+// A double ECC error in the parameter pages fails the read that caused it
+// (flash_ecc.hpp). Anything else stops the bridges and waits for the
+// watchdog's reset.
+void on_nmi() {
+  const std::uint32_t eccr = mmio::read(kFlash.ECCR);
+  if (g_flash_read_errors.on_nmi(eccr)) {
+    mmio::write(kFlash.ECCR, kFlash.ECCR_ECCD.set() | kFlash.ECCR_ECCD2.set());  // rc_w1; ECCCIE stays 0
+    return;
+  }
+  g_drive_stage.set_enable(false);
+  g_drive_stage.set_mode(hal::BridgeMode::coast);
+  for (;;) {
+  }
+}
+
 void exit(int status) {
   g_drive_stage.set_enable(false);
   g_drive_stage.set_mode(hal::BridgeMode::coast);
@@ -648,6 +670,10 @@ void exit(int status) {
 }
 
 }  // namespace kiwi::board
+
+extern "C" void NMI_Handler() {
+  kiwi::board::on_nmi();
+}
 
 extern "C" void TIM1_UP_TIM16_IRQHandler() {
   if (kiwi::board::g_tick != nullptr) {

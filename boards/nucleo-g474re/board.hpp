@@ -140,5 +140,7 @@ VcpConsole& console();
 CycleClock& clock();
 // Bridges off, then waits for the watchdog (or a debugger).
 [[noreturn]] void exit(int status);
+// The NMI's work: returns only for a double ECC error in the parameter pages.
+void on_nmi();
 
 }  // namespace kiwi::board

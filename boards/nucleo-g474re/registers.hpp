@@ -88,6 +88,12 @@ KIWI_MMIO_LAYOUT(Rcc, KIWI_G474_RCC);
   FIELD(CR, BKER, 11, 1)            \
   FIELD(CR, START, 16, 1)           \
   FIELD(CR, LOCK, 31, 1)            \
+  REG(ECCR, 0x18)                   \
+  FIELD(ECCR, ADDR_ECC, 0, 19)      \
+  FIELD(ECCR, BK_ECC, 21, 1)        \
+  FIELD(ECCR, SYSF_ECC, 22, 1)      \
+  FIELD(ECCR, ECCD2, 29, 1)         \
+  FIELD(ECCR, ECCD, 31, 1)          \
   REG(OPTR, 0x20)                   \
   FIELD(OPTR, DBANK, 22, 1)
 KIWI_MMIO_LAYOUT(Flash, KIWI_G474_FLASH);

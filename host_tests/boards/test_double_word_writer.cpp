@@ -1,6 +1,7 @@
 // The G474 parameter-flash write path (DoubleWordWriter) on a model of ECC
-// flash that refuses to program a double word twice, and the firmware's
-// parameter store running on top of it.
+// flash that refuses to program a double word twice and whose torn double
+// words raise the NMI when read, and the firmware's parameter store running on
+// top of it (the board's read path: flash_ecc.hpp).
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -8,7 +9,9 @@
 #include "kiwi/firmware/parameter_store.hpp"
 #include "kiwi/firmware/parameters.hpp"
 #include "kiwi/hal/storage.hpp"
+#include "nucleo-g474re/board_config.hpp"
 #include "nucleo-g474re/double_word_writer.hpp"
+#include "nucleo-g474re/flash_ecc.hpp"
 
 // CppUTest last: it redefines new.
 #include "CppUTest/TestHarness.h"
@@ -25,12 +28,35 @@ class EccFlashModel {
   void erase_all() {
     bytes_.fill(0xFF);
     programmed_.fill(false);
+    torn_.fill(false);
   }
   void erase(std::size_t page) {
     std::memset(bytes_.data() + page * kPageBytes, 0xFF, kPageBytes);
     for (std::size_t i = 0; i < kPageBytes / 8; ++i) {
       programmed_[page * kPageBytes / 8 + i] = false;
+      torn_[page * kPageBytes / 8 + i] = false;
     }
+  }
+  // A power cut while this double word was programmed: its ECC cannot correct it.
+  void tear(std::size_t page, std::size_t offset) {
+    torn_[(page * kPageBytes + offset) / 8] = true;
+    bytes_[page * kPageBytes + offset] ^= 0x81;
+  }
+  // FLASH_ECCR after a read of [offset, offset + count), as the NMI finds it; 0 if no torn word was read.
+  [[nodiscard]] std::uint32_t ecc_register_after_read(std::size_t page, std::size_t offset,
+                                                      std::size_t count) const {
+    for (std::size_t at = offset & ~std::size_t{7}; at < offset + count; at += 8) {
+      if (torn_[(page * kPageBytes + at) / 8]) {
+        return ecc_double_error_in_bank_2((kiwi::board::g474::kParameterFirstPage * kPageBytes) +
+                                          page * kPageBytes + at);
+      }
+    }
+    return 0;
+  }
+  static std::uint32_t ecc_double_error_in_bank_2(std::size_t bank_offset) {
+    using kiwi::board::g474::kFlash;
+    return kFlash.ECCR_ECCD.set() | kFlash.ECCR_BK_ECC.set() |
+           kFlash.ECCR_ADDR_ECC(static_cast<std::uint32_t>(bank_offset));
   }
   bool program(std::size_t page, std::size_t offset, const std::uint8_t* bytes) {
     ++programs_;
@@ -53,6 +79,7 @@ class EccFlashModel {
  private:
   std::array<std::uint8_t, 2 * kPageBytes> bytes_{};
   std::array<bool, 2 * kPageBytes / 8> programmed_{};
+  std::array<bool, 2 * kPageBytes / 8> torn_{};
   int programs_ = 0;
   int reprograms_ = 0;
 };
@@ -78,6 +105,13 @@ class ModelFlashPages final : public kiwi::hal::FlashPages {
   }
   bool read(std::size_t page, std::size_t offset, std::uint8_t* bytes, std::size_t count) const override {
     std::memcpy(bytes, flash_.page(page) + offset, count);
+    const std::uint32_t eccr = flash_.ecc_register_after_read(page, offset, count);
+    if (eccr != 0 && !errors_.on_nmi(eccr)) {
+      FAIL_TEST("a double ECC error in the parameter pages was taken as unrecoverable");
+    }
+    if (errors_.take(page, offset, count)) {
+      return false;
+    }
     writer_.overlay(page, offset, bytes, count);
     return true;
   }
@@ -85,6 +119,7 @@ class ModelFlashPages final : public kiwi::hal::FlashPages {
  private:
   EccFlashModel& flash_;
   Writer writer_{&program_into_model};
+  mutable kiwi::board::g474::FlashReadErrors errors_;  // the board's: set from the NMI
 };
 
 std::array<std::uint8_t, 64> counting_bytes() {
@@ -178,4 +213,121 @@ TEST(NucleoG474ParameterFlash, TheParameterStoreSavesAndLoadsThroughTheDoubleWor
   CHECK_TRUE(result.loaded);
   LONGS_EQUAL(2, result.sequence);
   CHECK_TRUE(loaded.values() == saved.values());
+}
+
+namespace {
+// The page the store wrote its first record to (the other page stays erased).
+std::size_t written_page(const EccFlashModel& flash) {
+  return flash.page(0)[0] != 0xFF ? 0 : 1;
+}
+}  // namespace
+
+TEST(NucleoG474ParameterFlash, ATornDoubleWordInTheNewestRecordLoadsTheRecordBefore) {
+  ModelFlashPages pages(flash);
+  kiwi::firmware::ParameterStore store(pages);
+  kiwi::firmware::Parameters first;
+  CHECK_TRUE(first.write(0, 5000) == kiwi::firmware::ParameterStatus::ok);
+  CHECK_TRUE(store.save(first));
+  const std::size_t first_page = written_page(flash);
+  kiwi::firmware::Parameters second;
+  CHECK_TRUE(second.write(0, 6000) == kiwi::firmware::ParameterStatus::ok);
+  CHECK_TRUE(store.save(second));
+  flash.tear(1 - first_page, 144);  // the double word of the CRC and the commit word
+
+  ModelFlashPages reopened(flash);
+  kiwi::firmware::ParameterStore fresh(reopened);
+  kiwi::firmware::Parameters loaded;
+  const auto result = fresh.load(loaded);
+  CHECK_TRUE(result.loaded);
+  LONGS_EQUAL(1, result.sequence);
+  CHECK_TRUE(loaded.values() == first.values());
+}
+
+TEST(NucleoG474ParameterFlash, ATornDoubleWordInTheOlderRecordStillLoadsTheNewest) {
+  ModelFlashPages pages(flash);
+  kiwi::firmware::ParameterStore store(pages);
+  kiwi::firmware::Parameters first;
+  CHECK_TRUE(store.save(first));
+  const std::size_t first_page = written_page(flash);
+  kiwi::firmware::Parameters second;
+  CHECK_TRUE(second.write(0, 6000) == kiwi::firmware::ParameterStatus::ok);
+  CHECK_TRUE(store.save(second));
+  flash.tear(first_page, 0);
+
+  ModelFlashPages reopened(flash);
+  kiwi::firmware::ParameterStore fresh(reopened);
+  kiwi::firmware::Parameters loaded;
+  const auto result = fresh.load(loaded);
+  CHECK_TRUE(result.loaded);
+  LONGS_EQUAL(2, result.sequence);
+  CHECK_TRUE(loaded.values() == second.values());
+}
+
+TEST(NucleoG474ParameterFlash, TheNextSaveOverwritesTheTornPageAndLoads) {
+  ModelFlashPages pages(flash);
+  kiwi::firmware::ParameterStore store(pages);
+  kiwi::firmware::Parameters first;
+  CHECK_TRUE(store.save(first));
+  const std::size_t first_page = written_page(flash);
+  CHECK_TRUE(store.save(first));
+  flash.tear(1 - first_page, 8);
+
+  ModelFlashPages reopened(flash);
+  kiwi::firmware::ParameterStore fresh(reopened);
+  kiwi::firmware::Parameters loaded;
+  CHECK_TRUE(fresh.load(loaded).loaded);
+  kiwi::firmware::Parameters third;
+  CHECK_TRUE(third.write(0, 7000) == kiwi::firmware::ParameterStatus::ok);
+  CHECK_TRUE(fresh.save(third));  // onto the torn page: its erase clears the ECC error
+  ModelFlashPages again(flash);
+  kiwi::firmware::ParameterStore restarted(again);
+  const auto result = restarted.load(loaded);
+  CHECK_TRUE(result.loaded);
+  LONGS_EQUAL(2, result.sequence);
+  CHECK_TRUE(loaded.values() == third.values());
+}
+
+TEST_GROUP(NucleoG474FlashEcc){
+    static std::uint32_t double_error_at(std::uint32_t page_in_bank_2,
+                                         std::uint32_t offset){using kiwi::board::g474::kFlashPageBytes;
+return EccFlashModel::ecc_double_error_in_bank_2(page_in_bank_2 * kFlashPageBytes + offset);
+}
+}
+;
+
+TEST(NucleoG474FlashEcc, ADoubleErrorInAParameterPageNamesItsPageAndDoubleWord) {
+  using kiwi::board::g474::kParameterFirstPage;
+  const auto first = kiwi::board::g474::decode_ecc_register(double_error_at(kParameterFirstPage, 0x18));
+  CHECK_TRUE(first.parameter_page);
+  LONGS_EQUAL(0, first.page);
+  LONGS_EQUAL(0x18, first.offset);
+  const auto last = kiwi::board::g474::decode_ecc_register(double_error_at(kParameterFirstPage + 1, 2040));
+  CHECK_TRUE(last.parameter_page);
+  LONGS_EQUAL(1, last.page);
+  LONGS_EQUAL(2040, last.offset);
+}
+
+TEST(NucleoG474FlashEcc, ErrorsOutsideTheParameterPagesAreNotRecoverable) {
+  using kiwi::board::g474::kFlash;
+  using kiwi::board::g474::kParameterFirstPage;
+  kiwi::board::g474::FlashReadErrors errors;
+  const std::uint32_t in_parameters = double_error_at(kParameterFirstPage, 0);
+  CHECK_FALSE(errors.on_nmi(in_parameters & ~kFlash.ECCR_BK_ECC.set()));       // the image, bank 1
+  CHECK_FALSE(errors.on_nmi(in_parameters | kFlash.ECCR_SYSF_ECC.set()));      // system memory
+  CHECK_FALSE(errors.on_nmi(double_error_at(kParameterFirstPage - 1, 2040)));  // the page before
+  CHECK_FALSE(errors.on_nmi(in_parameters & ~kFlash.ECCR_ECCD.set()));         // no ECC error: another NMI
+  CHECK_TRUE(errors.on_nmi(in_parameters));
+}
+
+TEST(NucleoG474FlashEcc, AnErrorFailsOnlyTheReadItHit) {
+  using kiwi::board::g474::kParameterFirstPage;
+  kiwi::board::g474::FlashReadErrors errors;
+  CHECK_FALSE(errors.take(0, 0, 152));
+  CHECK_TRUE(errors.on_nmi(double_error_at(kParameterFirstPage, 144)));
+  CHECK_TRUE(errors.take(0, 148, 4));
+  CHECK_FALSE(errors.take(0, 148, 4));  // taken once
+  CHECK_TRUE(errors.on_nmi(double_error_at(kParameterFirstPage, 144)));
+  CHECK_FALSE(errors.take(1, 144, 8));  // the other page
+  CHECK_TRUE(errors.on_nmi(double_error_at(kParameterFirstPage, 144)));
+  CHECK_FALSE(errors.take(0, 152, 8));  // the next double word
 }
