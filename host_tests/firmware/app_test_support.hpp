@@ -140,6 +140,9 @@ class AppHarness {
     CHECK(app().state() == DriveState::operation_enabled);
   }
 
+  // Frames lost on the bus: the next motion frame's alive counter jumps by count + 1.
+  void lose_motion_frames(int count) { alive_ = static_cast<std::uint8_t>(alive_ + count); }
+
   void twist(float xi_dot, float eta_dot, float omega) {
     protocol::TwistCommand message;
     message.xi_dot_m_s = xi_dot;

@@ -72,6 +72,15 @@ TEST(FrameDispatcher, AliveCounterGoingBackwards) {
   check_ignored(&kiwi::firmware::BadInputCounters::stale_alive);
 }
 
+TEST(FrameDispatcher, AfterABurstOfLostFramesTheCommanderIsFollowedFromItsNextFrame) {
+  h.lose_motion_frames(20);  // its counter jumps by 21, more than the 8 one frame may skip
+  h.hold_twist(0.2F, 0.0F, 0.0F, kReachSpeedTicks);
+  CHECK(h.app().state() == DriveState::operation_enabled);
+  DOUBLES_EQUAL(0.2, h.controller.last_twist(0), 1e-6);
+  LONGS_EQUAL(1, h.app().bad_input().stale_alive);  // only the frame after the gap
+  LONGS_EQUAL(1, h.app().bad_input().total());
+}
+
 TEST(FrameDispatcher, IllegalStateCommand) {
   h.command(StateCommandCode::fault_reset);  // not in fault
   check_ignored(&kiwi::firmware::BadInputCounters::wrong_state);

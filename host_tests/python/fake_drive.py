@@ -208,6 +208,8 @@ class FakeDrive:
             return
         alive = int(values["alive_counter"])
         if self.last_alive is not None and not 1 <= (alive - self.last_alive) % 256 <= 8:
+            if 8 < (alive - self.last_alive) % 256 < 128:
+                self.last_alive = alive  # a jump: the next frame in sequence is followed
             return
         self.last_alive = alive
         self.last_motion_s = now

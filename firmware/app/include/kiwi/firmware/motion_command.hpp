@@ -56,6 +56,12 @@ class MotionCommand {
       const auto advance = static_cast<std::uint8_t>(alive - last_alive_);
       if (advance == 0 || advance > kMaxAliveAdvance) {
         count(bad_input.stale_alive);
+        // A longer jump forward (more frames lost than a frame may skip) is
+        // refused, and the next frame after it is in sequence again: else one
+        // burst of lost frames locks the commander out until its counter wraps.
+        if (advance != 0 && advance < kBackwards) {
+          last_alive_ = alive;
+        }
         return false;
       }
     }
@@ -130,6 +136,7 @@ class MotionCommand {
 
  private:
   static constexpr std::uint8_t kMaxAliveAdvance = 8;
+  static constexpr std::uint8_t kBackwards = 128;  // an advance from here on is a step back (mod 256)
 
   protocol::DriveMode mode_ = protocol::DriveMode::twist;
   Vector3f target_ = Vector3f::Zero();
