@@ -162,15 +162,122 @@ std::vector<int> friction_sign(const std::vector<double>& speed, std::ptrdiff_t 
   return sign;
 }
 
+// A capture decimated below the PWM rate cannot resolve the electrical time
+// constant (about 0.1 ms): a tick later the current has settled. Where the
+// voltage was held for the tick before too, the sample's current is the
+// settled one, u = R i + (k_e/n1) ω + L di/dt, with L di/dt (driven by the
+// slow speed change, about 1 % of u in a transient) taken from the base
+// file's L, and the current-sense offset from the quiet lead-in. R and k_e
+// come out; L stays the base file's (the report says so).
+// A phase can join several runs, each recorded from rest after its quiet
+// lead-in (the drive's captures: a phase longer than its buffer, or several
+// motions). Where a run ended still moving and the next starts at rest the
+// signals jump, so the filters are wrong within their support of the seam:
+// seam[k] marks those samples. A seam is a driven sample followed by at least
+// kQuietTicks samples at 0 V on every motor and then driven ones again (a
+// phase's trailing rest is none).
+std::vector<bool> near_seams(const std::vector<CaptureSample>& samples, std::ptrdiff_t half_width) {
+  const auto n = static_cast<std::ptrdiff_t>(samples.size());
+  const auto quiet = [&samples](std::ptrdiff_t k) {
+    const auto& v = samples[static_cast<std::size_t>(k)].voltage_v;
+    return v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0;
+  };
+  std::vector<bool> seam(samples.size(), false);
+  for (std::ptrdiff_t b = 1; b < n; ++b) {
+    if (quiet(b - 1) || !quiet(b)) {
+      continue;
+    }
+    std::ptrdiff_t end = b;
+    while (end < n && quiet(end)) {
+      ++end;
+    }
+    if (end - b >= static_cast<std::ptrdiff_t>(kQuietTicks) && end < n) {
+      for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(0, b - half_width - 1);
+           k <= std::min(n - 1, b + half_width + 1); ++k) {
+        seam[static_cast<std::size_t>(k)] = true;
+      }
+    }
+  }
+  return seam;
+}
+
+void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, const model::Parameters& base,
+                                 const FitSettings& settings, double period, Identification& out) {
+  const std::array<double, 3> offsets = quiet_offsets(samples, "electrical");
+  const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
+  const signals::Kernel kernel = signals::make_kernel(settings.electrical_speed_sigma_s / period);
+  const auto n = static_cast<std::ptrdiff_t>(samples.size());
+  const std::ptrdiff_t first = std::max<std::ptrdiff_t>(2, kernel.half_width);
+  const std::ptrdiff_t last = n - 1 - kernel.half_width;
+  const std::vector<bool> seam = near_seams(samples, kernel.half_width + 2);
+  for (std::size_t w = 0; w < 3; ++w) {
+    const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
+    double mean_i = 0.0;
+    for (double i : sig.current_a) {
+      mean_i += i;
+    }
+    mean_i /= static_cast<double>(n);
+    double var_i = 0.0;
+    for (double i : sig.current_a) {
+      var_i += (i - mean_i) * (i - mean_i);
+    }
+    if (std::sqrt(var_i / static_cast<double>(n)) < settings.min_current_std_a) {
+      throw Refusal(
+          "electrical phase, " + motor_label(w) +
+          ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
+    }
+    std::vector<std::ptrdiff_t> rows;
+    for (std::ptrdiff_t k = first; k < last; ++k) {
+      const double held = samples[static_cast<std::size_t>(k - 1)].voltage_v[w];
+      const double before = samples[static_cast<std::size_t>(k - 2)].voltage_v[w];
+      if (std::fabs(held - before) <= 0.02 * std::fabs(held) + 0.05 && !seam[static_cast<std::size_t>(k)]) {
+        rows.push_back(k);
+      }
+    }
+    if (rows.size() < 200) {
+      throw Refusal("electrical phase: too few samples with the voltage held (" +
+                    std::to_string(rows.size()) + "); hold each level longer");
+    }
+    const double inductance = base.motors[w].inductance_h;
+    Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), 2);
+    Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      const auto k = static_cast<std::size_t>(rows[r]);
+      const auto i = static_cast<Eigen::Index>(r);
+      // A settled current, the tick's one sample or its mean alike, belongs to
+      // the back-EMF of the speed at the sample (on kiwi-fw's 1 kHz tick, the
+      // one sample: at k - 0.5 R came out 0.7-11 % high).
+      x(i, 0) = sig.current_a[k];
+      x(i, 1) = signals::filter_at(sig.angle_rad, kernel, static_cast<double>(k), 1, period);
+      y(i) = samples[k - 1].voltage_v[w] - inductance * (sig.current_a[k] - sig.current_a[k - 1]) / period;
+    }
+    const LeastSquaresResult fit = least_squares(x, y);
+    const std::string name = "electrical " + motor_label(w);
+    check_conditioning(fit, name, settings);
+    if (!(fit.theta(0) > 0.0) || !(fit.theta(1) > 0.0)) {
+      throw Refusal(name + ": non-physical estimate (R " + format(fit.theta(0)) + " Ohm, k_e/n1 " +
+                    format(fit.theta(1)) +
+                    " V*s/rad): the current does not follow the voltage and the speed");
+    }
+    auto& motor = out.motors[w];
+    motor.resistance_ohm = {fit.theta(0), fit.standard_error(0)};
+    motor.inductance_h = {inductance, 0.0};
+    motor.speed_constant_v_s_per_rad = {fit.theta(1) * base.gear_ratio,
+                                        fit.standard_error(1) * base.gear_ratio};
+    motor.current_offset_a = offsets[w];
+    out.regressions.push_back({name, rows.size(), fit.condition_number, fit.residual_rms});
+  }
+}
+
 void fit_electrical(const std::vector<CaptureSample>& samples, const model::Parameters& base,
                     const FitSettings& settings, Identification& out) {
   const double period = period_of(samples, "electrical");
-  if (is_decimated(period)) {
-    throw Refusal("electrical phase: recorded every " + format(period * 1e6) +
-                  " us; the electrical time constant needs the PWM rate (" + format(kPwmPeriodS * 1e6) +
-                  " us)");
-  }
+  out.electrical_period_s = period;
   check_excitation(samples, base, settings, "electrical");
+  if (is_decimated(period)) {
+    fit_electrical_quasi_static(samples, base, settings, period, out);
+    return;
+  }
   const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
   const signals::Kernel kernel = signals::make_kernel(settings.electrical_speed_sigma_s / period);
   const auto n = static_cast<std::ptrdiff_t>(samples.size());
@@ -178,6 +285,13 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
   const std::ptrdiff_t last = n - 2 - kernel.half_width;
   if (last - first < 200) {
     throw Refusal("electrical phase: too short (" + std::to_string(n) + " ticks)");
+  }
+  const std::vector<bool> seam = near_seams(samples, kernel.half_width + 1);
+  std::vector<std::ptrdiff_t> rows;
+  for (std::ptrdiff_t k = first; k < last; ++k) {
+    if (!seam[static_cast<std::size_t>(k)]) {
+      rows.push_back(k);
+    }
   }
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, 0.0, period);
@@ -195,11 +309,11 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
           "electrical phase, " + motor_label(w) +
           ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
     }
-    const auto rows = static_cast<Eigen::Index>(last - first);
-    Eigen::MatrixXd x(rows, 4);
-    Eigen::VectorXd y(rows);
-    for (std::ptrdiff_t k = first; k < last; ++k) {
-      const auto r = static_cast<Eigen::Index>(k - first);
+    Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), 4);
+    Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
+    for (std::size_t row = 0; row < rows.size(); ++row) {
+      const std::ptrdiff_t k = rows[row];
+      const auto r = static_cast<Eigen::Index>(row);
       const auto kk = static_cast<std::size_t>(k);
       // Mean speed over tick k: the smoothed angle's slope at its midpoint.
       const double speed = signals::filter_at(sig.angle_rad, kernel, static_cast<double>(k) + 0.5, 1, period);
@@ -228,7 +342,7 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
     motor.speed_constant_v_s_per_rad = {back_emf(fit.theta) * base.gear_ratio,
                                         propagated_error(fit, back_emf) * base.gear_ratio};
     motor.current_offset_a = fit.theta(3) / (1.0 - a);
-    out.regressions.push_back({name, static_cast<std::size_t>(rows), fit.condition_number, fit.residual_rms});
+    out.regressions.push_back({name, rows.size(), fit.condition_number, fit.residual_rms});
   }
 }
 
@@ -240,13 +354,14 @@ void fit_blocks(const std::vector<CaptureSample>& samples, const model::Paramete
   const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
   const signals::Kernel kernel = signals::make_kernel(settings.blocks_sigma_s / period);
   const double n1 = base.gear_ratio;
+  const std::vector<bool> seam = near_seams(samples, kernel.half_width);
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
     const std::vector<int> sign =
         friction_sign(sig.raw_speed_rad_s, kernel.half_width, settings.min_speed_rad_s);
     std::vector<std::size_t> rows;
     for (std::size_t k = 0; k < sign.size(); ++k) {
-      if (sign[k] != 0) {
+      if (sign[k] != 0 && !seam[k]) {
         rows.push_back(k);
       }
     }
@@ -320,6 +435,7 @@ void check_torque_shares(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, con
 struct FloorTick {
   Eigen::Matrix<double, 3, 2> x;
   Eigen::Vector3d y;
+  bool near_seam = false;  // a window holding it starts afresh after it
 };
 
 // A wheel j that spins against the floor adds its slip speed s_j to its
@@ -342,6 +458,12 @@ std::array<double, 3> slip_residual_drops(const std::vector<FloorTick>& ticks,
   Eigen::Vector3d ys = Eigen::Vector3d::Zero();
   std::size_t length = 0;
   for (const auto& tick : ticks) {
+    if (tick.near_seam) {
+      xs.setZero();
+      ys.setZero();
+      length = 0;
+      continue;
+    }
     xs += tick.x * period;
     ys += tick.y * period;
     if (++length == window) {
@@ -426,6 +548,7 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
   std::vector<std::array<double, 2>> x_rows;
   std::vector<double> y_rows;
   std::vector<FloorTick> ticks(samples.size());
+  const std::vector<bool> seam = near_seams(samples, kernel.half_width);
   std::array<std::size_t, 3> turning{};
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const auto at = static_cast<double>(k);
@@ -442,6 +565,7 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
         n1 * (mass_part * acceleration + t_robot.transpose().leftCols<2>() * rot);
     const Eigen::Vector3d per_yaw = n1 * (yaw_part * acceleration);
     ticks[k].x << per_mass, per_yaw;
+    ticks[k].near_seam = seam[k];
     for (std::size_t w = 0; w < 3; ++w) {
       const auto i = static_cast<Eigen::Index>(w);
       const auto& motor = out.motors[w];
@@ -457,8 +581,10 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
                       n1 * motor.coulomb_wheel_nm.value * coulomb_sign;
       if (sign[w][k] != 0) {
         ++turning[w];
-        x_rows.push_back({per_mass(i), per_yaw(i)});
-        y_rows.push_back(ticks[k].y(i));
+        if (!seam[k]) {
+          x_rows.push_back({per_mass(i), per_yaw(i)});
+          y_rows.push_back(ticks[k].y(i));
+        }
       }
     }
   }

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "kiwi/ident/capture.hpp"
 #include "kiwi/model/parameter_file.hpp"
 
 namespace kiwi::ident {
@@ -10,6 +11,10 @@ namespace kiwi::ident {
 namespace {
 constexpr const char* kElectrical =
     "least squares on the ZOH-discretised electrical equation, electrical phase (wheels lifted, PWM rate)";
+constexpr const char* kElectricalQuasiStatic =
+    "least squares on the settled electrical equation (samples with the voltage held a tick before), "
+    "electrical "
+    "phase (wheels lifted, decimated)";
 constexpr const char* kBlocks =
     "least squares on the Gaussian-filtered torque balance of the lifted wheel, blocks phase";
 constexpr const char* kFloor =
@@ -28,12 +33,22 @@ std::string format_identified_parameters(const Identification& identification,
     out << "# identified," << name << ',' << e.value << ',' << e.standard_error << ',' << unit << ','
         << method << '\n';
   };
+  const bool decimated = is_decimated(identification.electrical_period_s);
+  const char* electrical = decimated ? kElectricalQuasiStatic : kElectrical;
   for (std::size_t w = 0; w < 3; ++w) {
     const std::string s = "_" + std::to_string(w + 1);
     const auto& m = identification.motors[w];
-    line("R" + s, m.resistance_ohm, "Ohm", kElectrical);
-    line("L" + s, m.inductance_h, "H", kElectrical);
-    line("k_m_e" + s, m.speed_constant_v_s_per_rad, "V*s/rad", kElectrical);
+    line("R" + s, m.resistance_ohm, "Ohm", electrical);
+    if (decimated) {
+      out << "# not identified,L" << s << ',' << m.inductance_h.value
+          << ",,H,the base file's value: the electrical "
+          << "phase was recorded every " << identification.electrical_period_s * 1e6
+          << " us and the electrical time constant (about L/R) needs the PWM rate (" << kPwmPeriodS * 1e6
+          << " us)\n";
+    } else {
+      line("L" + s, m.inductance_h, "H", electrical);
+    }
+    line("k_m_e" + s, m.speed_constant_v_s_per_rad, "V*s/rad", electrical);
     line("k_m_t" + s, m.speed_constant_v_s_per_rad, "N*m/A", "equal to k_m_e in SI units");
     line("Theta_Sigma" + s, m.resultant_inertia_kg_m2, "kg*m^2", kBlocks);
     line("B_Sigma" + s, m.resultant_damping_nm_s_per_rad, "N*m*s/rad", kBlocks);

@@ -48,6 +48,9 @@ struct Identification {
   BodyIdentification body;
   std::vector<RegressionSummary> regressions;
   IdentifiedModel model;
+  // The electrical phase's sample period: decimated below the PWM rate
+  // (is_decimated), L is not identified and stays the base file's.
+  double electrical_period_s = 0.0;
 };
 
 }  // namespace kiwi::ident
