@@ -222,6 +222,16 @@ TEST(ExcitationRun, ARobotThatWandersTooFarEndsTheRun) {
   CHECK(outcome.max_distance_m < 0.6);
 }
 
+TEST(ExcitationRun, LiftedWheelWaveformsAreNotBoundedByOdometry) {
+  enable();
+  // All motors alike turn the robot on the floor: 2.7 rad of heading by
+  // odometry, which for the lifted wheels these waveforms are for is no pose.
+  deliver(start(Waveform::steps, 3, 8.0F, 6000, 10));
+  const RunOutcome outcome = run_excitation(robot, 7000);
+  LONGS_EQUAL(static_cast<int>(Result::done), static_cast<int>(robot.h.app().excitation_result()));
+  CHECK(outcome.max_heading_rad > 1.0);
+}
+
 TEST(ExcitationRun, TheHostCanAbortARun) {
   enable();
   deliver(start(Waveform::chirp, 3, 2.0F, 1000));

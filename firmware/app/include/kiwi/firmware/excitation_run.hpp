@@ -4,7 +4,9 @@
 // voltage (excitation.hpp) as the open-loop reference. The run is bounded:
 //   - a current above over_current_a ends it at the tick that reads it,
 //   - any fault or stop (the drive no longer driving) ends it in its tick,
-//   - a robot more than 0.5 m or 1 rad (odometry) from its start ends it,
+//   - a robot more than 0.5 m or 1 rad (odometry) from its start ends a run
+//     of the floor waveforms (motion, pulses, host); steps, PRBS and chirp
+//     are for lifted wheels, whose odometry is no position,
 //   - the command timeout still applies: the host keeps sending
 //     VoltageCommand frames (their voltages are ignored during the run,
 //     except for the host waveform, which only records).
@@ -90,6 +92,8 @@ class ExcitationRun {
     }
     shape_ = shape;
     pattern_ = motion_pattern(wheel_from_twist_, shape.target);
+    on_floor_ = shape.waveform == ExcitationWaveform::motion ||
+                shape.waveform == ExcitationWaveform::pulses || shape.waveform == ExcitationWaveform::host;
     prbs_ = Prbs15{};
     prbs_level_ = 0.0F;
     ticks_per_sample_ = message.ticks_per_sample;
@@ -116,7 +120,8 @@ class ExcitationRun {
       end(ExcitationResult::over_current);
       return;
     }
-    if (excursion_run_.load(std::memory_order_acquire) == runs_started_.load(std::memory_order_relaxed)) {
+    if (on_floor_ &&
+        excursion_run_.load(std::memory_order_acquire) == runs_started_.load(std::memory_order_relaxed)) {
       end(ExcitationResult::excursion);
       return;
     }
@@ -204,6 +209,7 @@ class ExcitationRun {
   std::uint32_t pose_run_ = 0;                   // the main loop's: the run start_pose_ is of
   Pose start_pose_{};
   bool running_ = false;
+  bool on_floor_ = true;  // the run's waveform is a floor one: bounded by the excursion
   ExcitationResult result_ = ExcitationResult::none;
 };
 
