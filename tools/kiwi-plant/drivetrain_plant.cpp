@@ -19,8 +19,29 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed) {
 
 DrivetrainPlant::DrivetrainPlant(const model::Parameters& parameters, double period_s,
                                  const control::PlantEffects& effects, const WiringFaults& faults)
-    : simulator_(parameters, period_s, effects), faults_(faults), period_s_(period_s) {
+    : parameters_(parameters),
+      effects_(effects),
+      simulator_(parameters, period_s, effects),
+      faults_(faults),
+      period_s_(period_s) {
   simulator_.reset();
+}
+
+void DrivetrainPlant::set_lifted(bool lifted) {
+  if (lifted == lifted_) {
+    return;
+  }
+  const std::array<std::uint16_t, 3> counts = simulator_.encoder_counts();
+  for (std::size_t w = 0; w < 3; ++w) {
+    count_offset_[w] = static_cast<std::uint16_t>(count_offset_[w] + counts[w]);
+  }
+  model::Parameters p = parameters_;
+  if (lifted) {
+    p.body.mass_kg = 0.0;  // wheels in the air: no body to move
+  }
+  simulator_ = control::PlantSimulator<double>(p, period_s_, effects_);
+  simulator_.reset();
+  lifted_ = lifted;
 }
 
 void DrivetrainPlant::step(const ActuatorCommand& command) {
@@ -54,6 +75,9 @@ void DrivetrainPlant::step(const ActuatorCommand& command) {
 SensorSample DrivetrainPlant::sample() const {
   SensorSample sample;
   sample.encoder_counts = simulator_.encoder_counts();
+  for (std::size_t w = 0; w < 3; ++w) {
+    sample.encoder_counts[w] = static_cast<std::uint16_t>(sample.encoder_counts[w] + count_offset_[w]);
+  }
   const Eigen::Vector3d& current = simulator_.measured_currents_a();
   for (std::size_t c = 0; c < 3; ++c) {
     // The current sense sits in the channel's bridge: it sees its motor's current, reversed with the leads.

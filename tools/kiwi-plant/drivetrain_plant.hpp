@@ -35,6 +35,12 @@ class DrivetrainPlant {
   DrivetrainPlant(const model::Parameters& parameters, double period_s, const control::PlantEffects& effects,
                   const WiringFaults& faults = {});
 
+  // Wheels in the air (lifted: no body to move, as on blocks) or on the floor.
+  // Starts the drivetrain afresh at rest (lift and set down a robot at rest);
+  // the encoders keep their counts and the pose stays.
+  void set_lifted(bool lifted);
+  [[nodiscard]] bool lifted() const { return lifted_; }
+
   // One period with the bridges as commanded (held over the period), per channel.
   void step(const ActuatorCommand& command);
   // What the drive's inputs read, per channel (through the wiring faults).
@@ -50,8 +56,12 @@ class DrivetrainPlant {
   [[nodiscard]] double peak_current_a() const { return peak_current_a_; }
 
  private:
+  model::Parameters parameters_;
+  control::PlantEffects effects_;
   control::PlantSimulator<double> simulator_;
   WiringFaults faults_;
+  std::array<std::uint16_t, 3> count_offset_{};  // counts before the last lift or set-down
+  bool lifted_ = false;
   double period_s_;
   Pose pose_;
   std::uint64_t steps_ = 0;

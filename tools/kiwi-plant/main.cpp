@@ -13,6 +13,7 @@
 //   commander sending at wall-clock rates sees simulated time pass no faster
 //   than its own); 0 runs as fast as the drive answers.
 // --ideal: the linear model only (no friction, PWM steps, bus sag, sensor noise).
+// SIGUSR1 lifts the robot (wheels in the air, no body), SIGUSR2 sets it down.
 // Runs until --duration-s of simulated time, --wall-limit-s of wall time since
 // the first exchange (load tests: "as many exchanges as fit in 2 minutes"), or
 // SIGINT/SIGTERM; then prints a
@@ -47,6 +48,12 @@
 namespace {
 
 volatile sig_atomic_t g_stop = 0;
+// SIGUSR1 lifts the robot (wheels in the air), SIGUSR2 sets it down: what a
+// user does by hand between the procedure's phases (docs/identification.md).
+volatile sig_atomic_t g_lift_request = 0;  // 0 none, 1 lift, 2 set down
+void on_lift_signal(int signal) {
+  g_lift_request = signal == SIGUSR1 ? 1 : 2;
+}
 void on_signal(int /*signal*/) {
   g_stop = 1;
 }
@@ -199,6 +206,10 @@ int run_main(int argc, char** argv) {
   action.sa_handler = on_signal;
   ::sigaction(SIGINT, &action, nullptr);
   ::sigaction(SIGTERM, &action, nullptr);
+  struct sigaction lift_action {};
+  lift_action.sa_handler = on_lift_signal;
+  ::sigaction(SIGUSR1, &lift_action, nullptr);
+  ::sigaction(SIGUSR2, &lift_action, nullptr);
 
   kiwi::board::SocketCan bus;
   if (!bus.open(options.interface_name.c_str())) {
@@ -257,6 +268,13 @@ int run_main(int argc, char** argv) {
     return wall_limit_us > 0 && first_exchange_us != 0 && wall.now_us() - first_exchange_us >= wall_limit_us;
   };
   while (g_stop == 0 && (steps_wanted == 0 || steps < steps_wanted) && !wall_limit_reached()) {
+    if (g_lift_request != 0) {
+      plant.set_lifted(g_lift_request == 1);
+      g_lift_request = 0;
+      std::printf("kiwi-plant: robot %s at %.3f s\n",
+                  plant.lifted() ? "lifted (wheels in the air)" : "on the floor", plant.time_s());
+      std::fflush(stdout);
+    }
     if (options.realtime) {
       timer.service(true);
       if (steps > 0 && !link.take_answer(command)) {
