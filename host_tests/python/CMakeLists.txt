@@ -7,7 +7,7 @@ if(EXISTS ${KIWI_SYSTEM_PYTHON})
            COMMAND ${KIWI_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/firmware/protocol/generate_python.py --check)
   set_tests_properties(kiwidrive.protocol_table_in_sync PROPERTIES LABELS "unit;protocol;python")
 
-  foreach(group Codec StateMachine Telemetry Parameters Capture GainFile Errors TwoDrives Cli Console GeneratedTable)
+  foreach(group Codec StateMachine Telemetry Parameters Capture GainFile Errors TwoDrives Cli Identify Console GeneratedTable)
     add_test(NAME kiwidrive.unit.${group}
              COMMAND ${KIWI_SYSTEM_PYTHON} -m unittest -v test_kiwidrive.${group}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

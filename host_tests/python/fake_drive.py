@@ -9,7 +9,9 @@ It follows the firmware's state machine (firmware/app/src/state_machine.cpp),
 the alive-counter rule, the command timeout, parameter statuses, the
 emergency stop and the refused enable onto an uploaded gain set it does not
 hold (it holds none; a gain status request is answered); the estimated twist
-follows the commanded one at once.
+follows the commanded one at once. An excitation (CaptureRequest excite, in
+open_loop_voltage) ends at once with the next of `excite_results` (done when
+none is left) and a capture of a few quiet samples; `excitations` lists them.
 """
 
 import importlib.util
@@ -56,6 +58,9 @@ TRANSITIONS = {
     ("quick_stop_active", "quick_stop"): "same", ("quick_stop_active", "disable_voltage"): "switch_on_disabled",
 }
 MOTION = {"TwistCommand": 0, "WheelSpeedCommand": 1, "VoltageCommand": 2}
+EXCITATION_WAVEFORMS = {int(code): name for code, name in PROTOCOL["value_tables"]["ExcitationWaveform"].items()}
+EXCITATION_RESULTS = {"none": 0, "running": 1, "done": 2, "fault": 3, "over_current": 4, "excursion": 5,
+                      "stopped_by_host": 6}
 
 
 class FakeDrive:
@@ -84,6 +89,9 @@ class FakeDrive:
         self.capture_id = 0
         self.lose_frames = set()
         self.reported_crc = None
+        self.excitation_result = 0  # the header's: none until an excitation
+        self.excite_results = []  # results (by name) the next excitations end with
+        self.excitations = []  # (waveform, target, amplitude_v, duration_ms, ticks_per_sample) of each run
         self.lock = threading.Lock()
         self.running = True
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -230,9 +238,12 @@ class FakeDrive:
     def _capture_request(self, values):
         data = self._capture_bytes()
         crc = zlib.crc32(data) if self.reported_crc is None else self.reported_crc
-        header = struct.pack("<6BHI", 2 if self.capture_id else 0, 1 if self.capture_id else 0, 0,
-                             self.capture_id, 1, 0, len(self.capture_samples), crc)
+        header = struct.pack("<6BHI", 2 if self.capture_id else 0, 1 if self.capture_id else 0,
+                             self.excitation_result, self.capture_id, 1, 0, len(self.capture_samples), crc)
         operation = int(values["operation"])
+        if operation == 2:
+            self._excite(values)
+            return
         if operation == 0:
             self._send_frame(0, header[:6])
             self._send_frame(1, header[6:])
@@ -245,6 +256,19 @@ class FakeDrive:
                 self.lose_frames.discard(index)
                 continue
             self._send_frame(index, data[(index - 2) * 6:(index - 1) * 6])
+
+    def _excite(self, values):
+        if self.state != "operation_enabled" or self.mode != MOTION["VoltageCommand"]:
+            return  # refused and counted, as the firmware does
+        self.excitations.append((EXCITATION_WAVEFORMS[int(values["waveform"])], int(values["target"]),
+                                 round(values["amplitude_v"], 2), values["duration_ms"],
+                                 int(values["ticks_per_sample"])))
+        result = self.excite_results.pop(0) if self.excite_results else "done"
+        self.capture_samples = [(0,) * 9] * 30
+        self.capture_id = self.capture_id % 255 + 1
+        self.excitation_result = EXCITATION_RESULTS[result]
+        if result == "fault":
+            self._fault("over_current")
 
     def _parameter(self, operation, index, value):
         status = "ok"

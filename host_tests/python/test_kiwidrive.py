@@ -22,7 +22,7 @@ import can  # noqa: E402
 
 import kiwidrive  # noqa: E402
 from kiwidrive import protocol  # noqa: E402
-from fake_drive import FakeDrive  # noqa: E402
+from fake_drive import PARAMETER_INDEX, FakeDrive  # noqa: E402
 
 
 def eventually(predicate, timeout_s=10.0):
@@ -467,6 +467,144 @@ class Cli(WithFake):
             code, out, _ = self.run_cli("log", "--csv", path, "--for", "0.5")
             self.assertEqual(0, code)
             self.assertIn("EstimatedTwist", Path(path).read_text())
+
+
+class Identify(WithFake):
+    """kiwidrive identify's orchestration against the fake drive, with kiwi-ident stood in for by
+    a function that answers as the program would (its exit codes: 0, 3 refused, 4 wiring faults)."""
+
+    def setUp(self):
+        super().setUp()
+        from kiwidrive import identify
+        self.identify = identify
+        self.work = Path(tempfile.mkdtemp(prefix="kiwidrive-identify-"))
+        self.answers = {}  # kiwi-ident subcommand -> (exit code, output)
+        self.ident_calls = []
+        self.prompts = []
+        self.log = []
+        # The fake counts its command timeout in wall time; this machine's load is not under test.
+        self.fake.params[PARAMETER_INDEX["command_timeout_ms"]] = 1000.0
+
+    def kiwi_ident(self, command, capture_output=True, text=True):
+        sub = command[1]
+        self.ident_calls.append(sub)
+        code, output = self.answers.get(sub, (0, f"{sub}: fine"))
+        if sub == "fit" and code == 0:
+            Path(command[command.index("--out") + 1]).write_text("# identified,R_1,1.7,0.01,Ohm,...\n")
+        return subprocess.CompletedProcess(command, code, output, "")
+
+    def procedure(self, **options):
+        settings = self.identify.Settings(base="base.csv", out=str(self.work / "identified.csv"),
+                                          capture=str(self.work / "capture.csv"), run_wait_s=5.0,
+                                          log=_Lines(self.log), **options)
+        return self.identify.Procedure(self.drive, settings, prompt=self.prompts.append,
+                                       run_program=self.kiwi_ident)
+
+    def phases_in_capture(self):
+        with open(self.work / "capture.csv", encoding="utf-8") as stream:
+            rows = [line.split(",")[0] for line in stream if line[0] not in "#p"]
+        return [phase for k, phase in enumerate(rows) if k == 0 or rows[k - 1] != phase]
+
+    def test_runs_every_phase_in_order_then_fits_validates_and_writes_the_file(self):
+        self.assertEqual(0, self.procedure().run())
+        self.assertEqual(["pulses", "steps", "prbs", "steps", "motion", "motion", "motion", "motion"],
+                         [e[0] for e in self.fake.excitations])
+        self.assertEqual(["commissioning", "electrical", "blocks", "floor", "validation"], self.phases_in_capture())
+        self.assertEqual(["commission", "fit", "validate"], self.ident_calls)
+        # floor for commissioning, lifted for the electrical and blocks phases, floor again
+        self.assertEqual(3, len(self.prompts))
+        text = "\n".join(self.log)
+        self.assertLess(text.index("Put the robot down"), text.index("Lift the robot"))
+        self.assertLess(text.index("Lift the robot"), text.rindex("Put the robot down"))
+        self.assertTrue((self.work / "identified.csv").exists())
+        self.assertFalse((self.work / "identified.csv.candidate").exists())
+        self.assertIn("kiwi-gains --params", text)
+        self.assertIn("kiwidrive gains upload", text)
+        # the keep-alive stream ran during the runs: voltage frames, and no command timeout
+        self.assertTrue(any(name == "VoltageCommand" for name, _ in self.fake.received))
+        self.assertEqual(0, self.fake.fault_bits)
+
+    def test_a_wiring_fault_stops_after_commissioning_and_writes_nothing(self):
+        self.answers["commission"] = (4, "commissioning: 1 wiring fault(s), fix before identifying:\n"
+                                         "  - motor 3 runs backwards: swap its leads or set `motor_3_polarity = -1`")
+        with self.assertRaises(self.identify.IdentifyError) as raised:
+            self.procedure(yes=True).run()
+        self.assertEqual(self.identify.EXIT_WIRING, raised.exception.exit_code)
+        self.assertIn("nothing identified", str(raised.exception))
+        self.assertIn("motor_3_polarity = -1", "\n".join(self.log))
+        self.assertEqual(["pulses"], [e[0] for e in self.fake.excitations])
+        self.assertEqual(["commission"], self.ident_calls)
+        self.assertFalse((self.work / "identified.csv").exists())
+        self.assertEqual([], self.prompts)  # --yes: printed, not asked
+
+    def test_a_refused_fit_writes_nothing(self):
+        self.answers["fit"] = (3, "refused: floor body: not identifiable; nothing written")
+        with self.assertRaisesRegex(self.identify.IdentifyError, "fit was refused.*nothing written"):
+            self.procedure(yes=True).run()
+        self.assertFalse((self.work / "identified.csv").exists())
+        self.assertNotIn("validate", self.ident_calls)
+
+    def test_a_failed_validation_removes_the_candidate(self):
+        self.answers["validate"] = (3, "validate: worst fit 71.00 % is below 90.00 %")
+        with self.assertRaisesRegex(self.identify.IdentifyError, "validation failed"):
+            self.procedure(yes=True).run()
+        self.assertFalse((self.work / "identified.csv").exists())
+        self.assertFalse((self.work / "identified.csv.candidate").exists())
+
+    def test_a_run_ended_early_stops_with_the_option_that_fixes_it(self):
+        self.fake.excite_results = ["done", "over_current"]
+        with self.assertRaisesRegex(self.identify.IdentifyError, "electrical run 'steps'.*lower --electrical-v"):
+            self.procedure(yes=True).run()
+        self.assertEqual(["commission"], self.ident_calls)
+
+    def test_a_fault_in_a_run_is_reported_with_its_name(self):
+        self.fake.excite_results = ["fault"]
+        with self.assertRaisesRegex(self.identify.IdentifyError, "over_current.*kiwidrive status"):
+            self.procedure(yes=True).run()
+
+    def test_a_motion_beyond_its_bound_runs_again_smaller(self):
+        self.fake.excite_results = ["done"] * 4 + ["excursion"]
+        self.assertEqual(0, self.procedure(yes=True).run())
+        floor = [e for e in self.fake.excitations if e[0] == "motion"]
+        self.assertEqual([8.0, 4.8, 8.0, 3.0, 3.45], [e[2] for e in floor])
+
+    def test_phases_are_split_to_fit_a_small_capture_buffer_at_one_period_each(self):
+        runs = self.identify.plan(self.identify.Settings(base="b", out="o", tick_us=50, capture_samples=2048))
+        for placement, run in runs:
+            samples = run.duration_ms * 1000.0 / (50 * run.ticks_per_sample)
+            self.assertLessEqual(samples, 2048, run)
+        periods = {}
+        for _, run in runs:
+            periods.setdefault(run.phase, set()).add(run.ticks_per_sample)
+        self.assertEqual({1}, periods["electrical"])  # the PWM rate: L is identified
+        self.assertTrue(all(len(p) == 1 for p in periods.values()), periods)
+        self.assertGreater(sum(r.phase == "electrical" for _, r in runs), 2)  # split into runs
+
+    def test_an_unreachable_drive_says_what_to_check(self):
+        from kiwidrive import cli
+        import contextlib
+        import io
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = cli.main(["--can", self.channel, "--interface", "virtual", "--node-id", "7",
+                             "--heartbeat-timeout", "0.3", "identify", "--base", "b.csv", "--out",
+                             str(self.work / "o.csv"), "--yes"])
+        self.assertEqual(3, code)
+        self.assertIn("CAN cable", err.getvalue())
+        self.assertIn("--node-id", err.getvalue())
+
+
+class _Lines:
+    """A stream that keeps each line written (the procedure's log)."""
+
+    def __init__(self, lines):
+        self.lines = lines
+
+    def write(self, text):
+        self.lines.extend(text.splitlines())
+
+    def flush(self):
+        pass
 
 
 class Console(WithFake):

@@ -2,7 +2,8 @@
 
 Exit status: 0 done; 1 the drive refused (a state transition, a parameter)
 or a check failed; 2 usage error; 3 no heartbeat or no answer from the node;
-4 the CAN interface cannot be opened or refuses frames; 130 interrupted.
+4 the CAN interface cannot be opened or refuses frames; 5 identify found
+wiring faults (nothing identified); 130 interrupted.
 """
 
 import argparse
@@ -179,6 +180,16 @@ def cmd_gains(args, network, drive):
     return EXIT_OK
 
 
+def cmd_identify(args, network, drive):
+    from . import identify
+    try:
+        drive.wait_heartbeat()
+    except NoHeartbeat as error:
+        print(f"kiwidrive identify: {error}\n  {identify.unreachable_hint(drive, args.can)}", file=sys.stderr)
+        return EXIT_NO_NODE
+    return identify.main(args, network, drive)
+
+
 def cmd_drive(args, network, drive):
     mode, values = next((m, v) for m, v in (("twist", args.twist), ("wheel_speed", args.wheel_speeds),
                                             ("open_loop_voltage", args.voltages)) if v is not None)
@@ -283,6 +294,38 @@ def parser():
     q.add_argument("--slot", type=int, default=SLOT, help="the gain_set value that selects it (default %(default)s)")
     q.add_argument("--select", action="store_true", help="then write gain_set = SLOT and save the parameters")
     p.set_defaults(run=cmd_gains)
+
+    p = sub.add_parser("identify", help="the whole identification procedure: commissioning, the drive's excitations, "
+                                        "kiwi-ident fit and validate, a parameter file (docs/identification.md)")
+    p.add_argument("--base", required=True, metavar="PARAMS",
+                   help="nominal parameter file (geometry, gear, encoder, electronics, motor data sheet)")
+    p.add_argument("--out", required=True, metavar="PARAMS", help="identified parameter file, written only when "
+                   "the fit and the held-out validation are accepted")
+    p.add_argument("--capture", default="identify-capture.csv", metavar="CSV",
+                   help="capture file of every run (default %(default)s)")
+    p.add_argument("--kiwi-ident", default="kiwi-ident", metavar="PROGRAM", help="kiwi-ident (default: on PATH)")
+    p.add_argument("--plot-dir", metavar="DIR", help="measured-vs-predicted PNGs of the validation")
+    p.add_argument("--tick-us", type=float, default=1000.0, metavar="US",
+                   help="the drive's control tick (default %(default)s: kiwi-fw and the HIL images; "
+                        "Nucleo-G474RE 50)")
+    p.add_argument("--capture-samples", type=int, default=21844, metavar="N",
+                   help="the drive's capture buffer (default %(default)s: kiwi-fw; Nucleo-G474RE 2048)")
+    p.add_argument("--commissioning-v", type=float, default=6.0, metavar="V", help="pulses (default %(default)s)")
+    p.add_argument("--electrical-v", type=float, default=4.0, metavar="V",
+                   help="electrical steps and PRBS (default %(default)s)")
+    p.add_argument("--blocks-v", type=float, default=4.5, metavar="V",
+                   help="lifted-wheel steps; a reversal draws about 2 V / R (default %(default)s)")
+    p.add_argument("--floor-v", type=float, default=8.0, metavar="V",
+                   help="floor motions along xi and eta (default %(default)s)")
+    p.add_argument("--turn-v", type=float, default=3.0, metavar="V",
+                   help="floor turn, the held-out turn at 1.15 x (default %(default)s)")
+    p.add_argument("--time-scale", type=float, default=1.0, metavar="F",
+                   help="every run's duration but the commissioning pulses' times F (default %(default)s)")
+    p.add_argument("--yes", action="store_true", help="do not wait for Enter when the robot must be lifted or "
+                   "put down (print only): for a robot already placed, and for tests")
+    p.add_argument("--setup-command", metavar="CMD", help="instead of asking, run `CMD lifted` or `CMD floor` "
+                   "(a lift on the bench)")
+    p.set_defaults(run=cmd_identify)
 
     p = sub.add_parser("drive", help="enable, command a motion for S seconds, then stop")
     motion = p.add_mutually_exclusive_group(required=True)
