@@ -76,6 +76,18 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bi
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
 
+# The whole procedure over CAN, as a user runs it: `kiwidrive identify` against
+# kiwi-plant running a perturbed set kiwi-ident never sees (values within the
+# stated tolerances, held-out fit, the file written), and against a miswired
+# plant (stops after commissioning with the fix named, nothing written).
+if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
+  add_test(NAME hil.identify
+           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/identify_hil.py
+                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(hil.identify PROPERTIES LABELS "hil;python;ident" TIMEOUT 600
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
+
 # Retuning over CAN: kiwi-gains designs from a perturbed file, `kiwidrive gains
 # upload --select` stores the set in kiwi-fw's parameter store, the next enable
 # runs it (GainSetInUse), corrupted and wrong-rate uploads are refused.
