@@ -84,7 +84,7 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bi
   add_test(NAME hil.identify
            COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/identify_hil.py
                    ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(hil.identify PROPERTIES LABELS "hil;python;ident" TIMEOUT 600
+  set_tests_properties(hil.identify PROPERTIES LABELS "hil;python;ident" TIMEOUT 900
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
 

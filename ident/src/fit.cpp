@@ -179,8 +179,8 @@ std::vector<int> friction_sign(const std::vector<double>& speed, std::ptrdiff_t 
 std::vector<bool> near_seams(const std::vector<CaptureSample>& samples, std::ptrdiff_t half_width) {
   const auto n = static_cast<std::ptrdiff_t>(samples.size());
   const auto quiet = [&samples](std::ptrdiff_t k) {
-    const auto& v = samples[static_cast<std::size_t>(k)].voltage_v;
-    return v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0;
+    const CaptureSample& sample = samples[static_cast<std::size_t>(k)];
+    return sample.voltage_v[0] == 0.0 && sample.voltage_v[1] == 0.0 && sample.voltage_v[2] == 0.0;
   };
   std::vector<bool> seam(samples.size(), false);
   for (std::ptrdiff_t b = 1; b < n; ++b) {

@@ -9,11 +9,11 @@ capture file with its phase. The wiring check, the fit and the validation are
 kiwi-ident's (`commission`, `fit`, `validate`), run as a program: this module
 identifies nothing itself.
 
-A phase longer than the drive's capture buffer is split into runs that fit;
-each run starts at rest with the drive's quiet lead-in, which the fit's
-friction-sign test keeps out of its rows, so runs join without a seam. An
-electrical phase recorded slower than the PWM rate leaves L at the base
-file's value (kiwi-ident says so in the file's header).
+A phase longer than the drive's capture buffer is split into runs that fit,
+all at one sample period; each run starts at rest after the drive's quiet
+lead-in, and the fit leaves the samples around each seam out. An electrical
+phase recorded slower than the PWM rate leaves L at the base file's value
+(kiwi-ident says so in the file's header).
 """
 
 import math
