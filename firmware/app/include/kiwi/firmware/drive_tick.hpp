@@ -158,23 +158,30 @@ class DriveTick {
     return true;
   }
 
+  // Written straight into what reads it (the controller's input, the safety
+  // sample, the report): the tick copies no vector twice.
   void control(const Sensors& sensors) {
-    // Encoder increments from wrapping counters (int16 difference).
+    SafetySample& sample = safety_sample_;
+    const DriveLimits& limits = parameters_.limits();
+    const ChannelWiring& wiring = parameters_.wiring();
+    // Encoder increments from wrapping counters (int16 difference); the
+    // period's mean speed from them.
     std::array<std::int16_t, 3> delta_counts{};
-    Vector3f increment_rad = Vector3f::Zero();
+    Vector3f increment_rad;
     const bool have_counts_before = have_previous_counts_;
-    if (have_previous_counts_) {
-      for (std::size_t w = 0; w < 3; ++w) {
-        delta_counts[w] = parameters_.wiring().wheel_increment(
+    for (std::size_t w = 0; w < 3; ++w) {
+      if (have_counts_before) {
+        delta_counts[w] = wiring.wheel_increment(
             w,
             static_cast<std::int16_t>(static_cast<std::uint16_t>(sensors.counts[w] - previous_counts_[w])));
-        increment_rad(static_cast<Eigen::Index>(w)) = static_cast<float>(delta_counts[w]) * rad_per_count_;
       }
+      const auto i = static_cast<Eigen::Index>(w);
+      increment_rad(i) = static_cast<float>(delta_counts[w]) * rad_per_count_;
+      sample.encoder_speed_rad_s[w] = increment_rad(i) / tick_period_s_;
     }
     previous_counts_ = sensors.counts;
     have_previous_counts_ = true;
     report_.bus_voltage_v = sensors.bus_voltage_v;
-    const DriveLimits& limits = parameters_.limits();
 
     std::uint16_t tripped = 0;
     const bool currents_finite = all_finite(sensors.current_a);
@@ -198,48 +205,55 @@ class DriveTick {
                              stops_.at_quick_stop_rate(), limits, wheel_radius_m_, tick_period_s_);
     const Vector3f& reference = motion_.reference();
 
-    // Controller or open loop, while the power stage is on.
+    // Controller or open loop, while the power stage is on. Without the
+    // controller the speed is the encoders' and nothing is estimated.
     Vector3f voltage_v = Vector3f::Zero();
-    const Vector3f encoder_speed_rad_s = increment_rad / tick_period_s_;
-    Vector3f speed_rad_s = encoder_speed_rad_s;
     Vector3f estimated_current_a = Vector3f::Zero();
-    Vector3f innovation_rad = Vector3f::Zero();
     bool stepped = false;
     bool saturated = false;
     // Speeds from counts are finite; what the controller returns is checked.
     bool estimates_finite = true;
     bool speed_finite = true;
     const bool drive_motors = stops_.driving();
-    if (drive_motors && motion_.mode() == protocol::DriveMode::open_loop_voltage) {
+    const bool closed_loop = drive_motors && motion_.mode() != protocol::DriveMode::open_loop_voltage;
+    if (drive_motors && !closed_loop) {
       voltage_v = reference;
       estimates_finite = all_finite(voltage_v);
-    } else if (drive_motors) {
-      const Vector3f twist = motion_.mode() == protocol::DriveMode::wheel_speed
-                                 ? Vector3f(twist_from_wheel_ * reference)
-                                 : reference;
-      controller_.set_twist_command(twist.template cast<Scalar>());
-      Input input{};
-      input.wheel_angle_increment_rad = increment_rad.template cast<Scalar>();
-      input.motor_current_a = current_a.template cast<Scalar>();
-      input.currents_valid = sensors.currents_valid;
-      input.bus_voltage_v = static_cast<Scalar>(sensors.bus_voltage_v);
-      const Output output = controller_.step(input);
+    } else if (closed_loop) {
+      if (motion_.mode() == protocol::DriveMode::wheel_speed) {
+        controller_.set_twist_command((twist_from_wheel_ * reference).template cast<Scalar>());
+      } else {
+        controller_.set_twist_command(reference.template cast<Scalar>());
+      }
+      input_.wheel_angle_increment_rad = increment_rad.template cast<Scalar>();
+      input_.motor_current_a = current_a.template cast<Scalar>();
+      input_.currents_valid = sensors.currents_valid;
+      input_.bus_voltage_v = static_cast<Scalar>(sensors.bus_voltage_v);
+      const Output output = controller_.step(input_);
       voltage_v = output.voltage_v.template cast<float>();
-      speed_rad_s = output.estimated_wheel_speed_rad_s.template cast<float>();
       estimated_current_a = output.estimated_current_a.template cast<float>();
-      innovation_rad = output.angle_innovation_rad.template cast<float>();
+      for (std::size_t w = 0; w < 3; ++w) {
+        const auto i = static_cast<Eigen::Index>(w);
+        sample.wheel_speed_rad_s[w] = static_cast<float>(output.estimated_wheel_speed_rad_s(i));
+        sample.angle_innovation_rad[w] = static_cast<float>(output.angle_innovation_rad(i));
+      }
       saturated = output.voltage_saturated;
       stepped = true;
-      speed_finite = all_finite(speed_rad_s);
-      estimates_finite = speed_finite && all_finite(voltage_v, estimated_current_a, innovation_rad);
+      speed_finite = all_finite(Eigen::Map<const Vector3f>(sample.wheel_speed_rad_s.data()));
+      estimates_finite =
+          speed_finite && all_finite(voltage_v, estimated_current_a,
+                                     Eigen::Map<const Vector3f>(sample.angle_innovation_rad.data()));
       if (!estimates_finite) {
         tripped |= protocol::fault::non_finite;
       }
     }
+    if (!stepped) {
+      sample.wheel_speed_rad_s = sample.encoder_speed_rad_s;
+      sample.angle_innovation_rad = {};
+    }
 
     // Duties from the measured bus voltage.
     std::array<float, 3> duty{};
-    Vector3f applied_v = Vector3f::Zero();
     if (drive_motors && sensors.bus_voltage_v > kMinimumBusVoltageV && estimates_finite) {
       for (int w = 0; w < 3; ++w) {
         float d = voltage_v(w) / sensors.bus_voltage_v;
@@ -248,13 +262,14 @@ class DriveTick {
           saturated = true;
         }
         duty[static_cast<std::size_t>(w)] = d;
-        applied_v(w) = d * sensors.bus_voltage_v;
+        sample.motor_voltage_v[static_cast<std::size_t>(w)] = d * sensors.bus_voltage_v;
       }
+    } else {
+      sample.motor_voltage_v = {};
     }
 
-    fill_safety_sample(sensors, currents_finite, have_counts_before, encoder_speed_rad_s, speed_rad_s,
-                       estimated_current_a, innovation_rad, applied_v, stepped, drive_motors);
-    const SafetySample& sample = safety_sample_;
+    fill_safety_sample(sensors, currents_finite, have_counts_before, estimated_current_a, stepped,
+                       drive_motors);
     tripped |= safety_.check(sample, limits.safety);
     stops_.raise(tripped);
     learn_current_offsets(sample, sensors);
@@ -263,17 +278,19 @@ class DriveTick {
     const bool still_driving = stops_.driving();
     if (!still_driving) {
       duty = {};
-      applied_v.setZero();
+      sample.motor_voltage_v = {};
     }
+    const Eigen::Map<const Vector3f> applied_v(sample.motor_voltage_v.data());
     write_outputs(duty, still_driving ? hal::BridgeMode::drive : stops_.resting_bridge_mode());
     excitation_.tick({delta_counts, sensors.current_a, applied_v, still_driving && !stops_.ramping_down()});
 
-    // Telemetry values and the odometry's counts.
+    // Telemetry values (the twist estimate is the telemetry's, from the
+    // wheel speeds) and the odometry's counts.
     report_.applied_voltage_v = applied_v;
     report_.voltage_saturated = saturated && still_driving;
+    const Eigen::Map<const Vector3f> speed_rad_s(sample.wheel_speed_rad_s.data());
     if (speed_finite) {
       report_.wheel_speed_rad_s = speed_rad_s;
-      report_.twist_estimate = twist_from_wheel_ * speed_rad_s;
     }
     report_.motor_current_a = sensors.currents_valid ? current_a : estimated_current_a;
     publish_encoder_totals(delta_counts);
@@ -283,24 +300,14 @@ class DriveTick {
     stops_.complete(at_rest, limits.stop_limit_ticks);
   }
 
-  // What this tick saw, for the safety checks, in safety_sample_ (every
-  // field written each tick; a member, so no tick clears a new one first).
-  // The current this tick measured flowed during the previous period, under
-  // the bridge mode and voltages written last tick and the period's mean
-  // speed (the encoder increment).
+  // The rest of what this tick saw, for the safety checks, in safety_sample_
+  // (every field written each tick; a member, so no tick clears a new one
+  // first). The current this tick measured flowed during the previous period,
+  // under the bridge mode and voltages written last tick and the period's
+  // mean speed (the encoder increment).
   void fill_safety_sample(const Sensors& sensors, bool currents_finite, bool encoders_valid,
-                          const Vector3f& encoder_speed_rad_s, const Vector3f& speed_rad_s,
-                          const Vector3f& estimated_current_a, const Vector3f& innovation_rad,
-                          const Vector3f& applied_v, bool stepped, bool drive_motors) {
+                          const Vector3f& estimated_current_a, bool stepped, bool drive_motors) {
     SafetySample& sample = safety_sample_;
-    const Vector3f current_for_checks = sensors.currents_valid ? sensors.current_a : estimated_current_a;
-    for (int w = 0; w < 3; ++w) {
-      const auto i = static_cast<std::size_t>(w);
-      sample.motor_current_a[i] = current_for_checks(w);
-      sample.motor_voltage_v[i] = applied_v(w);
-      sample.wheel_speed_rad_s[i] = speed_rad_s(w);
-      sample.angle_innovation_rad[i] = innovation_rad(w);
-    }
     sample.innovation_valid = stepped;
     sample.bus_voltage_v = sensors.bus_voltage_v;
     sample.power_stage_on = drive_motors;
@@ -309,17 +316,19 @@ class DriveTick {
     sample.currents_measured = sensors.currents_valid;
     sample.winding_valid = last_bridge_ == hal::BridgeMode::drive && have_motor_constants_ && currents_finite;
     sample.encoders_valid = encoders_valid;
+    const bool coasted = last_bridge_ == hal::BridgeMode::coast;
     const float standstill_speed = parameters_.limits().standstill_speed;
-    for (int w = 0; w < 3; ++w) {
-      const auto i = static_cast<std::size_t>(w);
-      const float back_emf_v = config_.motor_back_emf_v_per_rad_s * encoder_speed_rad_s(w);
-      sample.encoder_speed_rad_s[i] = encoder_speed_rad_s(w);
-      sample.winding_voltage_v[i] = report_.applied_voltage_v(w) - back_emf_v;
-      sample.winding_drop_v[i] = config_.motor_resistance_ohm * sensors.current_a(w);
+    for (std::size_t w = 0; w < 3; ++w) {
+      const auto i = static_cast<Eigen::Index>(w);
+      sample.motor_current_a[w] = sensors.currents_valid ? sensors.current_a(i) : estimated_current_a(i);
+      const float back_emf_v = config_.motor_back_emf_v_per_rad_s * sample.encoder_speed_rad_s[w];
+      sample.winding_voltage_v[w] = report_.applied_voltage_v(i) - back_emf_v;
+      sample.winding_drop_v[w] = config_.motor_resistance_ohm * sensors.current_a(i);
       // Without motor constants only a wheel at rest is known to be currentless.
-      const bool diodes_block = have_motor_constants_ ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
-                                                      : std::fabs(encoder_speed_rad_s(w)) < standstill_speed;
-      sample.currentless[i] = last_bridge_ == hal::BridgeMode::coast && diodes_block;
+      const bool diodes_block = have_motor_constants_
+                                    ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
+                                    : std::fabs(sample.encoder_speed_rad_s[w]) < standstill_speed;
+      sample.currentless[w] = coasted && diodes_block;
     }
   }
 
@@ -376,8 +385,9 @@ class DriveTick {
   ExcitationRun& excitation_;
   SafetyMonitor safety_;
   SafetySample safety_sample_;
+  Input input_{};  // the controller's, filled in place each tick
   control::CurrentOffsetEstimator<float> current_offset_;
-  Eigen::Matrix3f twist_from_wheel_;
+  Eigen::Matrix3f twist_from_wheel_;  // wheel-speed mode's reference -> the controller's twist
   EncoderTotals totals_;
   SpscSlot<EncoderTotals> encoder_totals_;
   float tick_period_s_;

@@ -4,6 +4,7 @@
 // drives send the statusword on change).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -50,8 +51,12 @@ constexpr std::array<std::uint64_t, protocol::kTelemetrySlotCount> staggered_tel
 
 class TelemetryScheduler {
  public:
-  TelemetryScheduler(const Parameters& parameters, std::uint32_t tick_period_us, std::uint32_t cycles_per_us)
+  // `twist_from_wheel`: the geometry's wheel speeds -> body twist, for the
+  // estimated twist (from the tick's wheel speeds, when it is sent).
+  TelemetryScheduler(const Parameters& parameters, const Eigen::Matrix3f& twist_from_wheel,
+                     std::uint32_t tick_period_us, std::uint32_t cycles_per_us)
       : parameters_(parameters),
+        twist_from_wheel_(twist_from_wheel),
         tick_period_us_(tick_period_us),
         us_per_cycle_(1.0F / static_cast<float>(cycles_per_us == 0 ? 1U : cycles_per_us)) {}
 
@@ -124,10 +129,11 @@ class TelemetryScheduler {
       out.send(voltages);
     }
     if (due<protocol::EstimatedTwist>(tick)) {
+      const Vector3f twist = twist_from_wheel_ * report.wheel_speed_rad_s;
       protocol::EstimatedTwist estimate;
-      estimate.xi_dot_m_s = report.twist_estimate(0);
-      estimate.eta_dot_m_s = report.twist_estimate(1);
-      estimate.omega_rad_s = report.twist_estimate(2);
+      estimate.xi_dot_m_s = twist(0);
+      estimate.eta_dot_m_s = twist(1);
+      estimate.omega_rad_s = twist(2);
       out.send(estimate);
     }
     if (due<protocol::OdometryPose>(tick)) {
@@ -221,6 +227,7 @@ class TelemetryScheduler {
   }
 
   const Parameters& parameters_;
+  Eigen::Matrix3f twist_from_wheel_;
   std::uint32_t tick_period_us_;
   float us_per_cycle_;
   std::array<std::uint64_t, protocol::kTelemetrySlotCount> next_send_tick_ = staggered_telemetry_schedule();

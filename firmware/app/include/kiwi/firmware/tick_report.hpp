@@ -13,7 +13,6 @@ struct TickReport {
   Vector3f applied_voltage_v = Vector3f::Zero();
   Vector3f wheel_speed_rad_s = Vector3f::Zero();
   Vector3f motor_current_a = Vector3f::Zero();
-  Vector3f twist_estimate = Vector3f::Zero();
   bool voltage_saturated = false;
   // Tick times in the board's clock cycles (MonotonicClock::cycle_count: DWT
   // CYCCNT on the G474), kept as integers so the tick converts nothing: the
