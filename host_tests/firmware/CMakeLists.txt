@@ -6,7 +6,7 @@ kiwi_add_test_program(firmware_tests
           test_motion_command.cpp test_stop_supervisor.cpp test_frame_dispatcher.cpp test_telemetry_scheduler.cpp
           test_parameter_server.cpp test_hil_board.cpp test_protocol_tables.cpp test_spsc_slot.cpp
           test_capture_recorder.cpp test_capture_download.cpp test_gain_upload.cpp test_hil_link.cpp
-          test_store_job.cpp
+          test_store_job.cpp test_twist_estimate.cpp
   LIBRARIES kiwi_firmware_app kiwi_board_hil
   LABELS firmware)
 target_include_directories(firmware_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fakes)

@@ -210,7 +210,8 @@ RunResult run(Controller& controller, const hal::MonotonicClock& clock, std::uin
 
   const firmware::AppConfig config = configuration(cycles_per_us);
   const hal::Board board = simulated.board();
-  firmware::DriveApplication<MeasuredController<Controller>> app(board, measured, config);
+  firmware::DriveApplication<MeasuredController<Controller>, SimulatedBoard::TickParts> app(
+      board, simulated.tick_parts(), measured, config);
   app.begin();
 
   std::uint8_t alive = 0;

@@ -86,6 +86,10 @@ class SimulatedBoard final : public hal::PwmOutput,
   [[nodiscard]] hal::Board board() {
     return hal::Board{*this, *this, *this, *this, clock_, *this, *this, *this, *this, console_};
   }
+  // The same parts by their own (final) types, for the tick's direct calls.
+  using TickParts = hal::TickParts<SimulatedBoard, SimulatedBoard, SimulatedBoard, SimulatedClock,
+                                   SimulatedBoard, SimulatedBoard>;
+  [[nodiscard]] TickParts tick_parts() { return TickParts{*this, *this, *this, clock_, *this, *this}; }
 
   // One PWM period of the plant with the bridges as the last tick left them:
   // open in coast or with the gate driver disabled.

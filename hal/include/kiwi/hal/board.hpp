@@ -26,4 +26,18 @@ struct Board {
   Console& console;
 };
 
+// The parts the drive tick uses every period, by their own types: a board
+// whose parts are final classes hands these to the application with its
+// Board, and the tick calls them directly (no virtual call, inlined).
+template <typename Pwm, typename Encoders, typename Analog, typename Clock, typename Watchdog,
+          typename Driver>
+struct TickParts {
+  Pwm& pwm;
+  Encoders& encoders;
+  Analog& analog;
+  Clock& clock;
+  Watchdog& watchdog;
+  Driver& driver;
+};
+
 }  // namespace kiwi::hal

@@ -7,7 +7,8 @@
 //   telemetry scheduler  periodic frames, heartbeat on change (telemetry_scheduler.hpp)
 //   parameter server     parameters over CAN and flash (parameter_server.hpp)
 //   odometry             the pose from the tick's encoder totals, in the main loop (odometry.hpp)
-//   capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
+//   twist estimate       the telemetry's twist from the tick's wheel speeds, in the main loop
+//   (twist_estimate.hpp) capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
 //   capture download     the capture over CAN, by frame, CRC-checked (capture_download.hpp)
 //   excitation run       excitations the drive runs itself, bounded (excitation_run.hpp)
 //   gain sets            compiled-in or uploaded over CAN, chosen at enable (gain_sets.hpp)
@@ -22,12 +23,14 @@
 // when the tick is due (a host process does that; a HIL board calls on_tick()
 // once per sensor sample). run_background() is the main loop's: it shares
 // nothing with the other two but lock-free hand-overs: the slots
-// (spsc_slot.hpp) of the encoder totals and the pose report, and the store
+// (spsc_slot.hpp) of the tick's encoder totals and wheel speeds, the pose
+// report and the twist estimate, and the store
 // job, whose data the CAN poll leaves alone while it is pending. So the tick
 // and the CAN poll may preempt it.
 #pragma once
 
 #include <Eigen/Core>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -50,20 +53,35 @@
 #include "kiwi/firmware/stop_supervisor.hpp"
 #include "kiwi/firmware/store_job.hpp"
 #include "kiwi/firmware/telemetry_scheduler.hpp"
+#include "kiwi/firmware/twist_estimate.hpp"
 #include "kiwi/hal/board.hpp"
 #include "kiwi/hal/sensor_link.hpp"
 #include "kiwi/model/kinematics.hpp"
 
 namespace kiwi::firmware {
 
-template <DriveControllerContract Controller>
+// `TickHardware`: what the tick calls every period (drive_tick.hpp,
+// TickBoard): the Board's interfaces, or a board's own final classes
+// (hal::TickParts) so the tick's calls are direct.
+template <DriveControllerContract Controller, TickBoard TickHardware = hal::Board>
 class DriveApplication final : public hal::TickHandler {
  public:
   // `link`: the board's sensor link when its sensors arrive over one (HIL).
   // `capture_storage`: the capture buffer, sized and owned by the composition
   // root (empty: this image records nothing).
+  // It delegates to the constructor below, which initialises every field
+  // (clang-tidy does not follow the delegation).
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init): a delegating constructor
   DriveApplication(const hal::Board& board, Controller& controller, const AppConfig& config,
-                   hal::SensorLink* link = nullptr, std::span<CaptureSample> capture_storage = {})
+                   hal::SensorLink* link = nullptr, std::span<CaptureSample> capture_storage = {}) requires
+      std::same_as<TickHardware, hal::Board>
+      : DriveApplication(board, board, controller, config, link, capture_storage) {}
+
+  // The same with the tick's parts by their own types (`tick_hardware`: the
+  // same devices as `board`'s).
+  DriveApplication(const hal::Board& board, const TickHardware& tick_hardware, Controller& controller,
+                   const AppConfig& config, hal::SensorLink* link = nullptr,
+                   std::span<CaptureSample> capture_storage = {})
       : board_(board),
         link_(link),
         controller_(controller),
@@ -72,16 +90,17 @@ class DriveApplication final : public hal::TickHandler {
         sender_(board.can, bad_input_),
         dispatcher_(board.can, bad_input_),
         stops_(state_machine_),
-        telemetry_(parameters_.parameters(), model::robot_twist_from_wheels_matrix<float>(config.geometry),
-                   config.tick_period_us, config.cycles_per_us),
+        telemetry_(parameters_.parameters(), config.tick_period_us, config.cycles_per_us),
         capture_(capture_storage),
         download_(capture_),
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
         excitation_(capture_, motion_, state_machine_, wheel_from_twist_, config.tick_period_us),
-        tick_(board, link, controller, config_, {state_machine_, stops_, motion_, parameters_, excitation_}),
+        tick_(tick_hardware, link, controller, config_,
+              {state_machine_, stops_, motion_, parameters_, excitation_}),
         gains_(controller, parameters_.store(), parameters_.limits(), config.tick_period_us),
-        odometry_(Odometry::for_drive(config.geometry, config.encoder_counts_per_wheel_rev,
-                                      config.tick_period_us)) {}
+        odometry_(
+            Odometry::for_drive(config.geometry, config.encoder_counts_per_wheel_rev, config.tick_period_us)),
+        twist_estimate_(model::robot_twist_from_wheels_matrix<float>(config.geometry)) {}
 
   // Loads the parameters, programs the CAN filters, puts the outputs in a safe
   // state and finishes initialisation (state switch on disabled). Does not
@@ -119,18 +138,23 @@ class DriveApplication final : public hal::TickHandler {
     if (pose_reports_.take()) {
       pose_report_ = pose_reports_.readable();
     }
-    telemetry_.poll(tick_.tick_count(), status, tick_.report(), pose_report_, bad_input_, bus, sender_);
+    telemetry_.poll(tick_.tick_count(), status, tick_.report(), pose_report_, twist_estimate_, bad_input_,
+                    bus, sender_);
     download_.poll(excitation_.result(), sender_);
   }
 
   // The main loop's work: integrates the pose from the encoder totals the
   // tick published (double precision, off the tick and the CAN poll), hands
-  // the telemetry its float copy after each integrated batch, and runs a
-  // queued flash write.
+  // the telemetry its float copy after each integrated batch, turns the
+  // tick's wheel speeds into the estimated twist, and runs a queued flash write.
   void run_background() {
-    if (tick_.encoder_totals().take() && odometry_.update(tick_.encoder_totals().readable())) {
-      pose_reports_.publish(odometry_.report());
-      excitation_.check_excursion(odometry_.pose());
+    if (tick_.handover().take()) {
+      const TickHandover& handed = tick_.handover().readable();
+      if (odometry_.update(handed.encoder_totals)) {
+        pose_reports_.publish(odometry_.report());
+        excitation_.check_excursion(odometry_.pose());
+      }
+      twist_estimate_.update(handed.wheel_speed_rad_s);
     }
     store_job_.run();
   }
@@ -143,7 +167,7 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] const BadInputCounters& bad_input() const { return bad_input_; }
   [[nodiscard]] std::uint8_t node_id() const { return sender_.node_id(); }
   // The tick: its count, report (tick_report.hpp) and current offsets.
-  [[nodiscard]] const DriveTick<Controller>& tick() const { return tick_; }
+  [[nodiscard]] const DriveTick<Controller, TickHardware>& tick() const { return tick_; }
   // As of the last run_background() (main loop).
   [[nodiscard]] Pose pose() const { return odometry_.pose(); }
   [[nodiscard]] CaptureRecorder& capture() { return capture_; }
@@ -239,10 +263,11 @@ class DriveApplication final : public hal::TickHandler {
   CaptureDownload download_;
   Eigen::Matrix3f wheel_from_twist_;
   ExcitationRun excitation_;
-  DriveTick<Controller> tick_;
+  DriveTick<Controller, TickHardware> tick_;
   GainSets<Controller> gains_;
   StoreJob store_job_;
   Odometry odometry_;                  // the main loop's
+  TwistEstimate twist_estimate_;       // main loop -> CAN poll
   SpscSlot<PoseReport> pose_reports_;  // main loop -> CAN poll
   PoseReport pose_report_;             // the CAN poll's copy
 };

@@ -4,14 +4,15 @@
 // through in open loop), turns voltages into duties, runs the safety checks on
 // what the tick saw, learns the current-sense offsets, writes the bridges,
 // hands the tick to the excitation run and its capture, and keeps the
-// estimates, the encoder totals (published for the main loop's odometry) and
-// tick timing. On a board whose sensors come over a link, a tick without a new
-// sample only counts towards the sensor-loss fault.
+// estimates, the wheel speeds and encoder totals (published for the main
+// loop's odometry and twist estimate) and tick timing. On a board whose sensors come over a link, a tick
+// without a new sample only counts towards the sensor-loss fault.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 
@@ -41,7 +42,32 @@ template <typename... Vectors>
   return zero_when_finite == 0.0F;
 }
 
-template <DriveControllerContract Controller>
+// The parts of a board the tick uses every period. hal::Board holds them
+// as interfaces (virtual calls); a board whose parts are final classes may
+// pass them by their own types (hal::TickParts), so the tick calls them
+// directly and inlines them.
+template <typename Board>
+concept TickBoard = requires(const Board& board, const std::array<float, 3>& duty) {
+  board.pwm.set_duties(duty);
+  board.pwm.set_mode(hal::BridgeMode::coast);
+  { board.pwm.mode() } -> std::same_as<hal::BridgeMode>;
+  { board.encoders.counts() } -> std::same_as<std::array<std::uint16_t, 3>>;
+  { board.analog.latest() } -> std::same_as<hal::AnalogSample>;
+  { board.clock.cycle_count() } -> std::same_as<std::uint32_t>;
+  board.watchdog.kick();
+  board.driver.set_enable(true);
+  { board.driver.fault_asserted() } -> std::same_as<bool>;
+};
+
+// What the tick hands the main loop (one lock-free slot): the encoder totals
+// for the odometry, the wheel speeds (the last finite ones) for the twist
+// estimate.
+struct TickHandover {
+  EncoderTotals encoder_totals;
+  Vector3f wheel_speed_rad_s = Vector3f::Zero();
+};
+
+template <DriveControllerContract Controller, TickBoard Board = hal::Board>
 class DriveTick {
   using Input = typename Controller::Input;
   using Output = typename Controller::Output;
@@ -56,8 +82,8 @@ class DriveTick {
     ExcitationRun& excitation;
   };
 
-  DriveTick(const hal::Board& board, const hal::SensorLink* link, Controller& controller,
-            const AppConfig& config, const Parts& parts)
+  DriveTick(const Board& board, const hal::SensorLink* link, Controller& controller, const AppConfig& config,
+            const Parts& parts)
       : board_(board),
         link_(link),
         controller_(controller),
@@ -112,9 +138,9 @@ class DriveTick {
   [[nodiscard]] std::uint64_t tick_count() const { return tick_count_; }
   [[nodiscard]] TickReport& report() { return report_; }
   [[nodiscard]] const TickReport& report() const { return report_; }
-  // The encoder totals, published every tick with a sample; the odometry
-  // (main loop) takes them.
-  [[nodiscard]] SpscSlot<EncoderTotals>& encoder_totals() { return encoder_totals_; }
+  // The encoder totals and wheel speeds, published every tick with a
+  // sample; the main loop takes them.
+  [[nodiscard]] SpscSlot<TickHandover>& handover() { return handover_; }
   [[nodiscard]] const control::CurrentOffsetEstimator<float>& current_offset() const {
     return current_offset_;
   }
@@ -284,8 +310,8 @@ class DriveTick {
     write_outputs(duty, still_driving ? hal::BridgeMode::drive : stops_.resting_bridge_mode());
     excitation_.tick({delta_counts, sensors.current_a, applied_v, still_driving && !stops_.ramping_down()});
 
-    // Telemetry values (the twist estimate is the telemetry's, from the
-    // wheel speeds) and the odometry's counts.
+    // Telemetry values, and the encoder totals and wheel speeds for the main
+    // loop (odometry, twist estimate).
     report_.applied_voltage_v = applied_v;
     report_.voltage_saturated = saturated && still_driving;
     const Eigen::Map<const Vector3f> speed_rad_s(sample.wheel_speed_rad_s.data());
@@ -348,7 +374,10 @@ class DriveTick {
       totals_.counts[w] += static_cast<std::uint32_t>(static_cast<std::int32_t>(delta_counts[w]));
     }
     ++totals_.ticks;
-    encoder_totals_.publish(totals_);
+    TickHandover& handed = handover_.writable();
+    handed.encoder_totals = totals_;
+    handed.wheel_speed_rad_s = report_.wheel_speed_rad_s;
+    handover_.publish();
   }
 
   void write_outputs(const std::array<float, 3>& duty, hal::BridgeMode bridge) {
@@ -374,7 +403,7 @@ class DriveTick {
 
   static constexpr float kMinimumBusVoltageV = 0.5F;
 
-  hal::Board board_;
+  Board board_;
   const hal::SensorLink* link_;
   Controller& controller_;
   const AppConfig& config_;
@@ -389,7 +418,7 @@ class DriveTick {
   control::CurrentOffsetEstimator<float> current_offset_;
   Eigen::Matrix3f twist_from_wheel_;  // wheel-speed mode's reference -> the controller's twist
   EncoderTotals totals_;
-  SpscSlot<EncoderTotals> encoder_totals_;
+  SpscSlot<TickHandover> handover_;
   float tick_period_s_;
   float wheel_radius_m_;  // the geometry's double, converted once
   float rad_per_count_;

@@ -4,7 +4,6 @@
 // drives send the statusword on change).
 #pragma once
 
-#include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -14,6 +13,7 @@
 #include "kiwi/firmware/parameters.hpp"
 #include "kiwi/firmware/state_machine.hpp"
 #include "kiwi/firmware/tick_report.hpp"
+#include "kiwi/firmware/twist_estimate.hpp"
 #include "kiwi/hal/can.hpp"
 #include "kiwi/protocol/frames.hpp"
 
@@ -51,12 +51,8 @@ constexpr std::array<std::uint64_t, protocol::kTelemetrySlotCount> staggered_tel
 
 class TelemetryScheduler {
  public:
-  // `twist_from_wheel`: the geometry's wheel speeds -> body twist, for the
-  // estimated twist (from the tick's wheel speeds, when it is sent).
-  TelemetryScheduler(const Parameters& parameters, const Eigen::Matrix3f& twist_from_wheel,
-                     std::uint32_t tick_period_us, std::uint32_t cycles_per_us)
+  TelemetryScheduler(const Parameters& parameters, std::uint32_t tick_period_us, std::uint32_t cycles_per_us)
       : parameters_(parameters),
-        twist_from_wheel_(twist_from_wheel),
         tick_period_us_(tick_period_us),
         us_per_cycle_(1.0F / static_cast<float>(cycles_per_us == 0 ? 1U : cycles_per_us)) {}
 
@@ -68,12 +64,14 @@ class TelemetryScheduler {
   }
 
   // At most one round per tick: sends what is due, then the heartbeat if the
-  // state or faults changed since the last one.
+  // state or faults changed since the last one. `pose` and `twist` are the
+  // main loop's (odometry.hpp, twist_estimate.hpp; the twist is taken only
+  // when its frame is due).
   void poll(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& pose,
-            const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
+            TwistEstimate& twist, const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
     if (tick != last_round_tick_) {
       last_round_tick_ = tick;
-      send_due(tick, status, report, pose, bad_input, bus, out);
+      send_due(tick, status, report, pose, twist, bad_input, bus, out);
     }
     if (!have_reported_ || reported_state_ != status.state || reported_faults_ != status.faults) {
       send_heartbeat(tick, status, bad_input, out);
@@ -103,7 +101,8 @@ class TelemetryScheduler {
   }
 
   void send_due(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& now,
-                const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
+                TwistEstimate& twist_estimate, const BadInputCounters& bad_input, const BusReport& bus,
+                FrameSender& out) {
     if (due<protocol::Heartbeat>(tick)) {
       send_heartbeat(tick, status, bad_input, out);
     }
@@ -129,7 +128,7 @@ class TelemetryScheduler {
       out.send(voltages);
     }
     if (due<protocol::EstimatedTwist>(tick)) {
-      const Vector3f twist = twist_from_wheel_ * report.wheel_speed_rad_s;
+      const Vector3f& twist = twist_estimate.latest();
       protocol::EstimatedTwist estimate;
       estimate.xi_dot_m_s = twist(0);
       estimate.eta_dot_m_s = twist(1);
@@ -227,7 +226,6 @@ class TelemetryScheduler {
   }
 
   const Parameters& parameters_;
-  Eigen::Matrix3f twist_from_wheel_;
   std::uint32_t tick_period_us_;
   float us_per_cycle_;
   std::array<std::uint64_t, protocol::kTelemetrySlotCount> next_send_tick_ = staggered_telemetry_schedule();
