@@ -13,6 +13,7 @@
 #include "kiwi/firmware/parameters.hpp"
 #include "kiwi/firmware/state_machine.hpp"
 #include "kiwi/firmware/tick_report.hpp"
+#include "kiwi/firmware/twist_estimate.hpp"
 #include "kiwi/hal/can.hpp"
 #include "kiwi/protocol/frames.hpp"
 
@@ -63,12 +64,14 @@ class TelemetryScheduler {
   }
 
   // At most one round per tick: sends what is due, then the heartbeat if the
-  // state or faults changed since the last one.
+  // state or faults changed since the last one. `pose` and `twist` are the
+  // main loop's (odometry.hpp, twist_estimate.hpp; the twist is taken only
+  // when its frame is due).
   void poll(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& pose,
-            const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
+            TwistEstimate& twist, const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
     if (tick != last_round_tick_) {
       last_round_tick_ = tick;
-      send_due(tick, status, report, pose, bad_input, bus, out);
+      send_due(tick, status, report, pose, twist, bad_input, bus, out);
     }
     if (!have_reported_ || reported_state_ != status.state || reported_faults_ != status.faults) {
       send_heartbeat(tick, status, bad_input, out);
@@ -98,7 +101,8 @@ class TelemetryScheduler {
   }
 
   void send_due(std::uint64_t tick, const DriveStatus& status, TickReport& report, const PoseReport& now,
-                const BadInputCounters& bad_input, const BusReport& bus, FrameSender& out) {
+                TwistEstimate& twist_estimate, const BadInputCounters& bad_input, const BusReport& bus,
+                FrameSender& out) {
     if (due<protocol::Heartbeat>(tick)) {
       send_heartbeat(tick, status, bad_input, out);
     }
@@ -124,10 +128,11 @@ class TelemetryScheduler {
       out.send(voltages);
     }
     if (due<protocol::EstimatedTwist>(tick)) {
+      const Vector3f& twist = twist_estimate.latest();
       protocol::EstimatedTwist estimate;
-      estimate.xi_dot_m_s = report.twist_estimate(0);
-      estimate.eta_dot_m_s = report.twist_estimate(1);
-      estimate.omega_rad_s = report.twist_estimate(2);
+      estimate.xi_dot_m_s = twist(0);
+      estimate.eta_dot_m_s = twist(1);
+      estimate.omega_rad_s = twist(2);
       out.send(estimate);
     }
     if (due<protocol::OdometryPose>(tick)) {
