@@ -69,6 +69,8 @@ SECTIONS
     *(.text._ZN*4kiwi7control15DriveControllerIfE7control*)
     *(.text._ZN*4kiwi7control*limit_keeping_torque_direction*)
     *(.text._ZN*4kiwi7control*saturate_keeping_direction*)
+    /* the 3x3 float matrix times 3-vector product, which GCC keeps out of line */
+    *(.text._ZN5Eigen8internal26call_dense_assignment_loopINS_6MatrixIfLi3ELi1ELi0ELi3ELi1EEENS_7ProductINS2_IfLi3ELi3ELi0ELi3ELi3EEES3_Li1EEENS0_9assign_opIffEEEEvRT_RKT0_RKT1_*)
     . = ALIGN(4);
     __ccmram_end = .;
   } > CCMRAM AT > FLASH

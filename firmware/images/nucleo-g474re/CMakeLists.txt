@@ -43,7 +43,7 @@ set(placement ${KIWI_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/../tick_placemen
               --elf ${drive_elf} --region 0x10000000:0x10008000)
 add_test(NAME kiwidrive-nucleo-g474re-drive.tick_in_ccm_sram
          COMMAND ${placement} --root TIM1_UP_TIM16_IRQHandler --root "(anonymous namespace)::run_tick("
-                 --root "kiwi::firmware::DriveApplication<kiwi::control::DriveController<float> >::on_tick("
+                 --root "kiwi::firmware::DriveApplication<kiwi::control::DriveController<float>, kiwi::hal::Board>::on_tick("
                  --root "kiwi::board::DriveStage::set_duties(" --root "kiwi::board::DriveStage::set_mode("
                  --root "kiwi::board::DriveStage::mode(" --root "kiwi::board::DriveStage::set_enable("
                  --root "kiwi::board::DriveStage::fault_asserted(" --root "kiwi::board::EncoderTimers::counts("
