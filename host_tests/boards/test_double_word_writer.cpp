@@ -215,76 +215,59 @@ TEST(NucleoG474ParameterFlash, TheParameterStoreSavesAndLoadsThroughTheDoubleWor
   CHECK_TRUE(loaded.values() == saved.values());
 }
 
-namespace {
-// The page the store wrote its first record to (the other page stays erased).
-std::size_t written_page(const EccFlashModel& flash) {
-  return flash.page(0)[0] != 0xFF ? 0 : 1;
+// Two records saved through the board's read and write path, then one of
+// their double words torn, as a power cut leaves it.
+TEST_GROUP(NucleoG474TornDoubleWord) {
+  EccFlashModel flash;
+  kiwi::firmware::Parameters first;   // node id 5, saved first (sequence 1)
+  kiwi::firmware::Parameters second;  // node id 6, saved onto the other page (sequence 2)
+  std::size_t first_page = 0;
+  std::size_t second_page = 0;
+
+  void setup() override {
+    g_flash = &flash;
+    CHECK_TRUE(first.write(0, 5000) == kiwi::firmware::ParameterStatus::ok);
+    CHECK_TRUE(second.write(0, 6000) == kiwi::firmware::ParameterStatus::ok);
+    ModelFlashPages pages(flash);
+    kiwi::firmware::ParameterStore store(pages);
+    CHECK_TRUE(store.save(first));
+    first_page = flash.page(0)[0] != 0xFF ? 0 : 1;  // the other page is still erased
+    second_page = 1 - first_page;
+    CHECK_TRUE(store.save(second));
+  }
+
+  // What a restarted drive loads; `expected` is the record it must load.
+  void check_loads(const kiwi::firmware::Parameters& expected, std::uint32_t sequence) {
+    ModelFlashPages pages(flash);
+    kiwi::firmware::ParameterStore store(pages);
+    kiwi::firmware::Parameters loaded;
+    const auto result = store.load(loaded);
+    CHECK_TRUE(result.loaded);
+    LONGS_EQUAL(sequence, result.sequence);
+    CHECK_TRUE(loaded.values() == expected.values());
+  }
+};
+
+TEST(NucleoG474TornDoubleWord, InTheNewestRecordTheRecordBeforeLoads) {
+  flash.tear(second_page, 144);  // the double word of the CRC and the commit word
+  check_loads(first, 1);
 }
-}  // namespace
 
-TEST(NucleoG474ParameterFlash, ATornDoubleWordInTheNewestRecordLoadsTheRecordBefore) {
-  ModelFlashPages pages(flash);
-  kiwi::firmware::ParameterStore store(pages);
-  kiwi::firmware::Parameters first;
-  CHECK_TRUE(first.write(0, 5000) == kiwi::firmware::ParameterStatus::ok);
-  CHECK_TRUE(store.save(first));
-  const std::size_t first_page = written_page(flash);
-  kiwi::firmware::Parameters second;
-  CHECK_TRUE(second.write(0, 6000) == kiwi::firmware::ParameterStatus::ok);
-  CHECK_TRUE(store.save(second));
-  flash.tear(1 - first_page, 144);  // the double word of the CRC and the commit word
-
-  ModelFlashPages reopened(flash);
-  kiwi::firmware::ParameterStore fresh(reopened);
-  kiwi::firmware::Parameters loaded;
-  const auto result = fresh.load(loaded);
-  CHECK_TRUE(result.loaded);
-  LONGS_EQUAL(1, result.sequence);
-  CHECK_TRUE(loaded.values() == first.values());
-}
-
-TEST(NucleoG474ParameterFlash, ATornDoubleWordInTheOlderRecordStillLoadsTheNewest) {
-  ModelFlashPages pages(flash);
-  kiwi::firmware::ParameterStore store(pages);
-  kiwi::firmware::Parameters first;
-  CHECK_TRUE(store.save(first));
-  const std::size_t first_page = written_page(flash);
-  kiwi::firmware::Parameters second;
-  CHECK_TRUE(second.write(0, 6000) == kiwi::firmware::ParameterStatus::ok);
-  CHECK_TRUE(store.save(second));
+TEST(NucleoG474TornDoubleWord, InTheOlderRecordTheNewestStillLoads) {
   flash.tear(first_page, 0);
-
-  ModelFlashPages reopened(flash);
-  kiwi::firmware::ParameterStore fresh(reopened);
-  kiwi::firmware::Parameters loaded;
-  const auto result = fresh.load(loaded);
-  CHECK_TRUE(result.loaded);
-  LONGS_EQUAL(2, result.sequence);
-  CHECK_TRUE(loaded.values() == second.values());
+  check_loads(second, 2);
 }
 
-TEST(NucleoG474ParameterFlash, TheNextSaveOverwritesTheTornPageAndLoads) {
+TEST(NucleoG474TornDoubleWord, TheNextSaveErasesTheTornPageAndLoads) {
+  flash.tear(second_page, 8);
   ModelFlashPages pages(flash);
   kiwi::firmware::ParameterStore store(pages);
-  kiwi::firmware::Parameters first;
-  CHECK_TRUE(store.save(first));
-  const std::size_t first_page = written_page(flash);
-  CHECK_TRUE(store.save(first));
-  flash.tear(1 - first_page, 8);
-
-  ModelFlashPages reopened(flash);
-  kiwi::firmware::ParameterStore fresh(reopened);
   kiwi::firmware::Parameters loaded;
-  CHECK_TRUE(fresh.load(loaded).loaded);
+  CHECK_TRUE(store.load(loaded).loaded);
   kiwi::firmware::Parameters third;
   CHECK_TRUE(third.write(0, 7000) == kiwi::firmware::ParameterStatus::ok);
-  CHECK_TRUE(fresh.save(third));  // onto the torn page: its erase clears the ECC error
-  ModelFlashPages again(flash);
-  kiwi::firmware::ParameterStore restarted(again);
-  const auto result = restarted.load(loaded);
-  CHECK_TRUE(result.loaded);
-  LONGS_EQUAL(2, result.sequence);
-  CHECK_TRUE(loaded.values() == third.values());
+  CHECK_TRUE(store.save(third));  // onto the torn page: its erase clears the ECC error
+  check_loads(third, 2);
 }
 
 TEST_GROUP(NucleoG474FlashEcc){

@@ -201,6 +201,25 @@ std::vector<bool> near_seams(const std::vector<CaptureSample>& samples, std::ptr
   return seam;
 }
 
+// An electrical phase whose current hardly varies on motor w: the lead is open.
+void refuse_without_current_response(const std::vector<double>& current_a, std::size_t w,
+                                     const FitSettings& settings) {
+  const auto n = static_cast<double>(current_a.size());
+  double mean_i = 0.0;
+  for (double i : current_a) {
+    mean_i += i;
+  }
+  mean_i /= n;
+  double var_i = 0.0;
+  for (double i : current_a) {
+    var_i += (i - mean_i) * (i - mean_i);
+  }
+  if (std::sqrt(var_i / n) < settings.min_current_std_a) {
+    throw Refusal("electrical phase, " + motor_label(w) +
+                  ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
+  }
+}
+
 void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, const model::Parameters& base,
                                  const FitSettings& settings, double period, Identification& out) {
   const std::array<double, 3> offsets = quiet_offsets(samples, "electrical");
@@ -212,20 +231,7 @@ void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, cons
   const std::vector<bool> seam = near_seams(samples, kernel.half_width + 2);
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
-    double mean_i = 0.0;
-    for (double i : sig.current_a) {
-      mean_i += i;
-    }
-    mean_i /= static_cast<double>(n);
-    double var_i = 0.0;
-    for (double i : sig.current_a) {
-      var_i += (i - mean_i) * (i - mean_i);
-    }
-    if (std::sqrt(var_i / static_cast<double>(n)) < settings.min_current_std_a) {
-      throw Refusal(
-          "electrical phase, " + motor_label(w) +
-          ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
-    }
+    refuse_without_current_response(sig.current_a, w, settings);
     std::vector<std::ptrdiff_t> rows;
     for (std::ptrdiff_t k = first; k < last; ++k) {
       const double held = samples[static_cast<std::size_t>(k - 1)].voltage_v[w];
@@ -295,20 +301,7 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
   }
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, 0.0, period);
-    double mean_i = 0.0;
-    for (double i : sig.current_a) {
-      mean_i += i;
-    }
-    mean_i /= static_cast<double>(n);
-    double var_i = 0.0;
-    for (double i : sig.current_a) {
-      var_i += (i - mean_i) * (i - mean_i);
-    }
-    if (std::sqrt(var_i / static_cast<double>(n)) < settings.min_current_std_a) {
-      throw Refusal(
-          "electrical phase, " + motor_label(w) +
-          ": no current response to the voltage steps: a motor lead is open or the motor unplugged");
-    }
+    refuse_without_current_response(sig.current_a, w, settings);
     Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), 4);
     Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
     for (std::size_t row = 0; row < rows.size(); ++row) {
