@@ -76,9 +76,13 @@ case "$scenario" in
       "-I 031 -L 7 -D FF7FFF7FFF7F00"
     )
     flood_pids=()
+    # The floods are the bus's load, not the drive's: on a real bus they take
+    # bandwidth, not the drive's CPU. Inside UML they share its one CPU, so they
+    # run at the lowest priority; else they starve kiwi-fw until its socket
+    # overflows and the lock-step exchange loses a frame.
     for flood in "${floods[@]}"; do
       # shellcheck disable=SC2086
-      timeout 10 cangen "$iface" -g 2 -i $flood &
+      timeout 10 nice -n 19 cangen "$iface" -g 2 -i $flood &
       flood_pids+=("$!")
     done
     for pid in "${flood_pids[@]}"; do wait "$pid" || true; done
