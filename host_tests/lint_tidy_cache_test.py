@@ -60,7 +60,7 @@ class TidyCache(unittest.TestCase):
         root = self.checkout("first", source=FINDING)
         self.assertEqual((1, False), self.lint(root))
         self.assertEqual((1, False), self.lint(root))
-        self.assertEqual([], list(self.cache.iterdir()))
+        self.assertFalse(self.cache.exists() and any(self.cache.iterdir()))
 
 
 if __name__ == "__main__":

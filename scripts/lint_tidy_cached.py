@@ -82,7 +82,6 @@ def main():
     text = preprocessed(entry) if entry is not None else None
     if text is None:
         return tidy(database_dir, path)
-    os.makedirs(cache_dir, exist_ok=True)
     marker = os.path.join(cache_dir, cache_key(repo_root, database_dir, entry, text))
     if os.path.exists(marker):
         os.utime(marker)
@@ -90,8 +89,12 @@ def main():
         return 0
     status = tidy(database_dir, path)
     if status == 0:
-        open(marker, "w").close()
-        prune(cache_dir)
+        try:  # a cache that cannot be written only costs the next run time
+            os.makedirs(cache_dir, exist_ok=True)
+            open(marker, "w").close()
+            prune(cache_dir)
+        except OSError as error:
+            print(f"lint: clang-tidy cache not written ({error})", file=sys.stderr)
     return status
 
 
