@@ -7,8 +7,8 @@
 //   telemetry scheduler  periodic frames, heartbeat on change (telemetry_scheduler.hpp)
 //   parameter server     parameters over CAN and flash (parameter_server.hpp)
 //   odometry             the pose from the tick's encoder totals, in the main loop (odometry.hpp)
-//   twist estimate       the telemetry's twist from the tick's wheel speeds, in the main loop
-//   (twist_estimate.hpp) capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
+//   twist estimate       the telemetry's twist from the wheel speeds, in the main loop (twist_estimate.hpp)
+//   capture recorder     the tick's signals at the control rate (capture_recorder.hpp)
 //   capture download     the capture over CAN, by frame, CRC-checked (capture_download.hpp)
 //   excitation run       excitations the drive runs itself, bounded (excitation_run.hpp)
 //   gain sets            compiled-in or uploaded over CAN, chosen at enable (gain_sets.hpp)
@@ -24,9 +24,8 @@
 // once per sensor sample). run_background() is the main loop's: it shares
 // nothing with the other two but lock-free hand-overs: the slots
 // (spsc_slot.hpp) of the tick's encoder totals and wheel speeds, the pose
-// report and the twist estimate, and the store
-// job, whose data the CAN poll leaves alone while it is pending. So the tick
-// and the CAN poll may preempt it.
+// report and the twist estimate, and the store job, whose data the CAN poll
+// leaves alone while it is pending. So the tick and the CAN poll may preempt it.
 #pragma once
 
 #include <Eigen/Core>

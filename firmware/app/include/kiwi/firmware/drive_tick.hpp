@@ -5,8 +5,9 @@
 // what the tick saw, learns the current-sense offsets, writes the bridges,
 // hands the tick to the excitation run and its capture, and keeps the
 // estimates, the wheel speeds and encoder totals (published for the main
-// loop's odometry and twist estimate) and tick timing. On a board whose sensors come over a link, a tick
-// without a new sample only counts towards the sensor-loss fault.
+// loop's odometry and twist estimate) and tick timing. On a board whose
+// sensors come over a link, a tick without a new sample only counts towards
+// the sensor-loss fault.
 #pragma once
 
 #include <Eigen/Core>
