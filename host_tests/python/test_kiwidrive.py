@@ -377,7 +377,8 @@ class Errors(unittest.TestCase):
             with self.assertRaises(kiwidrive.NoHeartbeat) as caught:
                 drive.wait_heartbeat(timeout_s=0.3)
         self.assertEqual(f"no heartbeat from node 4 on {channel} within 0.3 s: is it powered? "
-                         f"is the node id right? is `{channel}` up?", str(caught.exception))
+                         f"is the node id right? is `{channel}` up? Then the CAN cable, its 120 Ohm "
+                         "termination at both ends, and the bitrate (1 Mbit/s by default)", str(caught.exception))
         self.assertIsNone(caught.exception.state)
 
     def test_no_heartbeat_names_the_nodes_that_were_heard(self):
@@ -591,7 +592,7 @@ class Identify(WithFake):
                              str(self.work / "o.csv"), "--yes"])
         self.assertEqual(3, code)
         self.assertIn("CAN cable", err.getvalue())
-        self.assertIn("--node-id", err.getvalue())
+        self.assertIn("is the node id right?", err.getvalue())
 
 
 class _Lines:

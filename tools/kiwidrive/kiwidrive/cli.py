@@ -182,11 +182,7 @@ def cmd_gains(args, network, drive):
 
 def cmd_identify(args, network, drive):
     from . import identify
-    try:
-        drive.wait_heartbeat()
-    except NoHeartbeat as error:
-        print(f"kiwidrive identify: {error}\n  {identify.unreachable_hint(drive, args.can)}", file=sys.stderr)
-        return EXIT_NO_NODE
+    drive.wait_heartbeat()  # a drive it cannot reach: NoHeartbeat, what to check, before any prompt
     return identify.main(args, network, drive)
 
 

@@ -448,7 +448,8 @@ class Drive:
         heard = f" (heartbeats from node id {', '.join(map(str, others))} were seen)" if others else ""
         raise NoHeartbeat(
             f"no heartbeat from node {self.node_id} on {self.network.channel} within {timeout_s:g} s{heard}: "
-            f"is it powered? is the node id right? is `{self.network.channel}` up?")
+            f"is it powered? is the node id right? is `{self.network.channel}` up? "
+            "Then the CAN cable, its 120 Ohm termination at both ends, and the bitrate (1 Mbit/s by default)")
 
     def wait_for_state(self, wanted, timeout_s=None, after=None):
         """Waits for a heartbeat (newer than heartbeat count `after`) reporting state `wanted`; True when seen."""

@@ -301,12 +301,6 @@ class Procedure:
             pass
 
 
-def unreachable_hint(drive, channel):
-    return (f"cannot reach node {drive.node_id} on {channel}: check that the drive is powered, the CAN cable "
-            "and its 120 Ohm termination at both ends, the node id (--node-id), the bitrate (--bitrate, 1 Mbit/s "
-            "by default) and that the interface is up (`ip link show`); `kiwidrive status` tries the same")
-
-
 def main(args, network, drive):
     """`kiwidrive identify`: the CLI's entry (cli.py)."""
     settings = Settings(base=args.base, out=args.out, capture=args.capture, kiwi_ident=args.kiwi_ident,
