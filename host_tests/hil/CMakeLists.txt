@@ -15,7 +15,7 @@ add_test(NAME hil.can_utils_smoke COMMAND ${KIWI_WITH_VCAN} ${CMAKE_CURRENT_SOUR
 set_tests_properties(hil.can_utils_smoke PROPERTIES LABELS "hil" TIMEOUT 120)
 
 # The host board's pieces that need no bus: ordinary unit tests.
-kiwi_add_test_program(host_board_tests SOURCES test_host_board.cpp LIBRARIES kiwi_board LABELS boards)
+kiwi_add_test_program(host_board_tests SOURCES test_host_board.cpp LIBRARIES kiwi_board kiwi_board_hil LABELS boards)
 
 # The lock-step link on its own: plant end against a minimal answering drive,
 # 5000 exchanges, none lost, repeated or out of order (exit status).

@@ -8,7 +8,10 @@
 #   twist-timeout   (1) a commanded twist is reached and reported back;
 #                   (2) a silent commander stops the drive within the timeout
 #                       and latches command_timeout;
-#                   (4) the candump log of the run decodes against the DBC
+#                   (4) the candump log of the run decodes against the DBC;
+#                   (6) one lost lock-step answer is recovered by the plant's
+#                       retransmit before the drive's sample timeout: no tick
+#                       without a sample
 #   flood           (3) cangen floods the bus (to its capacity) for 10 s while
 #                       the drive holds a twist: no crash, no change of motion,
 #                       bad frames counted
@@ -36,7 +39,8 @@ case "$scenario" in
     candump -L "$iface" >"$work/candump.log" &
     pids+=("$!")
     start_drive hil
-    start_plant
+    # The answer to step 1000 (1 s simulated, during the twist) is lost.
+    start_plant --drop-answer-at 1000
     # Command timeout 250 ms (default 100 ms): the commander runs on UML's one
     # CPU beside the drive and the plant, paced to real time, and CI may load
     # the host; a 100 ms scheduling gap in the commander is not what this
@@ -45,7 +49,13 @@ case "$scenario" in
       enable twist 0.3 0.1 0.6 3 expect-twist 0.3 0.1 0.6 0.03 expect-no-faults \
       silent 2.0 expect-fault command_timeout expect-state fault expect-twist 0 0 0 0.02
     alive "$fw_pid" kiwi-fw
+    drive_time 1.0  # step 1000 is past, however slowly the machine ran
     stop_all
+    grep -q 'answers dropped on request 1$' "$work/plant.log" || fail "(6) the plant did not drop the answer to step 1000"
+    grep -Eq 'link exchanges [0-9]+, retransmits [1-9]' "$work/plant.log" || fail "(6) the lost answer was not retransmitted"
+    grep -q '^kiwi-fw: lock-step ticks [0-9]*, ticks without a sample 0$' "$work/fw.log" ||
+      fail "(6) the drive took the plant for gone after one lost answer"
+    echo "(6) one lost answer: retransmitted before the drive's sample timeout, no tick without a sample"
     node "${source_dir}/host_tests/hil/decode_candump.cjs" --dbc "$dbc" --log "$work/candump.log" \
       --require Heartbeat,StateCommand,TwistCommand,HilSensorEncoders,HilSensorAnalog,HilActuator,EstimatedTwist,OdometryPose,MotorCurrents
     ;;
@@ -166,7 +176,7 @@ case "$scenario" in
     wait "$plant_pid" || plant_status=$?
     cat "$work/plant.log"
     # The commander and the drive stop (the drive would free-run on its own
-    # tick 500 ms after the last sample); candump may still be working through
+    # tick 1.5 s after the last sample); candump may still be working through
     # its receive buffer: let its log stop growing before it is stopped too.
     kill -TERM "$ctl_pid" "$fw_pid" 2>/dev/null || true
     wait "$ctl_pid" "$fw_pid" 2>/dev/null || true

@@ -15,7 +15,8 @@
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/host_lines.hpp"
 #include "kiwi/board/host_tick.hpp"
-#include "kiwi/board/sample_watch.hpp"
+#include "kiwi/board/lockstep_timing.hpp"
+#include "kiwi/board/watched_timeout.hpp"
 
 // CppUTest last: it redefines new.
 #include "CppUTest/TestHarness.h"
@@ -173,49 +174,69 @@ TEST(TimerfdTickSource, NothingRunsWhenStopped) {
 
 // kiwi-fw's lock-step loop sleeps at most 100 ms per pass; 500 ms of watched
 // time without a sample means the plant is gone.
-TEST_GROUP(SampleWatch) {
+TEST_GROUP(WatchedTimeout) {
   static constexpr std::uint64_t kMs = 1'000'000;
   static constexpr std::uint64_t kTimeoutNs = 500 * kMs;
   static constexpr std::uint64_t kLongestSleepNs = 150 * kMs;
-  kiwi::board::SampleWatch watch{kTimeoutNs, kLongestSleepNs, 0};
+  kiwi::board::WatchedTimeout watch{kTimeoutNs, kLongestSleepNs, 0};
 
-  bool gone_after_passes_every_100_ms(std::uint64_t from_ns, int passes) {
-    bool gone = false;
+  bool expired_after_passes_every_100_ms(std::uint64_t from_ns, int passes) {
+    bool expired = false;
     for (int pass = 1; pass <= passes; ++pass) {
-      gone = watch.plant_gone(from_ns + static_cast<std::uint64_t>(pass) * 100 * kMs);
+      expired = watch.expired(from_ns + static_cast<std::uint64_t>(pass) * 100 * kMs);
     }
-    return gone;
+    return expired;
   }
 };
 
-TEST(SampleWatch, NothingIsMissingBeforeTheFirstSample) {
-  CHECK_FALSE(gone_after_passes_every_100_ms(0, 50));
+TEST(WatchedTimeout, NothingRunsOutBeforeTheFirstRestart) {
+  CHECK_FALSE(expired_after_passes_every_100_ms(0, 50));
 }
 
-TEST(SampleWatch, HalfASecondAwakeWithoutASampleIsAGonePlant) {
-  watch.sample_seen(0);
-  CHECK_FALSE(gone_after_passes_every_100_ms(0, 4));
-  CHECK_TRUE(watch.plant_gone(500 * kMs));
+TEST(WatchedTimeout, HalfASecondAwakeWithoutASampleIsAGonePlant) {
+  watch.restart(0);
+  CHECK_FALSE(expired_after_passes_every_100_ms(0, 4));
+  CHECK_TRUE(watch.expired(500 * kMs));
 }
 
-TEST(SampleWatch, AStallOfTheWholeMachineIsNotAGonePlant) {
-  watch.sample_seen(0);
-  CHECK_FALSE(watch.plant_gone(1'200 * kMs));  // nobody ran for 1.2 s
-  CHECK_FALSE(gone_after_passes_every_100_ms(1'200 * kMs, 3));
-  CHECK_TRUE(watch.plant_gone(1'600 * kMs));
+TEST(WatchedTimeout, AStallOfTheWholeMachineCountsOnlyAsTheLongestSleep) {
+  watch.restart(0);
+  CHECK_FALSE(watch.expired(1'200 * kMs));  // nobody ran for 1.2 s
+  CHECK_FALSE(expired_after_passes_every_100_ms(1'200 * kMs, 3));
+  CHECK_TRUE(watch.expired(1'600 * kMs));
 }
 
-TEST(SampleWatch, ASampleStartsTheCountAgain) {
-  watch.sample_seen(0);
-  CHECK_FALSE(gone_after_passes_every_100_ms(0, 4));
-  watch.sample_seen(450 * kMs);
-  CHECK_FALSE(gone_after_passes_every_100_ms(450 * kMs, 4));
+TEST(WatchedTimeout, ARestartStartsTheCountAgain) {
+  watch.restart(0);
+  CHECK_FALSE(expired_after_passes_every_100_ms(0, 4));
+  watch.restart(450 * kMs);
+  CHECK_FALSE(expired_after_passes_every_100_ms(450 * kMs, 4));
 }
 
-TEST(SampleWatch, ATimeoutOfZeroWaitsForEver) {
-  kiwi::board::SampleWatch patient{0, kLongestSleepNs, 0};
-  patient.sample_seen(0);
-  CHECK_FALSE(patient.plant_gone(60'000 * kMs));
+TEST(WatchedTimeout, ATimeoutOfZeroWaitsForEver) {
+  kiwi::board::WatchedTimeout patient{0, kLongestSleepNs, 0};
+  patient.restart(0);
+  CHECK_FALSE(patient.expired(60'000 * kMs));
+}
+
+// Both ends of the lock-step link with their default timeouts: the sample or
+// answer lost at 0 is sent again by the plant while the drive still waits,
+// even when the machine stalls right after the loss.
+TEST(WatchedTimeout, ALostLockStepFrameIsSentAgainBeforeTheDriveTakesThePlantForGone) {
+  using namespace kiwi::board::lockstep;
+  kiwi::board::WatchedTimeout plant_retransmit{kPlantRetransmitMs * kMs, kLongestCountedGapMs * kMs, 0};
+  kiwi::board::WatchedTimeout drive_sample{kDriveSampleTimeoutMs * kMs, kLongestCountedGapMs * kMs, 0};
+  plant_retransmit.restart(0);
+  drive_sample.restart(0);
+  std::uint64_t now_ns = 2'000 * kMs;  // a stall of the whole machine
+  CHECK_FALSE(plant_retransmit.expired(now_ns));
+  CHECK_FALSE(drive_sample.expired(now_ns));
+  bool sent_again = false;
+  while (!sent_again) {
+    now_ns += kLongestSleepMs * kMs;
+    sent_again = plant_retransmit.expired(now_ns);
+    CHECK_FALSE(drive_sample.expired(now_ns));
+  }
 }
 
 // The tick-cost clock of kiwi-fw --plant sim: time the process spends

@@ -1,7 +1,7 @@
 // kiwi-fw: the drive application (firmware/app) as a Linux process.
 //
 //   kiwi-fw --can IFACE --plant sim|hil [--params FILE] [--controller mimo|pi]
-//           [--rate-hz 1000] [--flash FILE] [--gains FILE] [--sample-timeout-ms 500]
+//           [--rate-hz 1000] [--flash FILE] [--gains FILE] [--sample-timeout-ms 1500]
 //   kiwi-fw [--params FILE] [--rate-hz 1000] --write-gains FILE
 //
 // --plant sim: the drivetrain simulator runs in-process; the control tick is a
@@ -51,8 +51,9 @@
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/host_lines.hpp"
 #include "kiwi/board/host_tick.hpp"
-#include "kiwi/board/sample_watch.hpp"
+#include "kiwi/board/lockstep_timing.hpp"
 #include "kiwi/board/socket_can.hpp"
+#include "kiwi/board/watched_timeout.hpp"
 #include "kiwi/control/design.hpp"
 #include "kiwi/control/drive_controller.hpp"
 #include "kiwi/control/gain_file.hpp"
@@ -83,7 +84,7 @@ struct Options {
   std::string gains_path;
   std::string write_gains_path;
   double rate_hz = 1000.0;
-  long sample_timeout_ms = 500;  // of watched time; below the plant's 1 s retransmit
+  long sample_timeout_ms = kiwi::board::lockstep::kDriveSampleTimeoutMs;  // of watched time
 };
 
 [[noreturn]] void usage(const std::string& problem) {
@@ -229,14 +230,16 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
   // Lock-step sensor loss: after the gap, ticks without a sample at the tick rate.
   const std::uint64_t sample_timeout_ns = static_cast<std::uint64_t>(options.sample_timeout_ms) * 1'000'000U;
   const std::uint64_t period_ns = static_cast<std::uint64_t>(period_us) * 1000U;
-  // The loop sleeps at most 100 ms per pass (poll timeout), plus slack.
-  kiwi::board::SampleWatch sample_watch{sample_timeout_ns, 150'000'000, monotonic_ns()};
+  constexpr std::uint64_t kMsNs = 1'000'000;
+  kiwi::board::WatchedTimeout sample_watch{
+      sample_timeout_ns, kiwi::board::lockstep::kLongestCountedGapMs * kMsNs, monotonic_ns()};
   bool free_running = false;
   std::uint64_t free_run_start_ns = 0;
   std::uint64_t free_run_ticks = 0;        // of the current gap
   std::uint64_t ticks_without_sample = 0;  // of the whole run
   while (g_stop == 0) {
-    const int ready = ::poll(fds, fd_count, free_running ? 1 : 100);
+    const int ready =
+        ::poll(fds, fd_count, free_running ? 1 : static_cast<int>(kiwi::board::lockstep::kLongestSleepMs));
     if (ready < 0 && errno != EINTR) {
       std::fprintf(stderr, "kiwi-fw: poll: %s\n", std::strerror(errno));
       return 1;
@@ -253,10 +256,10 @@ int run(const Options& options, const kiwi::model::Parameters& parameters, Contr
         }
         app.poll_can();
         free_running = false;
-        sample_watch.sample_seen(monotonic_ns());
+        sample_watch.restart(monotonic_ns());
       }
       const std::uint64_t now_ns = monotonic_ns();
-      if (sample_watch.plant_gone(now_ns) && !free_running) {
+      if (sample_watch.expired(now_ns) && !free_running) {
         free_running = true;
         free_run_start_ns = now_ns;
         free_run_ticks = 0;

@@ -3,6 +3,7 @@
 //   kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz 1000]
 //              [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms 1000]
 //              [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]
+//              [--drop-answer-at STEP]
 //              [misbehaviour options: wiring faults, asymmetric wheels; misbehaviour.hpp]
 //
 // lockstep (default): one exchange per control period, simulated time advances
@@ -13,6 +14,8 @@
 //   commander sending at wall-clock rates sees simulated time pass no faster
 //   than its own); 0 runs as fast as the drive answers.
 // --ideal: the linear model only (no friction, PWM steps, bus sag, sensor noise).
+// --drop-answer-at: ignore the drive's answer to that step, as if the bus had
+//   lost it (the retransmit recovers it; a test of the link, repeatable).
 // SIGUSR1 lifts the robot (wheels in the air, no body), SIGUSR2 sets it down.
 // Runs until --duration-s of simulated time, --wall-limit-s of wall time since
 // the first exchange (load tests: "as many exchanges as fit in 2 minutes"), or
@@ -39,6 +42,7 @@
 #include "drivetrain_plant.hpp"
 #include "kiwi/board/host_clock.hpp"
 #include "kiwi/board/host_tick.hpp"
+#include "kiwi/board/lockstep_timing.hpp"
 #include "kiwi/board/socket_can.hpp"
 #include "kiwi/model/builtin_parameters.hpp"
 #include "kiwi/model/parameter_file.hpp"
@@ -67,9 +71,10 @@ struct Options {
   bool realtime = false;
   double duration_s = 0.0;    // 0: until signalled
   double wall_limit_s = 0.0;  // 0: no limit; else stop after this much wall time of exchanges
-  // Far above the longest stalls seen in user-mode-linux (~0.3 s under heavy
-  // load): a retransmit should mean a lost frame, not a slow process.
-  unsigned retransmit_ms = 1000;
+  // Of time awake (a stall of the machine does not count): a retransmit means
+  // a lost frame, and it comes before the drive's sample timeout.
+  unsigned retransmit_ms = kiwi::board::lockstep::kPlantRetransmitMs;
+  std::vector<std::uint64_t> drop_answer_at;  // steps whose answer is ignored
   unsigned seed = 1;
   bool ideal = false;
   double pace = 1.0;  // at most this many times real time; 0: as fast as the drive answers
@@ -107,6 +112,8 @@ Options parse(int argc, char** argv) {
       ->option_text("S")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--retransmit-ms", options.retransmit_ms, "lock-step retransmit timeout")->option_text("MS");
+  app.add_option("--drop-answer-at", options.drop_answer_at, "ignore the answer to this step, as if lost")
+      ->option_text("STEP");
   app.add_option("--pace", options.pace, "at most this many times real time; 0: as fast as the drive answers")
       ->option_text("FACTOR")
       ->check(CLI::NonNegativeNumber);
@@ -285,9 +292,14 @@ int run_main(int argc, char** argv) {
       link.publish(plant.sample());
     } else {
       // Before the drive is up there is nobody to answer: keep offering the
-      // first sample (give up after three retransmit periods, then try again).
+      // first sample (give up after three retransmit periods, at least 3 s,
+      // then try again).
+      if (std::find(options.drop_answer_at.begin(), options.drop_answer_at.end(), steps) !=
+          options.drop_answer_at.end()) {
+        link.drop_next_answer();
+      }
       if (!link.exchange(plant.sample(), command, options.retransmit_ms * 1000U,
-                         static_cast<std::uint64_t>(options.retransmit_ms) * 3000U)) {
+                         std::max<std::uint64_t>(options.retransmit_ms, 1000U) * 3000U)) {
         if (!waiting_reported) {
           std::printf("kiwi-plant: waiting for the drive (no HilActuator on node %u)\n", options.node_id);
           std::fflush(stdout);
@@ -331,12 +343,12 @@ int run_main(int argc, char** argv) {
               latency.median_us, latency.p99_us, latency.max_us, latency.count);
   std::printf(
       "kiwi-plant: link exchanges %llu, retransmits %llu, late duplicates %llu, out of order %llu, "
-      "undecodable "
-      "%llu, send failures %llu\n",
+      "undecodable %llu, send failures %llu, answers dropped on request %llu\n",
       static_cast<unsigned long long>(stats.exchanges), static_cast<unsigned long long>(stats.retransmits),
       static_cast<unsigned long long>(stats.late_duplicates),
       static_cast<unsigned long long>(stats.out_of_order), static_cast<unsigned long long>(stats.undecodable),
-      static_cast<unsigned long long>(stats.send_failures));
+      static_cast<unsigned long long>(stats.send_failures),
+      static_cast<unsigned long long>(stats.answers_dropped));
   if (options.realtime) {
     std::printf(
         "kiwi-plant: real-time missed deadlines %llu (answer not in by the next period), late timer wake-ups "

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "kiwi/board/watched_timeout.hpp"
 #include "kiwi/protocol/frames.hpp"
 
 namespace kiwi::hil {
@@ -62,7 +63,10 @@ PlantLink::Answer PlantLink::read_answer(ActuatorCommand& answer) {
       ++statistics_.undecodable;
       continue;
     }
-    if (in_flight_ && !answered_ && actuator.sequence == sequence_) {
+    if (in_flight_ && !answered_ && actuator.sequence == sequence_ && drop_next_answer_) {
+      drop_next_answer_ = false;
+      ++statistics_.answers_dropped;
+    } else if (in_flight_ && !answered_ && actuator.sequence == sequence_) {
       answer.duty = {actuator.duty_1, actuator.duty_2, actuator.duty_3};
       answer.mode = bridge_mode_from_code(actuator.bridge_mode);
       answered_ = true;
@@ -86,8 +90,12 @@ PlantLink::Answer PlantLink::read_answer(ActuatorCommand& answer) {
 
 bool PlantLink::exchange(const SensorSample& sample, ActuatorCommand& answer,
                          std::uint32_t retransmit_after_us, std::uint64_t give_up_after_us) {
+  constexpr std::uint64_t kMsUs = 1000;
+  constexpr std::uint64_t kLongestSleepUs = board::lockstep::kLongestSleepMs * kMsUs;
   publish(sample);
-  std::uint64_t last_send_us = sent_at_us_;
+  board::WatchedTimeout retransmit{retransmit_after_us, board::lockstep::kLongestCountedGapMs * kMsUs,
+                                   sent_at_us_};
+  retransmit.restart(sent_at_us_);
   for (;;) {
     if (read_answer(answer) == Answer::current) {
       return true;
@@ -96,14 +104,15 @@ bool PlantLink::exchange(const SensorSample& sample, ActuatorCommand& answer,
     if (now - sent_at_us_ >= give_up_after_us) {
       return false;
     }
-    if (now - last_send_us >= retransmit_after_us) {
+    if (retransmit.expired(now)) {
       // Before the first answer the drive may simply not be up yet.
       ++(statistics_.exchanges > 0 ? statistics_.retransmits : statistics_.startup_offers);
       send_sample(sample, sequence_);
-      last_send_us = now;
+      retransmit.restart(now);
     }
-    const std::uint64_t until_retransmit = last_send_us + retransmit_after_us - now;
-    bus_.wait_readable(static_cast<std::int64_t>(until_retransmit));
+    // Short sleeps, so that the retransmit timeout counts only time awake.
+    bus_.wait_readable(
+        static_cast<std::int64_t>(std::min<std::uint64_t>(retransmit_after_us, kLongestSleepUs)));
   }
 }
 

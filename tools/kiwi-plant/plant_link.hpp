@@ -8,7 +8,9 @@
 // tens of milliseconds) costs wall time, never correctness. If no answer comes
 // within the retransmit timeout the same sample is sent again (the drive
 // answers a repeated sequence with its previous actuator frame, without a
-// second tick), so a frame lost to a full socket buffer is recovered.
+// second tick), so a frame lost to a full socket buffer, the sample or its
+// answer, is recovered. The timeout counts time this process was awake
+// (WatchedTimeout), so a stall of the machine is not taken for a lost frame.
 //
 // Free-running: publish() sends a sample every real-time period; take_answer()
 // reports whether the answer to the latest sample has arrived. The caller
@@ -19,6 +21,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "kiwi/board/lockstep_timing.hpp"
 #include "kiwi/board/socket_can.hpp"
 #include "kiwi/hal/pwm.hpp"
 #include "kiwi/hal/timing.hpp"
@@ -45,13 +48,14 @@ struct LinkStatistics {
   std::uint64_t out_of_order = 0;     // answers with any other sequence number
   std::uint64_t undecodable = 0;      // actuator-id frames of the wrong length or range
   std::uint64_t send_failures = 0;    // socket refused a frame (queue full)
+  std::uint64_t answers_dropped = 0;  // ignored on request, as if the bus had lost them
 };
 
 class PlantLink {
  public:
   PlantLink(board::SocketCan& bus, std::uint8_t node_id, const hal::MonotonicClock& wall_clock);
 
-  // Lock-step exchange. false: no answer for give_up_after_us (drive gone).
+  // Lock-step exchange. false: no answer for give_up_after_us of wall time (drive gone).
   bool exchange(const SensorSample& sample, ActuatorCommand& answer, std::uint32_t retransmit_after_us,
                 std::uint64_t give_up_after_us);
 
@@ -60,6 +64,9 @@ class PlantLink {
   // Reads every pending frame; true (and answer filled) when the answer to the
   // latest published sample is among them.
   bool take_answer(ActuatorCommand& answer);
+  // Ignores the next answer to the sample in flight, as if the bus had lost
+  // it: the retransmit must recover it (kiwi-plant --drop-answer-at).
+  void drop_next_answer() { drop_next_answer_ = true; }
 
   [[nodiscard]] const LinkStatistics& statistics() const { return statistics_; }
   // Round trip of every completed exchange but the first (which includes the
@@ -78,6 +85,7 @@ class PlantLink {
   std::uint8_t sequence_ = 0;  // of the sample in flight
   bool in_flight_ = false;
   bool answered_ = false;
+  bool drop_next_answer_ = false;
   std::uint64_t sent_at_us_ = 0;
   LinkStatistics statistics_{};
   std::vector<std::uint32_t> round_trips_us_;
