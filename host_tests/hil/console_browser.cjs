@@ -99,12 +99,15 @@ async function main() {
     const watcher = await context.newPage();
     await watcher.goto(url);
     await waitFor(watcher, "the watcher's heartbeat", () => window.kiwi.status && window.kiwi.status.locked);
+    // The reply to this disable, not any reply: the page's own parameter read
+    // (sent when it connects, answered late on a busy machine) is accepted.
     const refused = await watcher.evaluate(() => new Promise((resolve) => {
       const before = window.kiwi.replies.length;
       document.querySelector('#buttons button[data-cmd="disable"]').disabled = false;
       document.querySelector('#buttons button[data-cmd="disable"]').click();
       const poll = setInterval(() => {
-        if (window.kiwi.replies.length > before) { clearInterval(poll); resolve(window.kiwi.replies.slice(-1)[0]); }
+        const reply = window.kiwi.replies.slice(before).find((r) => r.cmd === "disable");
+        if (reply) { clearInterval(poll); resolve(reply); }
       }, 50);
     }));
     if (refused.ok) throw new Error("a watching page's command was accepted");
