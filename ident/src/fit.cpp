@@ -226,17 +226,22 @@ void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, cons
   const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
   const signals::Kernel kernel = signals::make_kernel(settings.electrical_speed_sigma_s / period);
   const auto n = static_cast<std::ptrdiff_t>(samples.size());
-  const std::ptrdiff_t first = std::max<std::ptrdiff_t>(2, kernel.half_width);
+  const std::ptrdiff_t first = std::max<std::ptrdiff_t>(3, kernel.half_width);
   const std::ptrdiff_t last = n - 1 - kernel.half_width;
   const std::vector<bool> seam = near_seams(samples, kernel.half_width + 2);
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
     refuse_without_current_response(sig.current_a, w, settings);
     std::vector<std::ptrdiff_t> rows;
+    // Held over the ticks of samples k and k - 1: neither current mean holds
+    // the transient of a voltage step, so both are quasi-static.
     for (std::ptrdiff_t k = first; k < last; ++k) {
       const double held = samples[static_cast<std::size_t>(k - 1)].voltage_v[w];
-      const double before = samples[static_cast<std::size_t>(k - 2)].voltage_v[w];
-      if (std::fabs(held - before) <= 0.02 * std::fabs(held) + 0.05 && !seam[static_cast<std::size_t>(k)]) {
+      const auto same = [&](std::ptrdiff_t j) {
+        return std::fabs(samples[static_cast<std::size_t>(j)].voltage_v[w] - held) <=
+               0.02 * std::fabs(held) + 0.05;
+      };
+      if (same(k - 2) && same(k - 3) && !seam[static_cast<std::size_t>(k)]) {
         rows.push_back(k);
       }
     }
@@ -250,11 +255,11 @@ void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, cons
     for (std::size_t r = 0; r < rows.size(); ++r) {
       const auto k = static_cast<std::size_t>(rows[r]);
       const auto i = static_cast<Eigen::Index>(r);
-      // A settled current, the tick's one sample or its mean alike, belongs to
-      // the back-EMF of the speed at the sample (on kiwi-fw's 1 kHz tick, the
-      // one sample: at k - 0.5 R came out 0.7-11 % high).
+      // The current is the mean over the tick before sample k (capture.hpp):
+      // it belongs to the back-EMF of that tick's mean speed, at k - 0.5.
       x(i, 0) = sig.current_a[k];
-      x(i, 1) = signals::filter_at(sig.angle_rad, kernel, static_cast<double>(k), 1, period);
+      x(i, 1) =
+          signals::filter_at(sig.angle_rad, kernel, static_cast<double>(k) - kCurrentShiftTicks, 1, period);
       y(i) = samples[k - 1].voltage_v[w] - inductance * (sig.current_a[k] - sig.current_a[k - 1]) / period;
     }
     const LeastSquaresResult fit = least_squares(x, y);

@@ -14,7 +14,7 @@ if(NOT EXISTS ${PROJECT_SOURCE_DIR}/control/sim/include/kiwi/control/plant_simul
   return()
 endif()
 add_library(kiwi_plant_model STATIC drivetrain_plant.cpp misbehaviour.cpp)
-target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_sim kiwi_model_core PRIVATE kiwi_warnings)
+target_link_libraries(kiwi_plant_model PUBLIC kiwi_plant_link kiwi_control_sim kiwi_model_core PRIVATE kiwi_ident kiwi_warnings)
 
 add_executable(kiwi-plant main.cpp)
 target_link_libraries(kiwi-plant PRIVATE kiwi_plant_model kiwi_model_params kiwi_warnings kiwi_tool_cli)

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "kiwi/ident/capture.hpp"
+
 namespace kiwi::hil {
 
 control::PlantEffects realistic_effects(std::uint32_t noise_seed) {
@@ -17,10 +19,22 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed) {
   return effects;
 }
 
+namespace {
+
+// A drive whose tick spans several PWM periods averages its PWM-rate current
+// samples over the tick; at one PWM period per tick it has the one sample.
+// The capture record (ident/capture.hpp) and its fit rest on exactly that.
+control::PlantEffects with_drive_current_sense(control::PlantEffects effects, double period_s) {
+  effects.current_sense_period_mean = ident::is_decimated(period_s);
+  return effects;
+}
+
+}  // namespace
+
 DrivetrainPlant::DrivetrainPlant(const model::Parameters& parameters, double period_s,
                                  const control::PlantEffects& effects, const WiringFaults& faults)
     : parameters_(parameters),
-      effects_(effects),
+      effects_(with_drive_current_sense(effects, period_s)),
       simulator_(parameters, period_s, effects),
       faults_(faults),
       period_s_(period_s) {

@@ -39,6 +39,10 @@ struct PlantEffects {
   bool friction = false;
   bool parameter_spread = false;
   bool disturbance = false;
+  // The sensed current is its mean over the control period, as a drive's
+  // current sense reports it when it averages its PWM-rate samples over a
+  // tick; else the current at the period's end.
+  bool current_sense_period_mean = false;
 
   int pwm_steps = 2100;                     // timer counts per half period (84 MHz, 20 kHz centre-aligned)
   double bus_source_resistance_ohm = 0.15;  // battery + wiring
@@ -126,7 +130,7 @@ class PlantSimulator {
     last_reported_counts_ = whole_counts_;
     bus_v_ = nominal_bus_v_;
     rng_ = effects_.noise_seed == 0 ? 1u : effects_.noise_seed;
-    sample_currents();
+    sample_currents(current_);
   }
 
   // Voltage demand per motor; realised through the PWM of the current bus voltage.
@@ -151,7 +155,9 @@ class PlantSimulator {
   // One control period.
   void advance() {
     exact_increment_rad_.setZero();
+    Vector current_integral = Vector::Zero();  // ∫i dt over the period, trapezoidal
     for (int s = 0; s < substeps_; ++s) {
+      const Vector current_before = current_;
       applied_v_ = duty_ * bus_v_;
       // Classical RK4 on [ω, i] (and the body's twist ν when wheels slip);
       // the angle uses the same stage speeds.
@@ -169,6 +175,7 @@ class PlantSimulator {
       current_ += sixth * (k1i + Scalar(2) * k2i + Scalar(2) * k3i + k4i);
       twist_ += sixth * (k1v + Scalar(2) * k2v + Scalar(2) * k3v + k4v);
       exact_increment_rad_ += angle_step;
+      current_integral += (h_ / Scalar(2)) * (current_before + current_);
       if (effects_.bus_sag) {
         const Scalar drawn_a = duty_.dot(current_);
         bus_v_ = nominal_bus_v_ - static_cast<Scalar>(effects_.bus_source_resistance_ohm) * drawn_a;
@@ -182,7 +189,7 @@ class PlantSimulator {
       fraction_counts_(w) -= whole;
       whole_counts_[static_cast<std::size_t>(w)] += static_cast<std::int64_t>(whole);
     }
-    sample_currents();
+    sample_currents(effects_.current_sense_period_mean ? Vector(current_integral / ts_) : current_);
   }
 
   // Quadrature counter as the timer shows it: wraps at 16 bits.
@@ -295,8 +302,8 @@ class PlantSimulator {
     }
   }
 
-  void sample_currents() {
-    measured_current_ = current_;
+  void sample_currents(const Vector& sensed_a) {
+    measured_current_ = sensed_a;
     for (int w = 0; w < 3; ++w) {
       if (effects_.current_noise) {
         measured_current_(w) += current_noise_a_ * gaussian();
