@@ -292,14 +292,13 @@ int run_main(int argc, char** argv) {
       link.publish(plant.sample());
     } else {
       // Before the drive is up there is nobody to answer: keep offering the
-      // first sample (give up after three retransmit periods, at least 3 s,
-      // then try again).
+      // first sample (give up after three retransmit periods, then try again).
       if (std::find(options.drop_answer_at.begin(), options.drop_answer_at.end(), steps) !=
           options.drop_answer_at.end()) {
         link.drop_next_answer();
       }
       if (!link.exchange(plant.sample(), command, options.retransmit_ms * 1000U,
-                         std::max<std::uint64_t>(options.retransmit_ms, 1000U) * 3000U)) {
+                         static_cast<std::uint64_t>(options.retransmit_ms) * 3000U)) {
         if (!waiting_reported) {
           std::printf("kiwi-plant: waiting for the drive (no HilActuator on node %u)\n", options.node_id);
           std::fflush(stdout);

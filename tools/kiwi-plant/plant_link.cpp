@@ -63,10 +63,12 @@ PlantLink::Answer PlantLink::read_answer(ActuatorCommand& answer) {
       ++statistics_.undecodable;
       continue;
     }
-    if (in_flight_ && !answered_ && actuator.sequence == sequence_ && drop_next_answer_) {
-      drop_next_answer_ = false;
-      ++statistics_.answers_dropped;
-    } else if (in_flight_ && !answered_ && actuator.sequence == sequence_) {
+    if (in_flight_ && !answered_ && actuator.sequence == sequence_) {
+      if (drop_next_answer_) {
+        drop_next_answer_ = false;
+        ++statistics_.answers_dropped;
+        continue;
+      }
       answer.duty = {actuator.duty_1, actuator.duty_2, actuator.duty_3};
       answer.mode = bridge_mode_from_code(actuator.bridge_mode);
       answered_ = true;
