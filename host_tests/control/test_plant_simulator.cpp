@@ -95,6 +95,26 @@ TEST(PlantSimulator, EncoderCountsWrapAndDifferencesStayExact) {
   CHECK(std::fabs(static_cast<double>(travelled) - plant.wheel_angle_rad()(0) * counts_per_rad) < 1.0);
 }
 
+// The identification fits Coulomb + viscous friction; the plant's smoothing
+// must leave exactly that a little above rest, at 1 rad/s (13 widths).
+TEST(PlantSimulator, FrictionIsCoulombPlusViscousAboveItsSmoothingWidth) {
+  const auto& p = kiwi::test::realistic_parameters();
+  PlantEffects e = ideal();
+  e.friction = true;
+  const auto& m = p.motors[0];
+  const double speed_rad_s = 1.0;
+  const double torque_nm = m.resultant_damping_nm_s_per_rad * speed_rad_s +
+                           p.gear_ratio * (e.coulomb_torque_nm + e.viscous_torque_nm_s_per_rad * speed_rad_s);
+  const double voltage_v = m.resistance_ohm * torque_nm / m.torque_constant_nm_per_a +
+                           m.speed_constant_v_s_per_rad / p.gear_ratio * speed_rad_s;
+  PlantSimulator<double> plant(p, 1e-3, e);
+  plant.set_voltages(Vector3::Constant(voltage_v));
+  for (int k = 0; k < 30000; ++k) {
+    plant.advance();
+  }
+  CHECK_MATRIX_NEAR(Vector3::Constant(speed_rad_s), plant.wheel_speed_rad_s(), 1e-4 * speed_rad_s);
+}
+
 TEST(PlantSimulator, RotatingFrameTermTurnsTheVelocityWithTheBody) {
   const auto& p = kiwi::test::realistic_parameters();
   PlantEffects with = ideal();

@@ -115,3 +115,18 @@ TEST(DrivetrainPlant, CurrentSamplesCarryNoiseOfTheConfiguredSize) {
   }
   DOUBLES_EQUAL(parameters.electronics.current_noise_a, std::sqrt(sum_squares / 2000.0), 0.003);
 }
+
+// A 1 ms tick spans several PWM periods: the drive reports the tick's mean
+// current, on the floor from the start as after a lift (the rise after a
+// step from rest is part of the first tick's mean, about τ/T below its end).
+TEST(DrivetrainPlant, TheCurrentSenseIsTheTicksMeanFromTheStart) {
+  for (bool lifted : {false, true}) {
+    kiwi::hil::DrivetrainPlant fresh{parameters, 0.001, kiwi::control::PlantEffects{}};
+    fresh.set_lifted(lifted);
+    fresh.step(drive_with(0.5F, 0.5F, 0.5F));
+    const double end_of_tick_a = fresh.motor_current_a()(0);
+    const double sensed_a = static_cast<double>(fresh.sample().motor_current_a[0]);
+    CHECK(end_of_tick_a > 0.0);
+    CHECK(sensed_a < 0.95 * end_of_tick_a);
+  }
+}

@@ -158,6 +158,7 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   std::array<double, 3> emf_speed{};
   for (std::size_t c = 0; c < 3; ++c) {
     const auto& motor = nominal.motors[c];
+    const double pulse_v = samples[spans[c].positive_begin].voltage_v[c];  // as applied, whatever was asked
     const std::size_t begin = spans[c].positive_begin + 2;
     const std::size_t end = spans[c].negative_begin;
     std::size_t pulse_end = begin;
@@ -169,18 +170,20 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
       mean_abs += std::fabs(samples[k].current_a[c] - offsets[c]);
     }
     mean_abs /= static_cast<double>(std::max<std::size_t>(1, pulse_end - begin));
-    has_current[c] = mean_abs > settings.open_lead_fraction * settings.pulse_v / motor.resistance_ohm;
+    has_current[c] = mean_abs > settings.open_lead_fraction * pulse_v / motor.resistance_ohm;
     if (!has_current[c]) {
       add(WiringFault::open_lead, c,
-          "motor " + std::to_string(c + 1) + " draws no current at " + number(settings.pulse_v) +
+          "motor " + std::to_string(c + 1) + " draws no current at " + number(pulse_v) +
               " V: a motor lead is open or the motor is unplugged; check the connector of motor " +
               std::to_string(c + 1));
       continue;
     }
     // Back-EMF over the pulse's last third, with the resistance measured at the
-    // pulse's start (the wheel still at rest: i = U/R), not the data sheet's.
-    const double first_current = std::fabs(samples[spans[c].positive_begin + 1].current_a[c] - offsets[c]);
-    const double resistance = settings.pulse_v / std::max(first_current, 1e-6);
+    // pulse's start (the wheel still at rest: i = U/R), not the data sheet's:
+    // from the pulse's second tick, whose current mean is past the electrical
+    // rise (the first tick's mean holds it: τ/T, about 15 % low at 1 ms).
+    const double settled_current = std::fabs(samples[spans[c].positive_begin + 2].current_a[c] - offsets[c]);
+    const double resistance = pulse_v / std::max(settled_current, 1e-6);
     const std::size_t tail = pulse_end - (pulse_end - begin) / 3;
     double emf = 0.0;
     for (std::size_t k = tail; k < pulse_end; ++k) {
@@ -188,7 +191,7 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     }
     emf /= static_cast<double>(std::max<std::size_t>(1, pulse_end - tail));
     emf_speed[c] = emf / (motor.speed_constant_v_s_per_rad / nominal.gear_ratio);
-    turned[c] = emf > 0.1 * settings.pulse_v;
+    turned[c] = emf > 0.1 * pulse_v;
   }
 
   // Dead encoders: silent through every channel's pulses while another
@@ -205,19 +208,35 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     dead[j] = total[j] < settings.min_counts && most > 10.0 * settings.min_counts;
   }
 
-  // Wheel order: the permutation that gives the live encoders the largest responses.
-  std::array<std::size_t, 3> best{0, 1, 2};
-  double best_score = -1.0;
-  std::array<std::size_t, 3> perm{0, 1, 2};
-  do {
-    double score = 0.0;
-    for (std::size_t c = 0; c < 3; ++c) {
-      if (!dead[perm[c]] && has_current[c]) {
-        score += std::fabs(e[perm[c]][c]);
+  // Wheel order: the permutation whose expected response patterns explain the
+  // live encoders' responses best, each channel's scaled freely (least squares
+  // on the magnitudes): a weak motor may move its own wheel less than a strong
+  // one moves it through the body, and the largest response alone misleads.
+  const auto unexplained = [&](std::size_t c, std::size_t wheel) {
+    double dot = 0.0;
+    double measured_norm = 0.0;
+    double expected_norm = 0.0;
+    for (std::size_t j = 0; j < 3; ++j) {
+      if (!dead[j]) {
+        dot += std::fabs(e[j][c]) * std::fabs(g[j][wheel]);
+        measured_norm += e[j][c] * e[j][c];
+        expected_norm += g[j][wheel] * g[j][wheel];
       }
     }
-    if (score > best_score + 1e-9) {
-      best_score = score;
+    return measured_norm - dot * dot / std::max(expected_norm, 1e-30);
+  };
+  std::array<std::size_t, 3> best{0, 1, 2};
+  double best_residual = std::numeric_limits<double>::infinity();
+  std::array<std::size_t, 3> perm{0, 1, 2};
+  do {
+    double residual = 0.0;
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (has_current[c]) {
+        residual += unexplained(c, perm[c]);
+      }
+    }
+    if (residual < best_residual * (1.0 - 1e-9)) {
+      best_residual = residual;
       best = perm;
     }
   } while (std::next_permutation(perm.begin(), perm.end()));
@@ -258,8 +277,15 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   };
   std::vector<Observation> observations;
   bool coupled = false;
+  // A channel whose own wheel's encoder is dead shows its direction only
+  // through the body, where the other wheels' friction can reverse the
+  // response: its polarity is left for the run after the encoder is fixed.
+  std::array<bool, 3> polarity_unknowable{};
   for (std::size_t c = 0; c < 3; ++c) {
-    if (!has_current[c]) {
+    polarity_unknowable[c] = !has_current[c] || dead[best[c]];
+  }
+  for (std::size_t c = 0; c < 3; ++c) {
+    if (polarity_unknowable[c]) {
       continue;
     }
     const std::size_t wheel = best[c];
@@ -272,8 +298,11 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
       coupled = coupled || j != wheel;
     }
   }
-  int best_mismatch = std::numeric_limits<int>::max();  // no candidate yet
-  int best_faults = best_mismatch;
+  // Disagreements weigh by their counts: a wheel dragged through the body
+  // against its friction may turn the other way than the frictionless model
+  // says, but only a little, while a channel's own wheel answers plainly.
+  double best_mismatch = std::numeric_limits<double>::infinity();  // no candidate yet
+  int best_faults = std::numeric_limits<int>::max();
   int ties = 0;
   std::array<int, 3> best_s{1, 1, 1};
   std::array<int, 3> best_p{1, 1, 1};
@@ -286,15 +315,15 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
       s[k] = (code >> k) & 1u ? -1 : 1;
       p[k] = (code >> (k + 3)) & 1u ? -1 : 1;
       // An unknowable sign (dead encoder, no current) stays +1.
-      redundant = redundant || (s[k] < 0 && dead[k]) || (p[k] < 0 && !has_current[k]);
+      redundant = redundant || (s[k] < 0 && dead[k]) || (p[k] < 0 && polarity_unknowable[k]);
       faults += (s[k] < 0 ? 1 : 0) + (p[k] < 0 ? 1 : 0);
     }
     if (redundant) {
       continue;
     }
-    int mismatch = 0;
+    double mismatch = 0.0;
     for (const auto& o : observations) {
-      mismatch += s[o.encoder] * p[o.channel] != o.sign ? 1 : 0;
+      mismatch += s[o.encoder] * p[o.channel] != o.sign ? o.weight : 0.0;
     }
     if (mismatch < best_mismatch || (mismatch == best_mismatch && faults < best_faults)) {
       best_mismatch = mismatch;

@@ -10,6 +10,7 @@
 // Exit status: 0 done, 1 I/O or file error, 2 usage, 3 fit refused or
 // validation below its threshold, 4 wiring faults found (nothing identified).
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -96,9 +97,19 @@ void plot(const ident::ValidationResult& result, const std::string& directory) {
 
 int report_wiring(const ident::CommissioningReport& report) {
   if (report.wiring_ok()) {
-    std::printf(
-        "commissioning: wiring as expected (counts per wheel revolution from the back-EMF: %.0f %.0f %.0f)\n",
-        report.counts_per_wheel_rev[0], report.counts_per_wheel_rev[1], report.counts_per_wheel_rev[2]);
+    std::string counts;
+    bool unmeasured = false;
+    for (double c : report.counts_per_wheel_rev) {
+      counts += c > 0.0 ? " " + std::to_string(std::lround(c)) : " -";
+      unmeasured = unmeasured || !(c > 0.0);
+    }
+    std::printf("commissioning: wiring as expected (counts per wheel revolution from the back-EMF:%s)\n",
+                counts.c_str());
+    if (unmeasured) {
+      std::printf(
+          "  -: that wheel turned too slowly in its pulse for a back-EMF above 10 %% of the pulse "
+          "voltage; raise the pulses (kiwidrive identify --commissioning-v) to check its counts\n");
+    }
     return 0;
   }
   std::printf("commissioning: %zu wiring fault(s), fix before identifying:\n", report.findings.size());

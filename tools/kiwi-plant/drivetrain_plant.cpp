@@ -35,7 +35,7 @@ DrivetrainPlant::DrivetrainPlant(const model::Parameters& parameters, double per
                                  const control::PlantEffects& effects, const WiringFaults& faults)
     : parameters_(parameters),
       effects_(with_drive_current_sense(effects, period_s)),
-      simulator_(parameters, period_s, effects),
+      simulator_(parameters, period_s, effects_),
       faults_(faults),
       period_s_(period_s) {
   simulator_.reset();

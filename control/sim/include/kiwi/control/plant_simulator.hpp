@@ -49,7 +49,8 @@ struct PlantEffects {
   std::array<double, 3> current_offset_a{0.03, -0.02, 0.01};
   double coulomb_torque_nm = 0.15;  // at the wheel
   double viscous_torque_nm_s_per_rad = 0.002;
-  double friction_smoothing_rad_s = 0.05;  // width of the smoothed sign
+  // The friction's sign is smoothed below this speed (slope at rest: 1.5 / width).
+  double friction_smoothing_rad_s = 0.075;
   std::array<double, 3> resistance_factor{1.0, 1.0, 1.0};
   std::array<double, 3> torque_constant_factor{1.0, 1.0, 1.0};
   bool wheel_slip = false;
@@ -291,15 +292,28 @@ class PlantSimulator {
 
   void add_wheel_friction(const Vector& w, Vector& load_nm) const {
     if (effects_.friction) {
-      const Scalar eps = static_cast<Scalar>(effects_.friction_smoothing_rad_s);
+      const Scalar width = static_cast<Scalar>(effects_.friction_smoothing_rad_s);
       for (int k = 0; k < 3; ++k) {
-        load_nm(k) += static_cast<Scalar>(effects_.coulomb_torque_nm) * w(k) / (std::fabs(w(k)) + eps) +
+        load_nm(k) += static_cast<Scalar>(effects_.coulomb_torque_nm) * smoothed_sign(w(k) / width) +
                       static_cast<Scalar>(effects_.viscous_torque_nm_s_per_rad) * w(k);
       }
     }
     if (effects_.disturbance) {
       load_nm -= disturbance_nm_;  // an external torque drives the wheel
     }
+  }
+
+  // sign(x), smoothed by a cubic within |x| < 1 only: beyond it the friction
+  // is exactly Coulomb's, as the identification's model has it (a rational
+  // x/(|x|+1) would still be 1 % short at a hundred widths).
+  static Scalar smoothed_sign(Scalar x) {
+    if (x >= Scalar(1)) {
+      return Scalar(1);
+    }
+    if (x <= Scalar(-1)) {
+      return Scalar(-1);
+    }
+    return Scalar(0.5) * x * (Scalar(3) - x * x);
   }
 
   void sample_currents(const Vector& sensed_a) {
