@@ -94,10 +94,10 @@ TEST(ExcitationRun, VoltageStepsOnOneMotorAreAppliedAndRecorded) {
   for (std::size_t k = 0; k < kQuietSamples; ++k) {
     DOUBLES_EQUAL(0.0, voltage_v(k, 1), 0.0);
   }
-  // Eight levels of 60 samples after the lead-in: +4 V, then -4 V, ...
+  // Eight levels of 60 samples after the lead-in: +4 V, then +2 V, -4 V, ...
   DOUBLES_EQUAL(4.0, voltage_v(kQuietSamples + 10, 1), 0.01);
-  DOUBLES_EQUAL(-4.0, voltage_v(kQuietSamples + 70, 1), 0.01);
-  DOUBLES_EQUAL(2.0, voltage_v(kQuietSamples + 130, 1), 0.01);
+  DOUBLES_EQUAL(2.0, voltage_v(kQuietSamples + 70, 1), 0.01);
+  DOUBLES_EQUAL(-4.0, voltage_v(kQuietSamples + 130, 1), 0.01);
   DOUBLES_EQUAL(0.0, voltage_v(kQuietSamples + 10, 0), 0.0);  // the other motors rest
   DOUBLES_EQUAL(0.0, voltage_v(kQuietSamples + 10, 2), 0.0);
   // The current follows the step: positive while +4 V is on.

@@ -38,13 +38,12 @@ PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's
 # mass, yaw inertia 5 %; Coulomb 10 %). L is not identifiable at 1 kHz (the
 # electrical time constant is about 0.1 ms): the file keeps the base file's L
 # and says so. A lifted wheel that settles within 10 ticks (motor 3 of seed 4:
-# 5 ms) is sampled too coarsely for them: R came out 2.4 % high and Θ_Σ 6 %
-# low (with the plant's one current sample instead of the tick's mean, 5 % and
-# 15-23 %); for such a wheel R is held to 8 % and Θ_Σ to 20 % (at the PWM rate
-# the fit meets the issue's, ident_tests).
+# 5 ms) is sampled too coarsely for the quasi-static electrical fit: its R
+# came out 2.2-2.4 % high (at the PWM rate the fit meets the issue's,
+# ident_tests), so for such a wheel R is held to 4 %.
 TOLERANCE_PERCENT = {"R": 2.0, "k_m_e": 2.0, "Theta_Sigma": 5.0, "B_Sigma": 5.0, "m_r": 5.0, "Theta_z": 5.0,
                      "coulomb": 10.0}
-FAST_WHEEL_TOLERANCE_PERCENT = {"R": 8.0, "Theta_Sigma": 20.0}
+FAST_WHEEL_TOLERANCE_PERCENT = {"R": 4.0}
 FAST_WHEEL_S = 10e-3
 
 

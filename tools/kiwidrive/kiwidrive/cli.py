@@ -309,7 +309,7 @@ def parser():
     p.add_argument("--commissioning-v", type=float, default=6.0, metavar="V", help="pulses (default %(default)s)")
     p.add_argument("--electrical-v", type=float, default=4.0, metavar="V",
                    help="electrical steps and PRBS (default %(default)s)")
-    p.add_argument("--blocks-v", type=float, default=4.5, metavar="V",
+    p.add_argument("--blocks-v", type=float, default=5.5, metavar="V",
                    help="lifted-wheel steps; a reversal draws about 2 V / R (default %(default)s)")
     p.add_argument("--floor-v", type=float, default=8.0, metavar="V",
                    help="floor motions along xi and eta (default %(default)s)")

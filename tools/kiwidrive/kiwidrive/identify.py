@@ -80,7 +80,7 @@ class Settings:
     capture_samples: int = 21844
     commissioning_v: float = 6.0
     electrical_v: float = 4.0
-    blocks_v: float = 4.5
+    blocks_v: float = 5.5
     floor_v: float = 8.0
     turn_v: float = 3.0
     time_scale: float = 1.0

@@ -80,8 +80,11 @@ inline float excitation_value(const ExcitationShape& shape, std::uint32_t n) {
   constexpr float kTwoPi = 6.28318530717958647692F;
   switch (shape.waveform) {
     case ExcitationWaveform::steps: {
-      // Eight levels, large and small, both signs, each held an eighth.
-      constexpr float kLevels[8] = {1.0F, -1.0F, 0.5F, -0.5F, 0.25F, -0.25F, 0.75F, -0.75F};
+      // Eight levels, large and small, both signs, each held an eighth. Half
+      // the steps keep the sign: a lifted wheel's transient then runs its
+      // whole course clear of the friction's sign change (the blocks fit
+      // sees its inertia there), where a reversal hides most of it.
+      constexpr float kLevels[8] = {1.0F, 0.5F, -1.0F, -0.5F, 0.25F, 0.75F, -0.25F, -0.75F};
       return kLevels[(k * 8U) / active];
     }
     case ExcitationWaveform::chirp: {
