@@ -37,20 +37,10 @@ PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's
 # Tolerances at the HIL's 1 kHz tick, in %: the issue's (R, k_e 2 %; Θ_Σ, B_Σ,
 # mass, yaw inertia 5 %; Coulomb 10 %). L is not identifiable at 1 kHz (the
 # electrical time constant is about 0.1 ms): the file keeps the base file's L
-# and says so. A lifted wheel that settles within 10 ticks (motor 3 of seed 4:
-# 5 ms) is sampled too coarsely for the quasi-static electrical fit: its R
-# came out 2.2-2.4 % high (at the PWM rate the fit meets the issue's,
-# ident_tests), so for such a wheel R is held to 4 %.
+# and says so. The fast wheel (motor 3 of seed 4 settles lifted in 5 ticks)
+# is held to the same tolerances.
 TOLERANCE_PERCENT = {"R": 2.0, "k_m_e": 2.0, "Theta_Sigma": 5.0, "B_Sigma": 5.0, "m_r": 5.0, "Theta_z": 5.0,
                      "coulomb": 10.0}
-FAST_WHEEL_TOLERANCE_PERCENT = {"R": 4.0}
-FAST_WHEEL_S = 10e-3
-
-
-def lifted_time_constant_s(truth, wheel):
-    """How fast a lifted wheel settles: Θ_Σ / (k_t k_e / (n_1 R)), from the truth (SI)."""
-    k_e = truth_value(truth, "k_m_e", wheel)
-    return truth_value(truth, "Theta_Sigma", wheel) * truth["n_1"] * truth_value(truth, "R", wheel) / (k_e * k_e)
 
 
 def read_parameters(path):
@@ -140,10 +130,7 @@ class IdentifyOverCan(unittest.TestCase):
                     expected = truth_value(truth, name, wheel) + truth["n_1"] * PLANT_VISCOUS_WHEEL
                 else:
                     expected = truth_value(truth, name, wheel)
-                tolerance = TOLERANCE_PERCENT[name]
-                if lifted_time_constant_s(truth, wheel) < FAST_WHEEL_S:
-                    tolerance = FAST_WHEEL_TOLERANCE_PERCENT.get(name, tolerance)
-                errors.append((key, estimate, expected, tolerance))
+                errors.append((key, estimate, expected, TOLERANCE_PERCENT[name]))
             # L: not identifiable at 1 kHz, kept from the base file and labelled so.
             self.assertEqual("not identified", header[f"L_{wheel}"][0], header[f"L_{wheel}"][2])
             self.assertAlmostEqual(truth_value(base, "L", wheel), identified[f"L_{wheel}"], delta=1e-9)

@@ -81,3 +81,29 @@ TEST(IdentificationAccuracy, HeavierSlowerRobotWithLightFriction) {
 TEST(IdentificationAccuracy, AnotherRobotWithStrongFriction) {
   check_identifies(7, 0.2);
 }
+
+// An electrical phase recorded at a drive's 1 kHz tick (kiwi-fw, the HIL
+// images): R and k_e from the settled samples, L left at the base file's.
+// Motor 3 of seed 4 settles lifted in about 5 ticks, so its speed changes
+// within a tick's mean: R came out 2.3 % high from a smoothed speed.
+TEST(IdentificationAccuracy, ElectricalPhaseAtAOneKilohertzTick) {
+  const model::Parameters truth = ident::perturbed_parameters(ident_test::realistic(), 4);
+  ident::ProcedureSettings settings;
+  settings.seed = 4;
+  settings.electrical_period_s = 1e-3;
+  std::vector<ident::PhaseExcitation> phases;  // what identify needs: no commissioning, no held-out run
+  for (const auto& phase : ident::procedure_excitations(ident_test::realistic(), settings)) {
+    if (phase.phase != ident::Phase::commissioning && phase.phase != ident::Phase::validation) {
+      phases.push_back(phase);
+    }
+  }
+  const ident::SimulationOutcome run = ident::simulate_procedure(ident_test::robot(truth, 0.15, 4), phases);
+  const ident::Identification id = ident::identify(run.capture, ident_test::realistic(), {});
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto& m = id.motors[w];
+    const auto& t = truth.motors[w];
+    check_within("R", w + 1, m.resistance_ohm.value, t.resistance_ohm, 2.0);
+    check_within("k_e", w + 1, m.speed_constant_v_s_per_rad.value, t.speed_constant_v_s_per_rad, 2.0);
+    DOUBLES_EQUAL(ident_test::realistic().motors[w].inductance_h, m.inductance_h.value, 0.0);
+  }
+}

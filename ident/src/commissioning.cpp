@@ -156,15 +156,26 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   std::array<bool, 3> has_current{};
   std::array<bool, 3> turned{};
   std::array<double, 3> emf_speed{};
+  // The + pulse's samples past the electrical rise, [begin, end), and its last
+  // third, [tail, end), where the wheel turns at its settled speed.
+  struct PulseWindow {
+    std::size_t begin, end, tail;
+  };
+  std::array<PulseWindow, 3> windows{};
+  for (std::size_t c = 0; c < 3; ++c) {
+    PulseWindow& w = windows[c];
+    w.begin = spans[c].positive_begin + 2;
+    w.end = w.begin;
+    while (w.end < spans[c].negative_begin && samples[w.end].voltage_v[c] > 0.0) {
+      ++w.end;
+    }
+    w.tail = w.end - (w.end - w.begin) / 3;
+  }
   for (std::size_t c = 0; c < 3; ++c) {
     const auto& motor = nominal.motors[c];
     const double pulse_v = samples[spans[c].positive_begin].voltage_v[c];  // as applied, whatever was asked
-    const std::size_t begin = spans[c].positive_begin + 2;
-    const std::size_t end = spans[c].negative_begin;
-    std::size_t pulse_end = begin;
-    while (pulse_end < end && samples[pulse_end].voltage_v[c] > 0.0) {
-      ++pulse_end;
-    }
+    const std::size_t begin = windows[c].begin;
+    const std::size_t pulse_end = windows[c].end;
     double mean_abs = 0.0;
     for (std::size_t k = begin; k < pulse_end; ++k) {
       mean_abs += std::fabs(samples[k].current_a[c] - offsets[c]);
@@ -182,9 +193,9 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     // pulse's start (the wheel still at rest: i = U/R), not the data sheet's:
     // from the pulse's second tick, whose current mean is past the electrical
     // rise (the first tick's mean holds it: τ/T, about 15 % low at 1 ms).
-    const double settled_current = std::fabs(samples[spans[c].positive_begin + 2].current_a[c] - offsets[c]);
+    const double settled_current = std::fabs(samples[begin].current_a[c] - offsets[c]);
     const double resistance = pulse_v / std::max(settled_current, 1e-6);
-    const std::size_t tail = pulse_end - (pulse_end - begin) / 3;
+    const std::size_t tail = windows[c].tail;
     double emf = 0.0;
     for (std::size_t k = tail; k < pulse_end; ++k) {
       emf += samples[k].voltage_v[c] - resistance * (samples[k].current_a[c] - offsets[c]);
@@ -369,12 +380,8 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     if (!has_current[c] || dead[j] || !turned[c]) {
       continue;
     }
-    const std::size_t begin = spans[c].positive_begin + 2;
-    std::size_t pulse_end = begin;
-    while (pulse_end < spans[c].negative_begin && samples[pulse_end].voltage_v[c] > 0.0) {
-      ++pulse_end;
-    }
-    const std::size_t tail = pulse_end - (pulse_end - begin) / 3;
+    const std::size_t pulse_end = windows[c].end;
+    const std::size_t tail = windows[c].tail;
     double counts = 0.0;
     for (std::size_t k = tail + 1; k <= pulse_end; ++k) {
       counts += measured[k][j];

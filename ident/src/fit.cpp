@@ -224,11 +224,12 @@ void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, cons
                                  const FitSettings& settings, double period, Identification& out) {
   const std::array<double, 3> offsets = quiet_offsets(samples, "electrical");
   const double counts_per_rad = base.encoder_counts_per_wheel_rev() / (2.0 * kPi);
-  const signals::Kernel kernel = signals::make_kernel(settings.electrical_speed_sigma_s / period);
+  // Every regressor is a tick's own mean (no filter): a row needs only the
+  // three ticks before it, and a seam only its own samples left out.
   const auto n = static_cast<std::ptrdiff_t>(samples.size());
-  const std::ptrdiff_t first = std::max<std::ptrdiff_t>(3, kernel.half_width);
-  const std::ptrdiff_t last = n - 1 - kernel.half_width;
-  const std::vector<bool> seam = near_seams(samples, kernel.half_width + 2);
+  const std::ptrdiff_t first = 3;
+  const std::ptrdiff_t last = n;
+  const std::vector<bool> seam = near_seams(samples, 0);
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, offsets[w], period);
     refuse_without_current_response(sig.current_a, w, settings);
@@ -255,11 +256,12 @@ void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, cons
     for (std::size_t r = 0; r < rows.size(); ++r) {
       const auto k = static_cast<std::size_t>(rows[r]);
       const auto i = static_cast<Eigen::Index>(r);
-      // The current is the mean over the tick before sample k (capture.hpp):
-      // it belongs to the back-EMF of that tick's mean speed, at k - 0.5.
+      // The current is the mean over the tick before sample k (capture.hpp),
+      // and so is the speed from that tick's encoder increment: the tick's
+      // mean back-EMF. A smoothed speed is not: its bias, σ²·ω''/2, is about
+      // 2 % of a 5 ms wheel's speed in a transient at σ = 1 tick.
       x(i, 0) = sig.current_a[k];
-      x(i, 1) =
-          signals::filter_at(sig.angle_rad, kernel, static_cast<double>(k) - kCurrentShiftTicks, 1, period);
+      x(i, 1) = (sig.angle_rad[k] - sig.angle_rad[k - 1]) / period;
       y(i) = samples[k - 1].voltage_v[w] - inductance * (sig.current_a[k] - sig.current_a[k - 1]) / period;
     }
     const LeastSquaresResult fit = least_squares(x, y);
