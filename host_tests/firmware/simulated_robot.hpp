@@ -78,8 +78,10 @@ class SimulatedRobot {
     std::array<double, 3> wheel_brake_nm_s_per_rad{};
   };
 
-  explicit SimulatedRobot(const control::PlantEffects& effects = {})
-      : plant(robot(), kTickS, effects), h(robot_config()) {
+  explicit SimulatedRobot(const control::PlantEffects& effects = {}) : SimulatedRobot(robot(), effects) {}
+  // A robot other than the drive's parameter file says (the drive keeps robot_config()).
+  SimulatedRobot(const model::Parameters& plant_parameters, const control::PlantEffects& effects)
+      : plant(plant_parameters, kTickS, effects), h(robot_config()) {
     sync_sensors();
   }
 

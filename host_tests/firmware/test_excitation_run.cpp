@@ -162,6 +162,34 @@ TEST(ExcitationRun, CommissioningPulsesDriveEachMotorInTurnOnIdentsSchedule) {
   LONGS_EQUAL(0, robot.h.app().faults());
 }
 
+// Identification is for robots off their file: here every motor's R is 40 %
+// and its k_e 35 % under the drive's (the HIL's robots are 20-40 % off). The
+// run measures them, so the winding equation's residual does not stop it;
+// outside a run the same voltage trips current_sense.
+TEST(ExcitationRun, ARobotFarOffItsFileRunsItsPulsesWithoutACurrentSenseTrip) {
+  kiwi::model::Parameters off_its_file = kiwi::test::robot();
+  for (auto& motor : off_its_file.motors) {
+    motor.resistance_ohm *= 0.6;
+    motor.speed_constant_v_s_per_rad *= 0.65;
+    motor.torque_constant_nm_per_a *= 0.65;
+  }
+  Robot far_off(off_its_file, {});
+  far_off.h.enable(protocol::DriveMode::open_loop_voltage);
+  far_off.h.deliver(start(Waveform::pulses, 0, 6.0F, 3620));
+  far_off.h.app().poll_can();
+  run_excitation(far_off, 5000);
+  LONGS_EQUAL(static_cast<int>(Result::done), static_cast<int>(far_off.h.app().excitation_result()));
+  LONGS_EQUAL(0, far_off.h.app().faults());
+  // All three motors at the same 6 V for up to a second: the robot turns in place.
+  for (int i = 0; i < 1000 && far_off.h.app().faults() == 0; ++i) {
+    if (i % 20 == 0) {
+      far_off.h.voltages(Eigen::Vector3f::Constant(6.0F));
+    }
+    far_off.step();
+  }
+  LONGS_EQUAL(fault::current_sense, far_off.h.app().faults() & fault::current_sense);
+}
+
 TEST(ExcitationRun, AZeroMeanMotionComesBackNearItsStart) {
   enable();
   // Turning on the spot and back: 2 s, decimated to 5 ms a sample.

@@ -194,6 +194,24 @@ TEST(SafetyMonitor, AWindingEquationResidualWhileDrivingIsACurrentSenseFault) {
   LONGS_EQUAL(0, feed(not_driven, 10 * limits.current_residual_ticks));
 }
 
+// What identification is for: on a robot 35 % off its file (k_e and R low),
+// a 6 V pulse with the wheel at 5 V of back-EMF leaves 3.2 V of residual.
+TEST(SafetyMonitor, AnExcitationRunMeasuresTheConstantsTheWindingEquationNeeds) {
+  SafetySample off_its_file = measured_winding(healthy);
+  off_its_file.winding_voltage_v = {-1.7F, 3.4F, 3.4F};  // 6 V - 1.54 * 5 V: the file's k_e
+  off_its_file.winding_drop_v = {1.54F, 3.4F, 3.4F};     // 1.54 * 1 V: the file's R
+  check_trips_after(off_its_file, limits.current_residual_ticks, fault::current_sense);
+  SafetySample under_test = off_its_file;
+  under_test.motor_constants_under_test = true;
+  monitor.reset();
+  LONGS_EQUAL(0, feed(under_test, 10 * limits.current_residual_ticks));
+  SafetySample open_under_test = under_test;  // needs no constants: still checked
+  open_under_test.winding_voltage_v[1] = 6.0F;
+  open_under_test.motor_current_a[1] = 0.0F;
+  monitor.reset();
+  check_trips_after(open_under_test, limits.open_circuit_ticks, fault::motor_open_circuit);
+}
+
 TEST(SafetyMonitor, AnEncoderSpeedJumpIsAGlitchAndTripsAtOnce) {
   SafetySample moving = healthy;
   moving.encoders_valid = true;

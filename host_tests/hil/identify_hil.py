@@ -69,10 +69,9 @@ class Robot:
     def __init__(self, name, plant_params, *plant_options):
         self.hil = Processes(f"identify-hil-{name}.")
         self.work = self.hil.work
-        # The drive's parameter file is the plant's: its current-sense plausibility check
-        # (u - k_e w - R i within 1.5 V + 30 %) is built from it, and trips on a motor 35-40 %
-        # off. It runs no model in open-loop voltage mode; kiwi-ident sees only the nominal file.
-        fw_params = plant_params
+        # The drive runs the nominal file, as a user's drive would before identification: its
+        # motors are 20-40 % off the robot's (the winding check waits during excitation runs).
+        fw_params = PARAMS
         subprocess.run([FW, "--params", fw_params, "--rate-hz", "1000", "--write-gains", self.work / "gains.txt"],
                        check=True, stdout=subprocess.DEVNULL)
         self.hil.start("fw", FW, "--can", IFACE, "--plant", "hil", "--params", fw_params, "--rate-hz", 1000,

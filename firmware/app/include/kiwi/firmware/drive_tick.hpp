@@ -343,6 +343,7 @@ class DriveTick {
     sample.currents_measured = sensors.currents_valid;
     sample.winding_valid = last_bridge_ == hal::BridgeMode::drive && have_motor_constants_ && currents_finite;
     sample.encoders_valid = encoders_valid;
+    sample.motor_constants_under_test = excitation_.running();
     const bool coasted = last_bridge_ == hal::BridgeMode::coast;
     const float standstill_speed = parameters_.limits().standstill_speed;
     for (std::size_t w = 0; w < 3; ++w) {

@@ -66,6 +66,10 @@ struct SafetySample {
   bool winding_valid = false;  // the previous period was driven: winding_voltage_v is meaningful
   std::array<float, 3> winding_voltage_v{};  // u - k_e*w over the previous period
   std::array<float, 3> winding_drop_v{};     // R * measured current
+  // An excitation run measures the very constants (R, k_e) the winding
+  // equation takes from the parameter set: its residual is not a sensor
+  // fault then. The open-circuit and offset checks need no constants and stay.
+  bool motor_constants_under_test = false;
   // Wheel speed from this tick's encoder increment (encoders_valid: there was a previous count).
   std::array<float, 3> encoder_speed_rad_s{};
   bool encoders_valid = false;
@@ -167,7 +171,7 @@ inline std::uint16_t SafetyMonitor::check(const SafetySample& sample, const Safe
     const float residual_limit_v = limits.current_residual_limit_v +
                                    limits.current_residual_fraction * std::fabs(sample.winding_voltage_v[w]);
     residual_high = residual_high ||
-                    (measured && sample.winding_valid && !open &&
+                    (measured && sample.winding_valid && !open && !sample.motor_constants_under_test &&
                      std::fabs(sample.winding_voltage_v[w] - sample.winding_drop_v[w]) > residual_limit_v);
   }
   trip(persists(offset_seen, current_offset_ticks_, limits.current_offset_ticks), fault::current_sense);
