@@ -60,8 +60,7 @@ inline constexpr int kOdometryBatchTicks = static_cast<int>(firmware::Odometry::
 // here; the closed-loop tests (simulated_robot.hpp) run them against a plant.
 inline firmware::AppConfig test_config() {
   firmware::AppConfig config = firmware::app_config_from(model::ethon_paper_parameters(), {1000, 1, 0});
-  config.motor_back_emf_v_per_rad_s = 0.0F;
-  config.motor_resistance_ohm = 0.0F;
+  config.motor_constants = {};
   return config;
 }
 

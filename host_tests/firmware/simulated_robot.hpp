@@ -243,11 +243,17 @@ class SimulatedRobot {
   std::vector<StampedHeartbeat> heartbeats_;
 };
 
+// Built from the robot's file; from other gains too, as the drive builds a
+// controller for an uploaded set.
 struct MimoController : control::DriveController<float> {
   MimoController() : control::DriveController<float>(float_gains()) {}
+  explicit MimoController(const control::ControllerGains<float>& gains)
+      : control::DriveController<float>(gains) {}
 };
 struct PiController : control::PerWheelPiController<float> {
   PiController() : control::PerWheelPiController<float>(float_gains()) {}
+  explicit PiController(const control::ControllerGains<float>& gains)
+      : control::PerWheelPiController<float>(gains) {}
 };
 
 }  // namespace kiwi::test

@@ -35,9 +35,7 @@ std::string checks_switched_off(const AppConfig& config, Clock clock) {
       off += off.empty() ? what : std::string(", ") + what;
     }
   };
-  add(!(config.motor_back_emf_v_per_rad_s > 0.0F),
-      "motor_back_emf_v_per_rad_s (open circuit, current sense)");
-  add(!(config.motor_resistance_ohm > 0.0F), "motor_resistance_ohm (open circuit, current sense)");
+  add(!config.motor_constants.complete(), "motor_constants (open circuit, current sense)");
   add(!(config.encoder_counts_per_wheel_rev > 0.0F), "encoder_counts_per_wheel_rev (speeds, stall)");
   add(config.tick_period_us == 0, "tick_period_us (every timed trip)");
   add(config.cycles_per_us == 0, "cycles_per_us (overrun)");
@@ -69,19 +67,24 @@ TEST(CompositionRoot, EveryShippedImageHasEverySafetyCheckOn) {
 
 TEST(CompositionRoot, AConstantLeftAtZeroIsFound) {
   AppConfig config = kiwi::images::nucleo_g474re::drive_configuration();
-  config.motor_resistance_ohm = 0.0F;
+  config.motor_constants.resistance_ohm[2] = 0.0F;
   config.watchdog_timeout_ms = 0;
-  STRCMP_EQUAL("motor_resistance_ohm (open circuit, current sense), watchdog_timeout_ms",
+  STRCMP_EQUAL("motor_constants (open circuit, current sense), watchdog_timeout_ms",
                checks_switched_off(config, Clock::real_time).c_str());
 }
 
-TEST(CompositionRoot, MotorConstantsAreTheMotorsSeenThroughTheGear) {
-  const auto robot = kiwi::model::ethon_realistic_parameters();
+TEST(CompositionRoot, MotorConstantsAreEachMotorsSeenThroughTheGear) {
+  auto robot = kiwi::model::ethon_realistic_parameters();
+  // An identified robot's motors differ.
+  robot.motors[1].resistance_ohm *= 1.3;
+  robot.motors[2].speed_constant_v_s_per_rad *= 0.8;
   const AppConfig config = kiwi::firmware::app_config_from(robot, {50, 170, 20});
-  // A wheel rad/s turns the motor 1/gear_ratio rad/s.
-  DOUBLES_EQUAL(robot.motors[0].speed_constant_v_s_per_rad / robot.gear_ratio,
-                config.motor_back_emf_v_per_rad_s, 1e-6);
-  DOUBLES_EQUAL(robot.motors[0].resistance_ohm, config.motor_resistance_ohm, 1e-6);
+  for (std::size_t w = 0; w < 3; ++w) {
+    // A wheel rad/s turns the motor 1/gear_ratio rad/s.
+    DOUBLES_EQUAL(robot.motors[w].speed_constant_v_s_per_rad / robot.gear_ratio,
+                  config.motor_constants.back_emf_v_per_rad_s[w], 1e-6);
+    DOUBLES_EQUAL(robot.motors[w].resistance_ohm, config.motor_constants.resistance_ohm[w], 1e-6);
+  }
   DOUBLES_EQUAL(robot.encoder_counts_per_wheel_rev(), config.encoder_counts_per_wheel_rev, 1e-3);
   LONGS_EQUAL(50, config.tick_period_us);
   LONGS_EQUAL(170, config.cycles_per_us);

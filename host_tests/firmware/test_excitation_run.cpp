@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "gain_upload_over_can.hpp"
 #include "simulated_robot.hpp"
 
 namespace {
@@ -166,28 +167,61 @@ TEST(ExcitationRun, CommissioningPulsesDriveEachMotorInTurnOnIdentsSchedule) {
 // and its k_e 35 % under the drive's (the HIL's robots are 20-40 % off). The
 // run measures them, so the winding equation's residual does not stop it;
 // outside a run the same voltage trips current_sense.
-TEST(ExcitationRun, ARobotFarOffItsFileRunsItsPulsesWithoutACurrentSenseTrip) {
+namespace {
+
+// A robot whose every R is 40 % and every k_e 35 % under the drive's file.
+kiwi::model::Parameters far_off_its_file() {
   kiwi::model::Parameters off_its_file = kiwi::test::robot();
   for (auto& motor : off_its_file.motors) {
     motor.resistance_ohm *= 0.6;
     motor.speed_constant_v_s_per_rad *= 0.65;
     motor.torque_constant_nm_per_a *= 0.65;
   }
-  Robot far_off(off_its_file, {});
+  return off_its_file;
+}
+
+// All three motors at the same 6 V for up to a second (the robot turns in
+// place): the faults latched by then.
+std::uint16_t hold_six_volts(Robot& robot) {
+  for (int i = 0; i < 1000 && robot.h.app().faults() == 0; ++i) {
+    if (i % 20 == 0) {
+      robot.h.voltages(Eigen::Vector3f::Constant(6.0F));
+    }
+    robot.step();
+  }
+  return robot.h.app().faults();
+}
+
+}  // namespace
+
+TEST(ExcitationRun, ARobotFarOffItsFileRunsItsPulsesWithoutACurrentSenseTrip) {
+  Robot far_off(far_off_its_file(), {});
   far_off.h.enable(protocol::DriveMode::open_loop_voltage);
   far_off.h.deliver(start(Waveform::pulses, 0, 6.0F, 3620));
   far_off.h.app().poll_can();
   run_excitation(far_off, 5000);
   LONGS_EQUAL(static_cast<int>(Result::done), static_cast<int>(far_off.h.app().excitation_result()));
   LONGS_EQUAL(0, far_off.h.app().faults());
-  // All three motors at the same 6 V for up to a second: the robot turns in place.
-  for (int i = 0; i < 1000 && far_off.h.app().faults() == 0; ++i) {
-    if (i % 20 == 0) {
-      far_off.h.voltages(Eigen::Vector3f::Constant(6.0F));
-    }
-    far_off.step();
-  }
-  LONGS_EQUAL(fault::current_sense, far_off.h.app().faults() & fault::current_sense);
+  LONGS_EQUAL(fault::current_sense, hold_six_volts(far_off) & fault::current_sense);
+}
+
+// The step after identification: gains designed from the robot's own file,
+// uploaded over CAN, bring its R and k_e to the current-sense check as well.
+TEST(ExcitationRun, GainsUploadedFromTheRobotsOwnFileBringItsMotorConstantsToTheCheck) {
+  const kiwi::model::Parameters own_file = far_off_its_file();
+  Robot far_off(own_file, {});
+  const auto designed =
+      kiwi::control::cast_gains<float>(kiwi::control::design_controller_gains(own_file, kiwi::test::kTickS));
+  const kiwi::firmware::GainPayload payload = kiwi::test::payload_of(designed, 1000);
+  kiwi::test::upload_over_can(far_off.h, payload, kiwi::test::crc_of(payload));
+  CHECK(far_off.h.app().gains().upload().has_stored());
+  CHECK(far_off.h
+            .parameter(protocol::ParameterOperation::write, ParameterIndex::gain_set,
+                       kiwi::firmware::GainUpload::kSlot * 1000)
+            .status == static_cast<std::uint8_t>(kiwi::firmware::ParameterStatus::ok));
+  far_off.h.enable(protocol::DriveMode::open_loop_voltage);
+  CHECK(far_off.h.app().gains().running_uploaded());
+  LONGS_EQUAL(0, hold_six_volts(far_off));
 }
 
 TEST(ExcitationRun, AZeroMeanMotionComesBackNearItsStart) {

@@ -3,6 +3,7 @@
 // that the drive runs an uploaded set only from the next enable_operation.
 #include <Eigen/Core>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -11,12 +12,14 @@
 #include "app_test_support.hpp"
 #include "fake_controller.hpp"
 #include "fake_hal.hpp"
+#include "gain_upload_over_can.hpp"
 #include "kiwi/control/drive_gains.hpp"
 #include "kiwi/firmware/crc32.hpp"
 #include "kiwi/firmware/gain_payload.hpp"
 #include "kiwi/firmware/gain_selector.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
 #include "kiwi/firmware/parameter_store.hpp"
+#include "kiwi/firmware/winding_constants.hpp"
 #include "kiwi/protocol/layout_signature.hpp"
 
 // CppUTest last: it redefines new.
@@ -38,14 +41,17 @@ using kiwi::protocol::GainUploadReason;
 using kiwi::protocol::GainUploadState;
 namespace protocol = kiwi::protocol;
 namespace control = kiwi::control;
+using kiwi::test::crc_of;
+using kiwi::test::frame_of;
+using kiwi::test::kFrames;
+using kiwi::test::kPayloadBytes;
+using kiwi::test::payload_of;
+using kiwi::test::put_u32;
+using kiwi::test::request_of;
+using kiwi::test::transfer_over_can;
+using kiwi::test::upload_over_can;
 
 constexpr std::uint32_t kTickPeriodUs = 1000;
-
-void put_u32(std::uint8_t* at, std::uint32_t value) {
-  for (int i = 0; i < 4; ++i) {
-    at[i] = static_cast<std::uint8_t>(value >> (8 * i));
-  }
-}
 
 // Gains as a host designs them: every gain a distinct value, the
 // periods and the resistance of motor 1 as given, the current limits inside
@@ -74,35 +80,6 @@ control::ControllerGains<float> gains_for(std::uint32_t period_us, float resista
   return gains;
 }
 
-// The payload the host sends for them.
-GainPayload payload_of(const control::ControllerGains<float>& gains, std::uint32_t period_us) {
-  GainPayload payload{};
-  payload[0] = kiwi::firmware::kGainPayloadFormat;
-  payload[2] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount & 0xFFU);
-  payload[3] = static_cast<std::uint8_t>(kiwi::firmware::kGainValueCount >> 8U);
-  put_u32(&payload[4], period_us);
-  put_u32(&payload[8], kiwi::firmware::kGainLayoutSignature);
-  std::size_t at = kiwi::firmware::kGainPayloadHeaderBytes;
-  const auto put_float = [&](float value) {
-    std::uint32_t bits = 0;
-    std::memcpy(&bits, &value, sizeof bits);
-    put_u32(&payload[at], bits);
-    at += 4;
-  };
-  control::visit_fields(gains, [&](const char*, const auto& field) {
-    if constexpr (std::is_arithmetic_v<std::remove_cv_t<std::remove_reference_t<decltype(field)>>>) {
-      put_float(field);
-    } else {
-      for (Eigen::Index r = 0; r < field.rows(); ++r) {
-        for (Eigen::Index c = 0; c < field.cols(); ++c) {
-          put_float(field(r, c));
-        }
-      }
-    }
-  });
-  return payload;
-}
-
 GainPayload payload_for(std::uint32_t period_us, float resistance_ohm = 1.5F) {
   return payload_of(gains_for(period_us, resistance_ohm), period_us);
 }
@@ -112,39 +89,6 @@ void put_float_value(GainPayload& payload, std::size_t value_index, float value)
   std::memcpy(&bits, &value, sizeof bits);
   put_u32(&payload[kiwi::firmware::kGainPayloadHeaderBytes + 4 * value_index], bits);
 }
-
-std::uint32_t crc_of(const GainPayload& payload) {
-  return kiwi::firmware::crc32(payload.data(), payload.size());
-}
-
-protocol::GainUploadRequest request_of(GainUploadOperation operation, std::uint16_t size = 0,
-                                       std::uint32_t crc = 0, std::uint8_t slot = GainUpload::kSlot) {
-  protocol::GainUploadRequest message;
-  message.operation = static_cast<std::uint8_t>(operation);
-  message.slot = slot;
-  message.size_bytes = size;
-  message.crc32 = crc;
-  return message;
-}
-
-protocol::GainUploadData frame_of(const GainPayload& payload, std::uint16_t index) {
-  protocol::GainUploadData message;
-  message.frame_index = index;
-  std::uint8_t six[6] = {};
-  for (std::size_t i = 0; i < 6 && index * 6U + i < payload.size(); ++i) {
-    six[i] = payload[index * 6U + i];
-  }
-  message.byte_0 = six[0];
-  message.byte_1 = six[1];
-  message.byte_2 = six[2];
-  message.byte_3 = six[3];
-  message.byte_4 = six[4];
-  message.byte_5 = six[5];
-  return message;
-}
-
-constexpr auto kPayloadBytes = static_cast<std::uint16_t>(kiwi::firmware::kGainPayloadBytes);
-constexpr auto kFrames = static_cast<std::uint16_t>((kiwi::firmware::kGainPayloadBytes + 5) / 6);
 
 }  // namespace
 
@@ -671,24 +615,6 @@ TEST(GainSelector, AControllerWithOneCompiledInSetHasOnlySetZero) {
 
 namespace {
 
-// Begin and every frame, not yet the commit.
-void transfer_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) {
-  h.deliver(request_of(GainUploadOperation::begin, static_cast<std::uint16_t>(payload.size()), crc));
-  h.app().poll_can();
-  for (std::uint16_t i = 0; i < kFrames; ++i) {
-    h.deliver(frame_of(payload, i));
-    h.app().poll_can();
-  }
-}
-
-void upload_over_can(Harness& h, const GainPayload& payload, std::uint32_t crc) {
-  transfer_over_can(h, payload, crc);
-  h.deliver(request_of(GainUploadOperation::commit));
-  h.app().poll_can();
-  h.app().run_background();  // the main loop writes it
-  h.app().poll_can();        // and the CAN poll answers
-}
-
 protocol::GainUploadStatus last_status(Harness& h) {
   protocol::GainUploadStatus status;
   CHECK_TEXT(h.last_sent(status), "no GainUploadStatus sent");
@@ -729,6 +655,36 @@ TEST(GainUploadInTheDrive, TheUploadedSetRunsFromTheNextEnable) {
   LONGS_EQUAL(GainUpload::kSlot, in_use.gain_set);
   CHECK(in_use.uploaded);
   LONGS_EQUAL(crc_of(payload), in_use.payload_crc);
+}
+
+// The current-sense checks compare the winding with the motor constants of
+// the set the controller runs: an uploaded set designed from an identified
+// file carries that robot's R and k_e per wheel.
+TEST(GainUploadInTheDrive, TheWindingChecksTakeTheMotorConstantsOfTheSetInUse) {
+  const kiwi::firmware::AppConfig started_with =
+      kiwi::firmware::app_config_from(kiwi::model::ethon_paper_parameters(), {kTickPeriodUs, 1, 0});
+  Harness drive{started_with};
+  select_gain_set(drive, GainUpload::kSlot);
+  upload_over_can(drive, payload, crc_of(payload));
+  const auto uploaded = kiwi::firmware::decode_gain_payload<float>(payload).mimo;
+  drive.enable();
+  CHECK(drive.app().gains().running_uploaded());
+  const kiwi::firmware::WindingConstants& in_use = drive.app().tick().winding_constants();
+  DOUBLES_EQUAL(4.25, in_use.resistance_ohm[0], 0.0);
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto i = static_cast<Eigen::Index>(w);
+    DOUBLES_EQUAL(uploaded.resistance_ohm(i), in_use.resistance_ohm[w], 0.0);
+    DOUBLES_EQUAL(uploaded.back_emf_v_per_rad_s(i), in_use.back_emf_v_per_rad_s[w], 0.0);
+  }
+  // The compiled-in set: the constants the drive started with.
+  drive.command(kiwi::firmware::StateCommandCode::disable_operation);
+  select_gain_set(drive, 0);
+  drive.command(kiwi::firmware::StateCommandCode::enable_operation);
+  CHECK(drive.app().state() == kiwi::firmware::DriveState::operation_enabled);
+  for (std::size_t w = 0; w < 3; ++w) {
+    DOUBLES_EQUAL(started_with.motor_constants.resistance_ohm[w], in_use.resistance_ohm[w], 0.0);
+    DOUBLES_EQUAL(started_with.motor_constants.back_emf_v_per_rad_s[w], in_use.back_emf_v_per_rad_s[w], 0.0);
+  }
 }
 
 TEST(GainUploadInTheDrive, AnUploadWhileEnabledChangesNothingInMotion) {

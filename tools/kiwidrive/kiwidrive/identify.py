@@ -291,8 +291,8 @@ class Procedure:
         self.say(f"\nwrote {self.s.out} (how each value was identified is in its header). Next, with the robot "
                  f"disabled:\n  kiwi-gains --params {self.s.out} --rate {rate_hz} --gain-file identified-gains.txt\n"
                  "  kiwidrive gains upload identified-gains.txt --select\n"
-                 "The drive's current-sense check keeps the R and k_e it started with (the gains do not carry "
-                 f"them): start kiwi-fw with --params {self.s.out} so that it checks this robot's own "
+                 "From the next enable the drive runs these gains, and its current-sense check compares "
+                 "each winding with this robot's own R and k_e, which the uploaded set carries "
                  "(docs/identification.md, \"The drive's own check\").")
         return 0
 

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "kiwi/firmware/winding_constants.hpp"
 #include "kiwi/model/parameters.hpp"
 
 namespace kiwi::firmware {
@@ -16,10 +17,10 @@ struct AppConfig {
   std::uint32_t cycles_per_us = 1;            // rate of MonotonicClock::cycle_count
   std::uint32_t watchdog_timeout_ms = 0;      // 0: the application does not start the watchdog
   std::uint32_t max_frames_per_poll = 32;     // bounds the time one poll_can() takes
-  // Motor constants at the wheel for the current-sense plausibility checks
-  // (open circuit, current-sense offset); 0 switches those checks off.
-  float motor_back_emf_v_per_rad_s = 0.0F;  // back-EMF per wheel rad/s
-  float motor_resistance_ohm = 0.0F;        // winding + bridge resistance
+  // Motor constants per wheel for the current-sense plausibility checks
+  // (open circuit, winding equation); a missing one (0) switches those
+  // checks off.
+  WindingConstants motor_constants;
 };
 
 // What the board decides: how often the tick runs, what its cycle counter
@@ -30,12 +31,6 @@ struct BoardTiming {
   std::uint32_t watchdog_timeout_ms = 0;
 };
 
-// Motor constants at the wheel: the motor's speed constant seen through the
-// gear (a wheel rad/s turns the motor 1/gear_ratio rad/s), and its winding.
-inline float back_emf_v_per_wheel_rad_s(const model::Parameters& parameters) {
-  return static_cast<float>(parameters.motors[0].speed_constant_v_s_per_rad / parameters.gear_ratio);
-}
-
 inline AppConfig app_config_from(const model::Parameters& parameters, const BoardTiming& timing) {
   AppConfig config;
   config.geometry = parameters.geometry;
@@ -43,8 +38,7 @@ inline AppConfig app_config_from(const model::Parameters& parameters, const Boar
   config.tick_period_us = timing.tick_period_us;
   config.cycles_per_us = timing.cycles_per_us;
   config.watchdog_timeout_ms = timing.watchdog_timeout_ms;
-  config.motor_back_emf_v_per_rad_s = back_emf_v_per_wheel_rad_s(parameters);
-  config.motor_resistance_ohm = static_cast<float>(parameters.motors[0].resistance_ohm);
+  config.motor_constants = winding_constants_from(parameters);
   return config;
 }
 

@@ -240,6 +240,7 @@ class DriveApplication final : public hal::TickHandler {
       return false;
     }
     controller_.reset();
+    tick_.use_winding_constants(gains_.winding_in_use(config_.motor_constants));
     motion_.start(mode);
     stops_.clear();
     tick_.restart_sensor_watch();

@@ -29,6 +29,7 @@
 #include "kiwi/firmware/state_machine.hpp"
 #include "kiwi/firmware/stop_supervisor.hpp"
 #include "kiwi/firmware/tick_report.hpp"
+#include "kiwi/firmware/winding_constants.hpp"
 #include "kiwi/hal/board.hpp"
 #include "kiwi/hal/sensor_link.hpp"
 #include "kiwi/model/kinematics.hpp"
@@ -100,8 +101,8 @@ class DriveTick {
         rad_per_count_(config.encoder_counts_per_wheel_rev > 0.0F
                            ? 6.28318530717958647692F / config.encoder_counts_per_wheel_rev
                            : 0.0F),
-        have_motor_constants_(config.motor_back_emf_v_per_rad_s > 0.0F &&
-                              config.motor_resistance_ohm > 0.0F) {}
+        winding_(config.motor_constants),
+        have_motor_constants_(winding_.complete()) {}
 
   // Outputs in a safe state; on pins, the first counts are the reference.
   void begin() {
@@ -127,6 +128,15 @@ class DriveTick {
     }
     finish(start_cycles);
   }
+
+  // The motor constants the winding checks use from now on: those of the
+  // gain set the controller runs. The CAN poll's, at rest (the tick is not
+  // running then).
+  void use_winding_constants(const WindingConstants& constants) {
+    winding_ = constants;
+    have_motor_constants_ = winding_.complete();
+  }
+  [[nodiscard]] const WindingConstants& winding_constants() const { return winding_; }
 
   // A fault reset: every trip timer starts again.
   void restart_checks() {
@@ -349,9 +359,9 @@ class DriveTick {
     for (std::size_t w = 0; w < 3; ++w) {
       const auto i = static_cast<Eigen::Index>(w);
       sample.motor_current_a[w] = sensors.currents_valid ? sensors.current_a(i) : estimated_current_a(i);
-      const float back_emf_v = config_.motor_back_emf_v_per_rad_s * sample.encoder_speed_rad_s[w];
+      const float back_emf_v = winding_.back_emf_v_per_rad_s[w] * sample.encoder_speed_rad_s[w];
       sample.winding_voltage_v[w] = report_.applied_voltage_v(i) - back_emf_v;
-      sample.winding_drop_v[w] = config_.motor_resistance_ohm * sensors.current_a(i);
+      sample.winding_drop_v[w] = winding_.resistance_ohm[w] * sensors.current_a(i);
       // Without motor constants only a wheel at rest is known to be currentless.
       const bool diodes_block = have_motor_constants_
                                     ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
@@ -424,6 +434,7 @@ class DriveTick {
   float tick_period_s_;
   float wheel_radius_m_;  // the geometry's double, converted once
   float rad_per_count_;
+  WindingConstants winding_;
   bool have_motor_constants_;  // the winding checks run
 
   std::array<std::uint16_t, 3> previous_counts_{};

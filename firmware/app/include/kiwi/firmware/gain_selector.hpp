@@ -10,6 +10,7 @@
 #include "kiwi/control/drive_gains.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
+#include "kiwi/firmware/winding_constants.hpp"
 
 namespace kiwi::firmware {
 
@@ -35,6 +36,7 @@ class GainSelector {
       // loop's frame, on a stack the tick interrupt shares (CCM on the G474).
       std::destroy_at(&uploaded_);
       std::construct_at(&uploaded_, gains);
+      uploaded_winding_ = winding_constants_from(gains.mimo);
     }
   }
 
@@ -68,6 +70,8 @@ class GainSelector {
 
   // Whether the controller runs the uploaded set (since the last selection).
   [[nodiscard]] bool running_uploaded() const { return running_uploaded_; }
+  // The motor constants the uploaded set was designed with (zero before take()).
+  [[nodiscard]] const WindingConstants& uploaded_winding() const { return uploaded_winding_; }
 
  private:
   struct Nothing {};
@@ -82,6 +86,7 @@ class GainSelector {
 
   ControllerCopy compiled_;
   ControllerCopy uploaded_;
+  WindingConstants uploaded_winding_;
   bool running_uploaded_ = false;
 };
 

@@ -85,6 +85,11 @@ class GainSets final : public StoreWriter {
   [[nodiscard]] const GainUpload& upload() const { return upload_; }
   // Whether the controller runs the uploaded set (since the last enable).
   [[nodiscard]] bool running_uploaded() const { return selector_.running_uploaded(); }
+  // The motor constants of the set in use: the uploaded set's, or `compiled`
+  // (the constants the drive started with: its parameter file's).
+  [[nodiscard]] const WindingConstants& winding_in_use(const WindingConstants& compiled) const {
+    return selector_.running_uploaded() ? selector_.uploaded_winding() : compiled;
+  }
 
   // The main loop's (StoreJob): the limits, the write, the controller.
   bool write() override {
