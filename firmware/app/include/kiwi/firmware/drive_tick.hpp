@@ -38,9 +38,16 @@ namespace kiwi::firmware {
 
 // Whether every entry is finite, without a branch per entry: x·0 is ±0 for a
 // finite x (never an overflow, unlike a plain sum) and NaN for ±inf or NaN.
+// One running sum, so each entry is one multiply-add (vfma) on an FPU.
 template <typename... Vectors>
 [[nodiscard]] bool all_finite(const Vectors&... vectors) {
-  const float zero_when_finite = (0.0F + ... + (vectors.array() * 0.0F).sum());
+  float zero_when_finite = 0.0F;
+  const auto add = [&zero_when_finite](const auto& vector) {
+    for (Eigen::Index k = 0; k < vector.size(); ++k) {
+      zero_when_finite += vector(k) * 0.0F;
+    }
+  };
+  (add(vectors), ...);
   return zero_when_finite == 0.0F;
 }
 
@@ -319,7 +326,9 @@ class DriveTick {
     }
     const Eigen::Map<const Vector3f> applied_v(sample.motor_voltage_v.data());
     write_outputs(duty, still_driving ? hal::BridgeMode::drive : stops_.resting_bridge_mode());
-    excitation_.tick({delta_counts, sensors.current_a, applied_v, still_driving && !stops_.ramping_down()});
+    if (excitation_.busy()) {
+      excitation_.tick({delta_counts, sensors.current_a, applied_v, still_driving && !stops_.ramping_down()});
+    }
 
     // Telemetry values, and the encoder totals and wheel speeds for the main
     // loop (odometry, twist estimate).

@@ -156,6 +156,11 @@ class ExcitationRun {
   }
 
   [[nodiscard]] bool running() const { return running_; }
+  // Whether tick() has anything to do (a run, or a capture recording); the
+  // tick skips the call otherwise.
+  [[nodiscard]] bool busy() const {
+    return running_ || capture_.state() == CaptureRecorder::State::recording;
+  }
   [[nodiscard]] ExcitationResult result() const { return result_; }
 
  private:
