@@ -97,11 +97,11 @@ struct TickCost {
   static constexpr int observer_and_feedback = prediction + correction_with_currents + feedback;  // 165
   // The plain 9-state form x⁺ = Ad·x + Bd·u + L·ν, u = −K·x̃.
   static constexpr int dense_observer_and_feedback = 9 * 9 + 9 * 3 + 9 * 6 + 3 * 9;  // 189
-  // Reference path and feedforward: twist→wheel speed and accel (2·9), steady
-  // current (3), acceleration current (9), rotating frame (twist 9, force 4,
-  // currents 6), voltage (3 + 3), back-EMF and hold voltage for the limit
-  // (3 + 3) and its scaling (3).
-  static constexpr int reference_and_feedforward = 18 + 3 + 9 + 19 + 6 + 9;
+  // Reference path and feedforward: twist→wheel speed (9), steady current
+  // (3), acceleration current from the twist's (9, folded at construction),
+  // rotating frame (twist 9, ω×v 2, currents 6), voltage (3 + 3), back-EMF
+  // and hold voltage for the limit (3 + 3) and its scaling (3).
+  static constexpr int reference_and_feedforward = 9 + 3 + 9 + 17 + 6 + 9;
 };
 
 template <typename Scalar>
@@ -116,6 +116,8 @@ class DriveController {
       : shaper_(gains.wheel_speeds_from_twist, gains.pitch_radius_m, gains.wheel_speed_limit_rad_s,
                 gains.twist_accel_limit, gains.twist_jerk_limit, gains.ts_s),
         drive_limit_v_(gains.resistance_ohm * gains.current_limit_a),
+        current_per_twist_accel_(gains.current_per_wheel_accel * gains.wheel_speeds_from_twist),
+        hold_current_per_turn_(gains.current_per_body_force * gains.body_mass_kg),
         gains_(gains) {
     project_blocks();
     reset();
@@ -186,16 +188,15 @@ class DriveController {
     shaper_.step();
     const Vector speed_ref = shaper_.wheel_speeds();
     Vector current_ref = gains_.current_per_wheel_speed.cwiseProduct(speed_ref) +
-                         gains_.current_per_wheel_accel.lazyProduct(shaper_.wheel_accels());
+                         current_per_twist_accel_.lazyProduct(shaper_.twist_accel());
     Vector hold_current = Vector::Zero();
     if (rotating_frame_feedforward_) {
       // The body needs m·ω×v to turn its velocity with it; the linear model has
       // no such term. Taken from the estimated twist, so it cancels the load
       // the wheels actually feel, also while the twist lags its reference.
       const Vector twist = gains_.twist_from_wheel_speeds.lazyProduct(dynamics_.template head<3>());
-      const Eigen::Matrix<Scalar, 2, 1> force(-gains_.body_mass_kg * twist(2) * twist(1),
-                                              gains_.body_mass_kg * twist(2) * twist(0));
-      hold_current = gains_.current_per_body_force.lazyProduct(force);
+      const Eigen::Matrix<Scalar, 2, 1> turn(-twist(2) * twist(1), twist(2) * twist(0));  // ω×v
+      hold_current = hold_current_per_turn_.lazyProduct(turn);
       current_ref += hold_current;
     }
     const Vector voltage_ff =
@@ -400,6 +401,11 @@ class DriveController {
   BlockRow<3> feedback_{};                       // u ← [ω̃ ĩ z]
   ReferenceShaper<Scalar> shaper_;
   Vector drive_limit_v_;  // R·I_max: the drive voltage of the current limit
+  // Folded at construction, so the tick skips a product: the acceleration
+  // current straight from the shaped twist's acceleration, and m·ω×v's
+  // current with the body mass in it.
+  Eigen::Matrix<Scalar, 3, 3> current_per_twist_accel_;  // current_per_wheel_accel · wheel_speeds_from_twist
+  Eigen::Matrix<Scalar, 3, 2> hold_current_per_turn_;    // current_per_body_force · body_mass_kg
   Gains gains_;
 };
 
