@@ -14,12 +14,12 @@
 # so a regression fails ...closed-loop.instruction_ceiling, measured with every
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
-set(KIWI_TICK_CEILING_float 1933 1856)  # measured: worst 1757, mean 1687 (+10 %)
-set(KIWI_TICK_CEILING_fixed 18832 16742)  # measured: worst 17120, mean 15220 (+10 %)
+set(KIWI_TICK_CEILING_float 1873 1799)  # measured: worst 1703, mean 1635 (+10 %)
+set(KIWI_TICK_CEILING_fixed 18788 16598)  # measured: worst 17080, mean 15089 (+10 %)
 # The worst CAN poll (frames in, telemetry out), the same way: measured + 10 %,
 # at most the 2 000 a CAN poll may take beside the tick.
-set(KIWI_CAN_POLL_CEILING_float 1588)  # measured: worst 1443
-set(KIWI_CAN_POLL_CEILING_fixed 2000)  # measured: worst 1825
+set(KIWI_CAN_POLL_CEILING_float 1565)  # measured: worst 1423
+set(KIWI_CAN_POLL_CEILING_fixed 1969)  # measured: worst 1790
 
 function(kiwi_emulated_images controller)
   set(here ${CMAKE_CURRENT_FUNCTION_LIST_DIR})

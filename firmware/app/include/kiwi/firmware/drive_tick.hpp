@@ -341,7 +341,8 @@ class DriveTick {
     report_.motor_current_a = sensors.currents_valid ? current_a : estimated_current_a;
     publish_encoder_totals(delta_counts);
 
-    const bool at_rest = motion_.reference().isZero(0.0F) && speed_finite &&
+    // Only a stop in progress asks whether the robot is at rest.
+    const bool at_rest = stops_.ramping_down() && motion_.reference().isZero(0.0F) && speed_finite &&
                          speed_rad_s.cwiseAbs().maxCoeff() < limits.standstill_speed;
     stops_.complete(at_rest, limits.stop_limit_ticks);
   }
