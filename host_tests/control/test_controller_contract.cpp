@@ -2,6 +2,7 @@
 // controllers provide it, checked by the compiler, and the one float<->Q
 // conversion of the fixed-point adapter (kiwi/control/fixed_point_adapter.hpp).
 #include <Eigen/Core>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <limits>
@@ -72,6 +73,20 @@ TEST(FixedPointAdapter, RoundsToNearestWithTiesAwayFromZero) {
   LONGS_EQUAL(1, to_q(0.3, 2));    // 1.2
   LONGS_EQUAL(3, to_q(0.375, 3));  // exact
   LONGS_EQUAL(-805306368, to_q(-0.75F, 30));
+}
+
+// The scaling at the Q-format boundary is a multiplication by 2^n built from
+// its bits: the very value ldexp gives, for every shift a format can have.
+TEST(FixedPointAdapter, ScalingIsLdexpExactly) {
+  using kiwi::control::fixed::power_of_two;
+  for (int n = -100; n <= 100; ++n) {
+    DOUBLES_EQUAL(std::ldexp(1.0F, n), power_of_two<float>(n), 0.0);
+    DOUBLES_EQUAL(std::ldexp(1.0, n), power_of_two<double>(n), 0.0);
+    const float x = -0.3F + 0.0137F * static_cast<float>(n);
+    DOUBLES_EQUAL(std::ldexp(x, n), x * power_of_two<float>(n), 0.0);
+  }
+  LONGS_EQUAL(std::lround(std::ldexp(0.123456789, 20)), to_q(0.123456789, 20));
+  DOUBLES_EQUAL(std::ldexp(-12345.0F, -13), from_q<float>(-12345, 13), 0.0);
 }
 
 TEST(FixedPointAdapter, SaturatesOutOfRangeAndMapsNanToZero) {

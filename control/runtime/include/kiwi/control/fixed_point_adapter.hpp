@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -16,13 +17,26 @@ namespace kiwi::control {
 
 namespace fixed {
 
+// 2^n exactly, from its bit pattern (|n| well inside the normal exponents,
+// as every Q format's fraction bits are): x·2^n is what ldexp(x, n) returns,
+// without its library call (two on a soft-float M3).
+template <std::floating_point Scalar>
+Scalar power_of_two(int n) {
+  static_assert(sizeof(Scalar) == 4 || sizeof(Scalar) == 8, "IEEE single or double");
+  if constexpr (sizeof(Scalar) == 4) {
+    return std::bit_cast<Scalar>(static_cast<std::uint32_t>(127 + n) << 23U);
+  } else {
+    return std::bit_cast<Scalar>(static_cast<std::uint64_t>(1023 + n) << 52U);
+  }
+}
+
 // Scaling by a power of two is exact and commutes with rounding, so these give
 // exact arithmetic rounded once (to nearest, ties away), on every platform,
 // and need no double on a float target (soft-float double on the M3 costs far
 // more). Out of range saturates; NaN gives 0.
 template <std::floating_point Scalar>
 std::int32_t to_q(Scalar value, int fraction_bits) {
-  const Scalar scaled = std::ldexp(value, fraction_bits);
+  const Scalar scaled = value * power_of_two<Scalar>(fraction_bits);
   // 2^31 - 0.5 and -2^31 - 0.5 rounded to Scalar: the values whose nearest integer leaves int32.
   if (!(scaled < static_cast<Scalar>(2147483647.5))) {
     return scaled > Scalar(0) ? INT32_MAX : 0;
@@ -35,7 +49,7 @@ std::int32_t to_q(Scalar value, int fraction_bits) {
 
 template <std::floating_point Scalar>
 Scalar from_q(std::int32_t raw, int fraction_bits) {
-  return std::ldexp(static_cast<Scalar>(raw), -fraction_bits);
+  return static_cast<Scalar>(raw) * power_of_two<Scalar>(-fraction_bits);
 }
 
 template <std::floating_point Scalar>
