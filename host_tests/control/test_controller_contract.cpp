@@ -2,12 +2,17 @@
 // controllers provide it, checked by the compiler, and the one float<->Q
 // conversion of the fixed-point adapter (kiwi/control/fixed_point_adapter.hpp).
 #include <Eigen/Core>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <limits>
+#include <random>
+#include <string>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "control_test_support.hpp"
 #include "eigen_checks.hpp"
@@ -87,6 +92,42 @@ TEST(FixedPointAdapter, ScalingIsLdexpExactly) {
   }
   LONGS_EQUAL(std::lround(std::ldexp(0.123456789, 20)), to_q(0.123456789, 20));
   DOUBLES_EQUAL(std::ldexp(-12345.0F, -13), from_q<float>(-12345, 13), 0.0);
+}
+
+// The float boundary runs in integer arithmetic on the bits (no library call
+// on an FPU-less core): for every kind of float, the integers (and floats) of
+// the exact arithmetic in double, where x·2^n and the int32 are exact.
+TEST(FixedPointAdapter, TheFloatBoundaryInIntegersIsTheExactArithmetic) {
+  std::mt19937 random(2026);
+  std::vector<std::uint32_t> patterns = {0x00000000U, 0x80000000U, 0x00000001U, 0x007FFFFFU, 0x00800000U,
+                                         0x3F000000U, 0xBF000000U, 0x3EFFFFFFU, 0x3FC00000U, 0xBFC00000U,
+                                         0x4F000000U, 0xCF000000U, 0x4EFFFFFFU, 0x7F7FFFFFU, 0x7F800000U,
+                                         0xFF800000U, 0x7FC00000U, 0xFFC00001U};
+  for (int k = 0; k < 200000; ++k) {
+    patterns.push_back(static_cast<std::uint32_t>(random()));
+  }
+  for (int k = 0; k < 200000; ++k) {  // values a Q format holds: |x| up to 2^(31-n)
+    const float x = std::ldexp(static_cast<float>(static_cast<std::int32_t>(random())), -(k % 40));
+    patterns.push_back(std::bit_cast<std::uint32_t>(x));
+  }
+  for (std::size_t k = 0; k < patterns.size(); ++k) {
+    const float x = std::bit_cast<float>(patterns[k]);
+    const int n = static_cast<int>(k % 32);
+    if (to_q(x, n) != to_q(static_cast<double>(x), n)) {
+      FAIL_TEST(("to_q of bits " + std::to_string(patterns[k]) + " at " + std::to_string(n)).c_str());
+    }
+  }
+  for (int k = 0; k < 400000; ++k) {
+    const auto raw = k < 3
+                         ? std::array<std::int32_t, 3>{INT32_MIN, INT32_MAX, -1}[static_cast<std::size_t>(k)]
+                         : static_cast<std::int32_t>(random()) >> (k % 31);
+    const int n = k % 32;
+    const float single = from_q<float>(raw, n);
+    const auto exact = static_cast<float>(from_q<double>(raw, n));
+    if (std::bit_cast<std::uint32_t>(single) != std::bit_cast<std::uint32_t>(exact)) {
+      FAIL_TEST(("from_q of " + std::to_string(raw) + " at " + std::to_string(n)).c_str());
+    }
+  }
 }
 
 TEST(FixedPointAdapter, SaturatesOutOfRangeAndMapsNanToZero) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <type_traits>
 
 #include "kiwi/control/drive_controller.hpp"
 #include "kiwi/control/fixed_point_controller.hpp"
@@ -30,12 +31,76 @@ Scalar power_of_two(int n) {
   }
 }
 
+// to_q and from_q for float in integer arithmetic on the value's bits: on a
+// core without an FPU the float compares, rounding and conversions they
+// replace are library calls. The same results as the arithmetic below, for
+// every float (host_tests: FixedPointAdapter).
+inline std::int32_t float_to_q(float value, int fraction_bits) {
+  const auto bits = std::bit_cast<std::uint32_t>(value);
+  const bool negative = (bits >> 31U) != 0U;
+  const auto biased = static_cast<int>((bits >> 23U) & 0xFFU);
+  std::uint32_t mantissa = bits & 0x7FFFFFU;
+  if (biased == 0xFF) {  // ±inf saturates, NaN gives 0
+    return mantissa != 0U ? 0 : (negative ? INT32_MIN : INT32_MAX);
+  }
+  int exponent = -149;  // |value| = mantissa · 2^exponent (subnormal: biased 0)
+  if (biased != 0) {
+    mantissa |= 0x800000U;
+    exponent = biased - 150;
+  }
+  const int shift = exponent + fraction_bits;  // |value · 2^fraction_bits| = mantissa · 2^shift
+  std::uint64_t magnitude = 0;                 // rounded half away from zero
+  if (shift >= 0) {
+    magnitude =
+        shift > 31 ? std::uint64_t{1} << 32U : std::uint64_t{mantissa} << static_cast<unsigned>(shift);
+  } else if (shift >= -24) {  // mantissa < 2^24: from 2^-25 on, below one half
+    const auto right = static_cast<unsigned>(-shift);
+    magnitude = (std::uint64_t{mantissa} + (std::uint64_t{1} << (right - 1U))) >> right;
+  }
+  if (magnitude >= (std::uint64_t{1} << 31U)) {
+    return negative ? INT32_MIN : INT32_MAX;
+  }
+  const auto q = static_cast<std::int32_t>(magnitude);
+  return negative ? -q : q;
+}
+
+inline float float_from_q(std::int32_t raw, int fraction_bits) {
+  if (raw == 0) {
+    return 0.0F;
+  }
+  const bool negative = raw < 0;
+  const std::uint32_t magnitude =
+      negative ? 0U - static_cast<std::uint32_t>(raw) : static_cast<std::uint32_t>(raw);
+  int top = 31 - std::countl_zero(magnitude);  // magnitude in [2^top, 2^(top+1))
+  std::uint32_t mantissa = 0;                  // 24 bits, to nearest, ties to even
+  if (top > 23) {
+    const auto drop = static_cast<unsigned>(top - 23);
+    const std::uint32_t rest = magnitude & ((1U << drop) - 1U);
+    const std::uint32_t half = 1U << (drop - 1U);
+    mantissa = magnitude >> drop;
+    if (rest > half || (rest == half && (mantissa & 1U) != 0U)) {
+      ++mantissa;
+    }
+    if (mantissa == (1U << 24U)) {
+      mantissa >>= 1U;
+      ++top;
+    }
+  } else {
+    mantissa = magnitude << static_cast<unsigned>(23 - top);
+  }
+  const auto biased = static_cast<std::uint32_t>(top + 127 - fraction_bits);
+  return std::bit_cast<float>((negative ? 0x80000000U : 0U) | (biased << 23U) | (mantissa & 0x7FFFFFU));
+}
+
 // Scaling by a power of two is exact and commutes with rounding, so these give
 // exact arithmetic rounded once (to nearest, ties away), on every platform,
 // and need no double on a float target (soft-float double on the M3 costs far
 // more). Out of range saturates; NaN gives 0.
 template <std::floating_point Scalar>
 std::int32_t to_q(Scalar value, int fraction_bits) {
+  if constexpr (std::is_same_v<Scalar, float>) {
+    return float_to_q(value, fraction_bits);
+  }
   const Scalar scaled = value * power_of_two<Scalar>(fraction_bits);
   // 2^31 - 0.5 and -2^31 - 0.5 rounded to Scalar: the values whose nearest integer leaves int32.
   if (!(scaled < static_cast<Scalar>(2147483647.5))) {
@@ -49,6 +114,9 @@ std::int32_t to_q(Scalar value, int fraction_bits) {
 
 template <std::floating_point Scalar>
 Scalar from_q(std::int32_t raw, int fraction_bits) {
+  if constexpr (std::is_same_v<Scalar, float>) {
+    return float_from_q(raw, fraction_bits);
+  }
   return static_cast<Scalar>(raw) * power_of_two<Scalar>(-fraction_bits);
 }
 
