@@ -10,6 +10,7 @@
 
 #include "kiwi/control/drive_gains.hpp"
 #include "kiwi/firmware/crc32.hpp"
+#include "kiwi/firmware/data_frame.hpp"
 #include "kiwi/firmware/gain_payload.hpp"
 #include "kiwi/firmware/gain_upload.hpp"
 #include "kiwi/protocol/frames.hpp"
@@ -70,16 +71,12 @@ inline protocol::GainUploadRequest request_of(protocol::GainUploadOperation oper
 inline protocol::GainUploadData frame_of(const firmware::GainPayload& payload, std::uint16_t index) {
   protocol::GainUploadData message;
   message.frame_index = index;
-  std::uint8_t six[6] = {};
-  for (std::size_t i = 0; i < 6 && index * 6U + i < payload.size(); ++i) {
-    six[i] = payload[index * 6U + i];
+  std::uint8_t six[firmware::kDataFrameBytes] = {};
+  for (std::size_t i = 0;
+       i < firmware::kDataFrameBytes && index * firmware::kDataFrameBytes + i < payload.size(); ++i) {
+    six[i] = payload[index * firmware::kDataFrameBytes + i];
   }
-  message.byte_0 = six[0];
-  message.byte_1 = six[1];
-  message.byte_2 = six[2];
-  message.byte_3 = six[3];
-  message.byte_4 = six[4];
-  message.byte_5 = six[5];
+  firmware::put_data_bytes(message, six);
   return message;
 }
 

@@ -36,7 +36,7 @@ struct Header {
 };
 
 std::array<std::uint8_t, 6> bytes_of(const protocol::CaptureData& f) {
-  return {f.byte_0, f.byte_1, f.byte_2, f.byte_3, f.byte_4, f.byte_5};
+  return kiwi::firmware::data_bytes(f);
 }
 
 }  // namespace

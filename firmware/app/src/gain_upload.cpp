@@ -1,6 +1,7 @@
 #include "kiwi/firmware/gain_upload.hpp"
 
 #include <algorithm>
+#include <array>
 
 #include "kiwi/firmware/crc32.hpp"
 
@@ -92,11 +93,10 @@ bool GainUpload::data(const protocol::GainUploadData& message, BadInputCounters&
   if (message.frame_index != next_frame_ || next_frame_ >= frames_needed()) {
     return false;  // a repeat or one after a gap: the host resumes from next_frame
   }
-  const std::uint8_t six[kFrameBytes] = {message.byte_0, message.byte_1, message.byte_2,
-                                         message.byte_3, message.byte_4, message.byte_5};
+  const std::array<std::uint8_t, kFrameBytes> six = data_bytes(message);
   const std::size_t at = static_cast<std::size_t>(next_frame_) * kFrameBytes;
   const std::size_t count_bytes = std::min<std::size_t>(size_bytes_ - at, kFrameBytes);
-  std::copy_n(six, count_bytes, &receiving_[at]);
+  std::copy_n(six.data(), count_bytes, &receiving_[at]);
   running_crc_ = crc32_update_by_nibble(running_crc_, &receiving_[at], count_bytes);
   ++next_frame_;
   return true;

@@ -21,6 +21,7 @@
 #include "kiwi/firmware/capture_recorder.hpp"
 #include "kiwi/firmware/capture_sample.hpp"
 #include "kiwi/firmware/crc32.hpp"
+#include "kiwi/firmware/data_frame.hpp"
 #include "kiwi/firmware/excitation.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
 #include "kiwi/protocol/frames.hpp"
@@ -148,12 +149,7 @@ class CaptureDownload {
   [[nodiscard]] static protocol::CaptureData frame_of(std::uint32_t index, const std::uint8_t* six) {
     protocol::CaptureData message;
     message.frame_index = static_cast<std::uint16_t>(index);
-    message.byte_0 = six[0];
-    message.byte_1 = six[1];
-    message.byte_2 = six[2];
-    message.byte_3 = six[3];
-    message.byte_4 = six[4];
-    message.byte_5 = six[5];
+    put_data_bytes(message, six);
     return message;
   }
 

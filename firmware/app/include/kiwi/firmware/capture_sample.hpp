@@ -12,6 +12,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "kiwi/firmware/data_frame.hpp"
+
 namespace kiwi::firmware {
 
 struct CaptureSample {
@@ -21,7 +23,7 @@ struct CaptureSample {
 };
 
 inline constexpr std::size_t kCaptureSampleBytes = 18;
-inline constexpr std::size_t kCaptureFrameBytes = 6;  // payload of one CaptureData frame
+inline constexpr std::size_t kCaptureFrameBytes = kDataFrameBytes;  // payload of one CaptureData frame
 inline constexpr std::size_t kCaptureFramesPerSample = kCaptureSampleBytes / kCaptureFrameBytes;
 static_assert(kCaptureFramesPerSample * kCaptureFrameBytes == kCaptureSampleBytes);
 

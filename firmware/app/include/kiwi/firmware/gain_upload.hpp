@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "kiwi/firmware/data_frame.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
 #include "kiwi/firmware/gain_payload.hpp"
 #include "kiwi/firmware/parameter_store.hpp"
@@ -76,7 +77,7 @@ class GainUpload {
     return static_cast<std::uint16_t>((size_bytes_ + kFrameBytes - 1) / kFrameBytes);
   }
 
-  static constexpr std::size_t kFrameBytes = 6;
+  static constexpr std::size_t kFrameBytes = kDataFrameBytes;
 
   GainUploadTarget target_;
   GainPayload receiving_{};  // the transfer's bytes, in order
