@@ -1,7 +1,14 @@
 // Each safety check trips after its condition lasted its trip time, not
 // before, and restarts its count when the condition goes away.
+#include <bit>
+#include <cmath>
 #include <cstdint>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
 
+#include "kiwi/firmware/float_compare.hpp"
 #include "kiwi/firmware/safety_monitor.hpp"
 #include "kiwi/protocol/frames.hpp"
 
@@ -230,4 +237,44 @@ TEST(SafetyMonitor, AnEncoderSpeedJumpIsAGlitchAndTripsAtOnce) {
   parked_glitch.power_stage_on = false;
   parked_glitch.encoder_speed_rad_s[1] = 200.0F;
   LONGS_EQUAL(0, feed(parked_glitch, 1));
+}
+
+// The comparisons on the float's bits that the checks use without an FPU give the float
+// comparison's result for every x: special values, every exponent's edges,
+// and random bit patterns, against limits from zero up to +inf.
+TEST_GROUP(FloatCompare){};
+
+TEST(FloatCompare, OnTheBitsItIsTheFloatComparisonForEveryValue) {
+  using kiwi::firmware::on_bits::above;
+  using kiwi::firmware::on_bits::below;
+  using kiwi::firmware::on_bits::magnitude_above;
+  using kiwi::firmware::on_bits::magnitude_below;
+  std::mt19937 random(18);
+  std::vector<std::uint32_t> patterns = {
+      0x00000000U, 0x80000000U, 0x00000001U, 0x80000001U, 0x007FFFFFU, 0x00800000U, 0x3F800000U, 0xBF800000U,
+      0x7F7FFFFFU, 0xFF7FFFFFU, 0x7F800000U, 0xFF800000U, 0x7F800001U, 0x7FC00000U, 0xFFC00000U, 0xFFFFFFFFU};
+  const std::vector<float> limits = {
+      0.0F, -0.0F, 1e-40F, 0.3F, 0.5F, 9.0F, 15.0F, 3.4e38F, std::numeric_limits<float>::infinity()};
+  for (const float limit : limits) {  // x at and around each limit
+    const auto b = std::bit_cast<std::uint32_t>(limit);
+    for (const std::uint32_t near : {b, b + 1U, b - 1U, b | 0x80000000U, (b | 0x80000000U) + 1U}) {
+      patterns.push_back(near);
+    }
+  }
+  for (int k = 0; k < 100000; ++k) {
+    patterns.push_back(static_cast<std::uint32_t>(random()));
+  }
+  std::string first_disagreement;
+  for (const float limit : limits) {
+    for (const std::uint32_t pattern : patterns) {
+      const float x = std::bit_cast<float>(pattern);
+      const bool agrees = above(x, limit) == (x > limit) && below(x, limit) == (x < limit) &&
+                          magnitude_above(x, limit) == (std::fabs(x) > limit) &&
+                          magnitude_below(x, limit) == (std::fabs(x) < limit);
+      if (!agrees && first_disagreement.empty()) {
+        first_disagreement = "bits " + std::to_string(pattern) + " against " + std::to_string(limit);
+      }
+    }
+  }
+  STRCMP_EQUAL("", first_disagreement.c_str());
 }

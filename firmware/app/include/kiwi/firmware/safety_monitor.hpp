@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "kiwi/firmware/float_compare.hpp"
 #include "kiwi/protocol/frames.hpp"
 
 namespace kiwi::firmware {
@@ -120,12 +121,12 @@ inline std::uint16_t SafetyMonitor::check(const SafetySample& sample, const Safe
   bool over_current = false;
   bool innovation_high = false;
   for (std::size_t w = 0; w < 3; ++w) {
-    over_current = over_current || std::fabs(sample.motor_current_a[w]) > limits.over_current_a;
+    over_current = over_current || magnitude_above(sample.motor_current_a[w], limits.over_current_a);
     innovation_high =
-        innovation_high || std::fabs(sample.angle_innovation_rad[w]) > limits.innovation_limit_rad;
+        innovation_high || magnitude_above(sample.angle_innovation_rad[w], limits.innovation_limit_rad);
     const bool stalled = sample.power_stage_on &&
-                         std::fabs(sample.motor_voltage_v[w]) > limits.stall_voltage_v &&
-                         std::fabs(sample.wheel_speed_rad_s[w]) < limits.stall_speed_rad_s;
+                         magnitude_above(sample.motor_voltage_v[w], limits.stall_voltage_v) &&
+                         magnitude_below(sample.wheel_speed_rad_s[w], limits.stall_speed_rad_s);
     trip(persists(stalled, stall_ticks_[w], limits.stall_ticks), fault::stalled_wheel);
   }
   trip(persists(over_current, over_current_ticks_, limits.over_current_ticks), fault::over_current);
@@ -139,8 +140,8 @@ inline std::uint16_t SafetyMonitor::check(const SafetySample& sample, const Safe
     bool jumped = false;
     for (std::size_t w = 0; w < 3; ++w) {
       jumped = jumped || (have_previous_encoder_speed_ &&
-                          std::fabs(sample.encoder_speed_rad_s[w] - previous_encoder_speed_rad_s_[w]) >
-                              limits.encoder_jump_rad_s);
+                          magnitude_above(sample.encoder_speed_rad_s[w] - previous_encoder_speed_rad_s_[w],
+                                          limits.encoder_jump_rad_s));
     }
     trip(sample.power_stage_on && jumped, fault::encoder_fault);
     previous_encoder_speed_rad_s_ = sample.encoder_speed_rad_s;
@@ -148,10 +149,10 @@ inline std::uint16_t SafetyMonitor::check(const SafetySample& sample, const Safe
   }
   // Under-voltage matters only while the power stage is on: the logic may run
   // from USB or a separate supply while the motor supply is still off.
-  trip(persists(sample.power_stage_on && sample.bus_voltage_v < limits.bus_under_voltage_v,
+  trip(persists(sample.power_stage_on && below(sample.bus_voltage_v, limits.bus_under_voltage_v),
                 under_voltage_ticks_, limits.bus_voltage_ticks),
        fault::bus_under_voltage);
-  trip(persists(sample.bus_voltage_v > limits.bus_over_voltage_v, over_voltage_ticks_,
+  trip(persists(above(sample.bus_voltage_v, limits.bus_over_voltage_v), over_voltage_ticks_,
                 limits.bus_voltage_ticks),
        fault::bus_over_voltage);
   trip(persists(sample.tick_overran, consecutive_overruns_, limits.overrun_trip_count), fault::tick_overrun);
@@ -162,17 +163,18 @@ inline std::uint16_t SafetyMonitor::check(const SafetySample& sample, const Safe
   for (std::size_t w = 0; w < 3; ++w) {
     const bool measured = sample.currents_measured;
     const bool open = measured && sample.winding_valid &&
-                      std::fabs(sample.winding_voltage_v[w]) > limits.open_circuit_voltage_v &&
-                      std::fabs(sample.motor_current_a[w]) < limits.open_circuit_current_a;
+                      magnitude_above(sample.winding_voltage_v[w], limits.open_circuit_voltage_v) &&
+                      magnitude_below(sample.motor_current_a[w], limits.open_circuit_current_a);
     trip(persists(open, open_circuit_ticks_[w], limits.open_circuit_ticks), fault::motor_open_circuit);
     offset_seen = offset_seen || (measured && sample.currentless[w] &&
-                                  std::fabs(sample.motor_current_a[w]) > limits.current_offset_limit_a);
+                                  magnitude_above(sample.motor_current_a[w], limits.current_offset_limit_a));
     // An open winding also breaks the equation; open_circuit names it better.
     const float residual_limit_v = limits.current_residual_limit_v +
                                    limits.current_residual_fraction * std::fabs(sample.winding_voltage_v[w]);
-    residual_high = residual_high ||
-                    (measured && sample.winding_valid && !open && !sample.motor_constants_under_test &&
-                     std::fabs(sample.winding_voltage_v[w] - sample.winding_drop_v[w]) > residual_limit_v);
+    residual_high =
+        residual_high ||
+        (measured && sample.winding_valid && !open && !sample.motor_constants_under_test &&
+         magnitude_above(sample.winding_voltage_v[w] - sample.winding_drop_v[w], residual_limit_v));
   }
   trip(persists(offset_seen, current_offset_ticks_, limits.current_offset_ticks), fault::current_sense);
   trip(persists(residual_high, current_residual_ticks_, limits.current_residual_ticks), fault::current_sense);
