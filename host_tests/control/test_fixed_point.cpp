@@ -1,5 +1,8 @@
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <random>
+#include <string>
 
 #include "control_test_support.hpp"
 #include "eigen_checks.hpp"
@@ -20,6 +23,31 @@ TEST(FixedPoint, ArithmeticRoundsAndSaturates) {
   LONGS_EQUAL(INT32_MIN, fixed::sub_sat(INT32_MIN, 1));
   LONGS_EQUAL(46340, fixed::isqrt(2147395600ULL));  // 46340²
   LONGS_EQUAL(3037000499UL, fixed::isqrt(9223372036854775807ULL));
+}
+
+// Against the exact arithmetic in 128 bits: the rounding shift at every
+// shift and the saturation, over the ends of the range and random values of
+// every magnitude.
+__extension__ using Wide = __int128;  // the exact reference, wider than any product
+TEST(FixedPoint, RoundingShiftAndSaturationAreTheExactArithmetic) {
+  std::mt19937_64 random(2026);
+  std::string first_difference;
+  for (int k = 0; k < 400000; ++k) {
+    const std::int64_t v =
+        k < 4 ? std::array<std::int64_t, 4>{INT64_MIN / 2, INT64_MAX / 2, -1, 0}[static_cast<std::size_t>(k)]
+              : static_cast<std::int64_t>(random()) >> (1 + k % 63);
+    const int shift = k % 63;
+    const Wide wide = v;
+    const auto exact_shift =
+        static_cast<std::int64_t>(shift == 0 ? wide : (wide + (Wide{1} << (shift - 1))) >> shift);
+    const auto exact_saturated =
+        static_cast<std::int32_t>(v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : v));
+    if ((fixed::round_shift(v, shift) != exact_shift || fixed::saturate_to_int32(v) != exact_saturated) &&
+        first_difference.empty()) {
+      first_difference = std::to_string(v) + " shifted by " + std::to_string(shift);
+    }
+  }
+  STRCMP_EQUAL("", first_difference.c_str());
 }
 
 TEST(FixedPoint, GainsAreQuantisedToWithinAPartPerMillion) {

@@ -17,22 +17,24 @@ namespace kiwi::control::fixed {
 
 inline constexpr int kEntryBits = 27;
 
+// v fits in int32 when its high word is its low word's sign: one 32-bit
+// compare on a 32-bit core, not two 64-bit ones.
 constexpr std::int32_t saturate_to_int32(std::int64_t v) {
-  if (v > INT32_MAX) {
-    return INT32_MAX;
+  const auto high = static_cast<std::int32_t>(v >> 32);
+  const auto low = static_cast<std::int32_t>(static_cast<std::uint32_t>(v));
+  if (high != (low >> 31)) {
+    return high < 0 ? INT32_MIN : INT32_MAX;
   }
-  if (v < INT32_MIN) {
-    return INT32_MIN;
-  }
-  return static_cast<std::int32_t>(v);
+  return low;
 }
 
 // Arithmetic right shift with round-half-up; shift in [0, 62].
+// ⌊(v + 2^(s−1)) / 2^s⌋ = ⌊(⌊v / 2^(s−1)⌋ + 1) / 2⌋: no 64-bit constant to build.
 constexpr std::int64_t round_shift(std::int64_t v, int shift) {
   if (shift <= 0) {
     return v;
   }
-  return (v + (std::int64_t{1} << (shift - 1))) >> shift;
+  return ((v >> (shift - 1)) + 1) >> 1;
 }
 
 constexpr std::int32_t add_sat(std::int32_t a, std::int32_t b) {
