@@ -42,6 +42,26 @@ status=0
 [ "$status" -eq 1 ] || fail "validate with a file without Coulomb lines: status $status, wanted 1"
 grep -q "not a file written by kiwi-ident fit" "$work/wrong.txt" || fail "$(cat "$work/wrong.txt")"
 
+# The electrical phase alone: R, L, k_e identified, the rest the base file's and
+# labelled so, what was not identified printed; validate refuses the file (no Coulomb).
+"$tool" fit "$work/capture.csv" --base "$params" --out "$work/electrical.csv" --electrical-only \
+  > "$work/electrical.txt" || { cat "$work/electrical.txt"; fail "fit --electrical-only"; }
+grep -q "^not identified (electrical phase only): Theta_Sigma, B_Sigma, m_r, R_r" "$work/electrical.txt" \
+  || fail "$(cat "$work/electrical.txt")"
+grep -q "^validation: not run" "$work/electrical.txt" || fail "$(cat "$work/electrical.txt")"
+for name in R_1 L_2 k_m_e_3; do
+  grep -q "^# identified,$name," "$work/electrical.csv" || fail "--electrical-only: $name not identified"
+done
+for name in Theta_Sigma_1 B_Sigma_3 m_r Theta_z; do
+  grep -q "^# not identified,$name," "$work/electrical.csv" || fail "--electrical-only: no not-identified $name"
+done
+! grep -q "^# identified,coulomb_" "$work/electrical.csv" || fail "--electrical-only: a Coulomb friction"
+status=0
+"$tool" validate "$work/capture.csv" --params "$work/electrical.csv" > "$work/electrical-validate.txt" 2>&1 || status=$?
+[ "$status" -eq 1 ] || fail "validate of an electrical-only file: status $status, wanted 1"
+grep -q "Coulomb friction comes from its blocks phase" "$work/electrical-validate.txt" \
+  || fail "$(cat "$work/electrical-validate.txt")"
+
 # A miswired robot: the fit stops at commissioning, exit 4, nothing written.
 "$tool" simulate --params "$params" --reverse-motor 3 --out "$work/miswired.csv" > /dev/null
 status=0

@@ -15,6 +15,7 @@
 #include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
 #include "kiwi/ident/fit.hpp"
+#include "kiwi/ident/report.hpp"
 #include "kiwi/ident/validation.hpp"
 
 using namespace kiwi;
@@ -106,4 +107,50 @@ TEST(IdentificationAccuracy, ElectricalPhaseAtAOneKilohertzTick) {
     check_within("k_e", w + 1, m.speed_constant_v_s_per_rad.value, t.speed_constant_v_s_per_rad, 2.0);
     DOUBLES_EQUAL(ident_test::realistic().motors[w].inductance_h, m.inductance_h.value, 0.0);
   }
+}
+
+// The electrical phase alone at the PWM rate, as `kiwidrive identify
+// --electrical-only` records it on a drive ticking at 20 kHz: R, L, k_e
+// identified, everything else the base file's, and the file says which.
+TEST(IdentificationAccuracy, ElectricalPhaseAloneAtThePwmRate) {
+  const model::Parameters truth = ident::perturbed_parameters(ident_test::realistic(), 4);
+  const model::Parameters base = ident_test::realistic();
+  ident::ProcedureSettings settings;
+  settings.seed = 4;
+  std::vector<ident::PhaseExcitation> electrical;
+  for (const auto& phase : ident::procedure_excitations(base, settings)) {
+    if (phase.phase == ident::Phase::electrical) {
+      electrical.push_back(phase);
+    }
+  }
+  const ident::SimulationOutcome run =
+      ident::simulate_procedure(ident_test::robot(truth, 0.15, 4), electrical);
+  const ident::Identification id = ident::identify_electrical(run.capture, base, {});
+  CHECK(id.electrical_only);
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto& m = id.model.parameters.motors[w];
+    const auto& t = truth.motors[w];
+    check_within("R", w + 1, m.resistance_ohm, t.resistance_ohm, 2.0);
+    check_within("L", w + 1, m.inductance_h, t.inductance_h, 2.0);
+    check_within("k_e", w + 1, m.speed_constant_v_s_per_rad, t.speed_constant_v_s_per_rad, 2.0);
+    DOUBLES_EQUAL(m.speed_constant_v_s_per_rad, m.torque_constant_nm_per_a, 0.0);
+    DOUBLES_EQUAL(base.motors[w].resultant_inertia_kg_m2, m.resultant_inertia_kg_m2, 0.0);
+    DOUBLES_EQUAL(base.motors[w].resultant_damping_nm_s_per_rad, m.resultant_damping_nm_s_per_rad, 0.0);
+  }
+  DOUBLES_EQUAL(base.body.mass_kg, id.model.parameters.body.mass_kg, 0.0);
+  DOUBLES_EQUAL(base.body.radius_m, id.model.parameters.body.radius_m, 0.0);
+  LONGS_EQUAL(3, id.regressions.size());  // one electrical regression per motor, nothing else
+
+  const std::string file = ident::format_identified_parameters(id, "capture.csv");
+  const auto has = [&file](const std::string& text) {
+    CHECK_TEXT(file.find(text) != std::string::npos, ("no '" + text + "' in\n" + file).c_str());
+  };
+  has("\n# identified,L_3,");
+  has("\n# identified,k_m_e_3,");
+  has("\n# not identified,Theta_Sigma_1,");
+  has("\n# not identified,B_Sigma_2,");
+  has("\n# not identified,m_r,");
+  has("\n# not identified,Theta_z,");
+  has("\n# Coulomb friction (coulomb_1): not identified");
+  CHECK(file.find("# identified,coulomb_") == std::string::npos);
 }

@@ -97,6 +97,32 @@ TEST(Refusal, MissingPhase) {
   check_refused_with(capture, "the capture has no floor phase");
 }
 
+TEST(Refusal, AnElectricalCaptureAloneNamesTheFitThatTakesIt) {
+  ident::Capture capture;
+  for (const auto& s : good_capture().samples) {
+    if (s.phase == ident::Phase::electrical) {
+      capture.samples.push_back(s);
+    }
+  }
+  check_refused_with(capture, "the capture has no blocks phase");
+  check_refused_with(capture, "kiwi-ident fit --electrical-only");
+}
+
+TEST(Refusal, TheElectricalFitNeedsTheElectricalPhase) {
+  ident::Capture capture;
+  for (const auto& s : good_capture().samples) {
+    if (s.phase == ident::Phase::blocks) {
+      capture.samples.push_back(s);
+    }
+  }
+  try {
+    ident::identify_electrical(capture, ident_test::realistic(), {});
+    FAIL("an electrical fit without the electrical phase");
+  } catch (const ident::Refusal& refusal) {
+    STRCMP_CONTAINS("the capture has no electrical phase", refusal.what());
+  }
+}
+
 // A dusty floor under wheel 1: its grip (μ) limits the floor's push, and the
 // floor phase's accelerations spin it against the floor. Wheel 1 is its own
 // drive block (Θ_Σ, B_Σ identified lifted), only its contact is weak.

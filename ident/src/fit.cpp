@@ -662,18 +662,10 @@ std::array<double, 3> quiet_offsets(const std::vector<CaptureSample>& samples, c
   return sum;
 }
 
-Identification identify(const Capture& capture, const model::Parameters& base, const FitSettings& settings) {
-  for (Phase phase : {Phase::electrical, Phase::blocks, Phase::floor}) {
-    if (!capture.has_phase(phase)) {
-      throw Refusal(std::string("the capture has no ") + phase_name(phase) +
-                    " phase: record the whole procedure (electrical, blocks, floor)");
-    }
-  }
-  Identification out;
-  fit_electrical(capture.phase(Phase::electrical), base, settings, out);
-  fit_blocks(capture.phase(Phase::blocks), base, settings, out);
-  fit_floor(capture.phase(Phase::floor), base, settings, out);
+namespace {
 
+// The model the estimates make; whatever was not fitted (electrical_only) is the base file's.
+void make_model(const model::Parameters& base, Identification& out) {
   model::Parameters p = base;
   for (std::size_t w = 0; w < 3; ++w) {
     const auto& m = out.motors[w];
@@ -681,14 +673,53 @@ Identification identify(const Capture& capture, const model::Parameters& base, c
     p.motors[w].inductance_h = m.inductance_h.value;
     p.motors[w].speed_constant_v_s_per_rad = m.speed_constant_v_s_per_rad.value;
     p.motors[w].torque_constant_nm_per_a = m.speed_constant_v_s_per_rad.value;
-    p.motors[w].resultant_inertia_kg_m2 = m.resultant_inertia_kg_m2.value;
-    p.motors[w].resultant_damping_nm_s_per_rad = m.resultant_damping_nm_s_per_rad.value;
-    out.model.coulomb_wheel_nm[w] = m.coulomb_wheel_nm.value;
+    if (!out.electrical_only) {
+      p.motors[w].resultant_inertia_kg_m2 = m.resultant_inertia_kg_m2.value;
+      p.motors[w].resultant_damping_nm_s_per_rad = m.resultant_damping_nm_s_per_rad.value;
+      out.model.coulomb_wheel_nm[w] = m.coulomb_wheel_nm.value;
+    }
   }
-  p.body.mass_kg = out.body.mass_kg.value;
-  // The model's body is a cylinder (eq. 22): its radius carries the yaw inertia.
-  p.body.radius_m = std::sqrt(2.0 * out.body.yaw_inertia_kg_m2.value / out.body.mass_kg.value);
+  if (!out.electrical_only) {
+    p.body.mass_kg = out.body.mass_kg.value;
+    // The model's body is a cylinder (eq. 22): its radius carries the yaw inertia.
+    p.body.radius_m = std::sqrt(2.0 * out.body.yaw_inertia_kg_m2.value / out.body.mass_kg.value);
+  }
   out.model.parameters = p;
+}
+
+}  // namespace
+
+Identification identify(const Capture& capture, const model::Parameters& base, const FitSettings& settings) {
+  for (Phase phase : {Phase::electrical, Phase::blocks, Phase::floor}) {
+    if (!capture.has_phase(phase)) {
+      throw Refusal(std::string("the capture has no ") + phase_name(phase) +
+                    " phase: record the whole procedure (electrical, blocks, floor), or fit its "
+                    "electrical phase alone (kiwi-ident fit --electrical-only)");
+    }
+  }
+  Identification out;
+  fit_electrical(capture.phase(Phase::electrical), base, settings, out);
+  fit_blocks(capture.phase(Phase::blocks), base, settings, out);
+  fit_floor(capture.phase(Phase::floor), base, settings, out);
+  make_model(base, out);
+  return out;
+}
+
+Identification identify_electrical(const Capture& capture, const model::Parameters& base,
+                                   const FitSettings& settings) {
+  if (!capture.has_phase(Phase::electrical)) {
+    throw Refusal("the capture has no electrical phase: record it with the wheels lifted");
+  }
+  Identification out;
+  out.electrical_only = true;
+  fit_electrical(capture.phase(Phase::electrical), base, settings, out);
+  for (std::size_t w = 0; w < 3; ++w) {
+    out.motors[w].resultant_inertia_kg_m2 = {base.motors[w].resultant_inertia_kg_m2, 0.0};
+    out.motors[w].resultant_damping_nm_s_per_rad = {base.motors[w].resultant_damping_nm_s_per_rad, 0.0};
+  }
+  out.body.mass_kg = {base.body.mass_kg, 0.0};
+  out.body.yaw_inertia_kg_m2 = {0.5 * base.body.mass_kg * base.body.radius_m * base.body.radius_m, 0.0};
+  make_model(base, out);
   return out;
 }
 

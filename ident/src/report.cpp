@@ -29,9 +29,24 @@ std::string format_identified_parameters(const Identification& identification,
   out << "# Uncertainties are 1-sigma standard errors of the least-squares fits (delta method for derived "
          "values).\n";
   out << "# Geometry, gear ratio, encoder and electronics are taken from the base parameter file.\n";
+  const bool electrical_only = identification.electrical_only;
+  if (electrical_only) {
+    out << "# Only the electrical phase was fitted (kiwi-ident fit --electrical-only).\n";
+  }
   const auto line = [&out](const std::string& name, const Estimate& e, const char* unit, const char* method) {
     out << "# identified," << name << ',' << e.value << ',' << e.standard_error << ',' << unit << ','
         << method << '\n';
+  };
+  // What the electrical phase cannot give stays the base file's; fitted alone, the file says so.
+  const auto mechanical = [&](const std::string& name, const Estimate& e, const char* unit,
+                              const char* method, const char* phase) {
+    if (electrical_only) {
+      out << "# not identified," << name << ',' << e.value << ",," << unit
+          << ",the base file's value: only the electrical phase was fitted, the " << phase
+          << " phase gives it\n";
+    } else {
+      line(name, e, unit, method);
+    }
   };
   const bool decimated = is_decimated(identification.electrical_period_s);
   const char* electrical = decimated ? kElectricalQuasiStatic : kElectrical;
@@ -50,12 +65,17 @@ std::string format_identified_parameters(const Identification& identification,
     }
     line("k_m_e" + s, m.speed_constant_v_s_per_rad, "V*s/rad", electrical);
     line("k_m_t" + s, m.speed_constant_v_s_per_rad, "N*m/A", "equal to k_m_e in SI units");
-    line("Theta_Sigma" + s, m.resultant_inertia_kg_m2, "kg*m^2", kBlocks);
-    line("B_Sigma" + s, m.resultant_damping_nm_s_per_rad, "N*m*s/rad", kBlocks);
-    line("coulomb" + s, m.coulomb_wheel_nm, "N*m", "at the wheel; not a model parameter; blocks phase");
+    mechanical("Theta_Sigma" + s, m.resultant_inertia_kg_m2, "kg*m^2", kBlocks, "blocks");
+    mechanical("B_Sigma" + s, m.resultant_damping_nm_s_per_rad, "N*m*s/rad", kBlocks, "blocks");
+    if (electrical_only) {
+      out << "# Coulomb friction (coulomb" << s << "): not identified, the blocks phase gives it; "
+          << "kiwi-ident validate needs it\n";
+    } else {
+      line("coulomb" + s, m.coulomb_wheel_nm, "N*m", "at the wheel; not a model parameter; blocks phase");
+    }
   }
-  line("m_r", identification.body.mass_kg, "kg", kFloor);
-  line("Theta_z", identification.body.yaw_inertia_kg_m2, "kg*m^2", kFloor);
+  mechanical("m_r", identification.body.mass_kg, "kg", kFloor, "floor");
+  mechanical("Theta_z", identification.body.yaw_inertia_kg_m2, "kg*m^2", kFloor, "floor");
   out << "# R_r is sqrt(2 Theta_z / m_r): the model's body is a cylinder (eq. 22).\n";
   for (const auto& r : identification.regressions) {
     out << "# regression," << r.name << ",rows " << r.rows << ",condition number " << r.condition_number
@@ -84,7 +104,8 @@ IdentifiedModel load_identified_model(const std::string& path) {
     if (!found[w]) {
       throw model::ParameterError(path, 0,
                                   "no '# identified,coulomb_" + std::to_string(w + 1) +
-                                      ",...' line: not a file written by kiwi-ident fit");
+                                      ",...' line: not a file written by kiwi-ident fit of the whole "
+                                      "procedure (the Coulomb friction comes from its blocks phase)");
     }
   }
   return model;

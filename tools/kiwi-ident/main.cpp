@@ -4,7 +4,7 @@
 //   kiwi-ident simulate --params TRUE.csv [--nominal NOMINAL.csv] [--perturb SEED --truth-out FILE]
 //                       [--coulomb NM] [--seed N] [--ideal] --out CAPTURE.csv
 //   kiwi-ident commission CAPTURE.csv --base NOMINAL.csv
-//   kiwi-ident fit CAPTURE.csv --base NOMINAL.csv --out PARAMS.csv
+//   kiwi-ident fit CAPTURE.csv --base NOMINAL.csv --out PARAMS.csv [--electrical-only]
 //   kiwi-ident validate CAPTURE.csv --params PARAMS.csv [--phase validation] [--plot-dir DIR]
 //
 // Exit status: 0 done, 1 I/O or file error, 2 usage, 3 fit refused or
@@ -95,6 +95,33 @@ void plot(const ident::ValidationResult& result, const std::string& directory) {
   }
 }
 
+void print_whole(const ident::Identification& identification) {
+  std::printf("%-8s %12s %12s %12s %12s %12s %12s\n", "motor", "R [Ohm]", "L [H]", "k_e [Vs/rad]",
+              "Theta_Sigma", "B_Sigma", "Coulomb [Nm]");
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto& m = identification.motors[w];
+    std::printf("%-8zu %12.5g %12.5g %12.5g %12.5g %12.5g %12.5g\n", w + 1, m.resistance_ohm.value,
+                m.inductance_h.value, m.speed_constant_v_s_per_rad.value, m.resultant_inertia_kg_m2.value,
+                m.resultant_damping_nm_s_per_rad.value, m.coulomb_wheel_nm.value);
+  }
+  std::printf("body: mass %.4g kg (+-%.2g), yaw inertia %.4g kg*m^2 (+-%.2g)\n",
+              identification.body.mass_kg.value, identification.body.mass_kg.standard_error,
+              identification.body.yaw_inertia_kg_m2.value,
+              identification.body.yaw_inertia_kg_m2.standard_error);
+}
+
+void print_electrical(const ident::Identification& identification) {
+  std::printf("%-8s %12s %12s %12s\n", "motor", "R [Ohm]", "L [H]", "k_e [Vs/rad]");
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto& m = identification.motors[w];
+    std::printf("%-8zu %12.5g %12.5g %12.5g\n", w + 1, m.resistance_ohm.value, m.inductance_h.value,
+                m.speed_constant_v_s_per_rad.value);
+  }
+  std::printf(
+      "not identified (electrical phase only): Theta_Sigma, B_Sigma, m_r, R_r are the base file's, "
+      "the Coulomb friction is unknown; the whole procedure gives them\n");
+}
+
 int report_wiring(const ident::CommissioningReport& report) {
   if (report.wiring_ok()) {
     std::string counts;
@@ -183,6 +210,9 @@ int run_main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   fit->add_option("--out", out_path, "Identified parameter file to write")->required();
+  bool electrical_only = false;
+  fit->add_flag("--electrical-only", electrical_only,
+                "Fit the electrical phase alone (R, k_e, L at the PWM rate); the rest is the base file's");
 
   auto* validate = app.add_subcommand("validate", "Replay a held-out phase through identified parameters");
   std::string phase_text = "validation";
@@ -249,24 +279,28 @@ int run_main(int argc, char** argv) {
         }
       }
       const ident::FitSettings settings;
-      const ident::Identification identification = ident::identify(capture, base, settings);
-      std::printf("%-8s %12s %12s %12s %12s %12s %12s\n", "motor", "R [Ohm]", "L [H]", "k_e [Vs/rad]",
-                  "Theta_Sigma", "B_Sigma", "Coulomb [Nm]");
-      for (std::size_t w = 0; w < 3; ++w) {
-        const auto& m = identification.motors[w];
-        std::printf("%-8zu %12.5g %12.5g %12.5g %12.5g %12.5g %12.5g\n", w + 1, m.resistance_ohm.value,
-                    m.inductance_h.value, m.speed_constant_v_s_per_rad.value, m.resultant_inertia_kg_m2.value,
-                    m.resultant_damping_nm_s_per_rad.value, m.coulomb_wheel_nm.value);
+      const ident::Identification identification = electrical_only
+                                                       ? ident::identify_electrical(capture, base, settings)
+                                                       : ident::identify(capture, base, settings);
+      if (electrical_only) {
+        print_electrical(identification);
+      } else {
+        print_whole(identification);
       }
-      std::printf("body: mass %.4g kg (+-%.2g), yaw inertia %.4g kg*m^2 (+-%.2g)\n",
-                  identification.body.mass_kg.value, identification.body.mass_kg.standard_error,
-                  identification.body.yaw_inertia_kg_m2.value,
-                  identification.body.yaw_inertia_kg_m2.standard_error);
       for (const auto& r : identification.regressions) {
         std::printf("regression %-20s %7zu rows, condition number %8.1f\n", r.name.c_str(), r.rows,
                     r.condition_number);
       }
-      if (capture.has_phase(ident::Phase::validation)) {
+      if (ident::is_decimated(identification.electrical_period_s)) {
+        std::printf(
+            "not identified: L (the base file's): the electrical phase was recorded every %g us, and L "
+            "needs the PWM rate (kiwidrive identify --tick-us 50 on a drive that ticks at it)\n",
+            identification.electrical_period_s * 1e6);
+      }
+      if (electrical_only && capture.has_phase(ident::Phase::validation)) {
+        std::printf(
+            "validation: not run (the held-out motion needs the mechanical values, not fitted here)\n");
+      } else if (capture.has_phase(ident::Phase::validation)) {
         const auto result = ident::validate(capture, ident::Phase::validation, identification.model);
         print_validation(result);
         if (result.worst_fit_percent() < settings.min_fit_percent) {

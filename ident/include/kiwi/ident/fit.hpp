@@ -54,6 +54,12 @@ struct FitSettings {
 // counts, electronics. Throws Refusal.
 Identification identify(const Capture& capture, const model::Parameters& base, const FitSettings& settings);
 
+// The electrical phase alone (no other phase is read): R, k_e and, at the PWM
+// rate, L per motor. Θ_Σ, B_Σ, mass and yaw inertia are the base file's, the
+// Coulomb friction is unknown; Identification::electrical_only says so.
+Identification identify_electrical(const Capture& capture, const model::Parameters& base,
+                                   const FitSettings& settings);
+
 // Current-sense offsets from a phase's quiet lead-in; throws Refusal without one.
 std::array<double, 3> quiet_offsets(const std::vector<CaptureSample>& samples, const char* phase);
 

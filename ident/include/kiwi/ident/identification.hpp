@@ -51,6 +51,9 @@ struct Identification {
   // The electrical phase's sample period: decimated below the PWM rate
   // (is_decimated), L is not identified and stays the base file's.
   double electrical_period_s = 0.0;
+  // Only the electrical phase was fitted (identify_electrical): Θ_Σ, B_Σ and
+  // the body are the base file's, the Coulomb friction is not known.
+  bool electrical_only = false;
 };
 
 }  // namespace kiwi::ident
