@@ -481,6 +481,7 @@ class Identify(WithFake):
         self.work = Path(tempfile.mkdtemp(prefix="kiwidrive-identify-"))
         self.answers = {}  # kiwi-ident subcommand -> (exit code, output)
         self.ident_calls = []
+        self.ident_commands = []
         self.prompts = []
         self.log = []
         # The fake counts its command timeout in wall time; this machine's load is not under test.
@@ -489,6 +490,7 @@ class Identify(WithFake):
     def kiwi_ident(self, command, capture_output=True, text=True):
         sub = command[1]
         self.ident_calls.append(sub)
+        self.ident_commands.append(command)
         code, output = self.answers.get(sub, (0, f"{sub}: fine"))
         if sub == "fit" and code == 0:
             Path(command[command.index("--out") + 1]).write_text("# identified,R_1,1.7,0.01,Ohm,...\n")
@@ -580,6 +582,33 @@ class Identify(WithFake):
         self.assertEqual({1}, periods["electrical"])  # the PWM rate: L is identified
         self.assertTrue(all(len(p) == 1 for p in periods.values()), periods)
         self.assertGreater(sum(r.phase == "electrical" for _, r in runs), 2)  # split into runs
+
+    def test_electrical_only_commissions_then_fits_the_electrical_phase_alone(self):
+        self.assertEqual(0, self.procedure(electrical_only=True).run())
+        self.assertEqual(["pulses", "steps", "prbs"], [e[0] for e in self.fake.excitations])
+        self.assertEqual(["commissioning", "electrical"], self.phases_in_capture())
+        self.assertEqual(["commission", "fit"], self.ident_calls)  # no held-out floor motion to validate
+        self.assertIn("--electrical-only", self.ident_commands[1])
+        self.assertEqual(2, len(self.prompts))  # floor for commissioning, then lifted
+        text = "\n".join(self.log)
+        self.assertIn("validation: not run", text)
+        self.assertIn("L stays the base file's too", text)  # the default 1 ms tick is no PWM rate
+        self.assertTrue((self.work / "identified.csv").exists())
+
+    def test_electrical_only_at_the_pwm_rate_records_every_tick(self):
+        runs = self.identify.plan(self.identify.Settings(base="b", out="o", tick_us=50, electrical_only=True))
+        self.assertEqual(["commissioning"] + ["electrical"] * (len(runs) - 1), [r.phase for _, r in runs])
+        self.assertEqual({1}, {r.ticks_per_sample for _, r in runs if r.phase == "electrical"})
+        # 1.8 s of electrical runs in a buffer of 1.09 s at 50 us
+        self.assertEqual(1800, sum(r.duration_ms for _, r in runs if r.phase == "electrical"))
+
+    def test_a_commissioned_robot_can_skip_the_wiring_check(self):
+        self.assertEqual(0, self.procedure(electrical_only=True, skip_commissioning=True).run())
+        self.assertEqual(["steps", "prbs"], [e[0] for e in self.fake.excitations])
+        self.assertEqual(["electrical"], self.phases_in_capture())
+        self.assertEqual(["fit"], self.ident_calls)
+        self.assertEqual(1, len(self.prompts))  # lifted only
+        self.assertIn("does not check the wiring", "\n".join(self.log))
 
     def test_an_unreachable_drive_says_what_to_check(self):
         from kiwidrive import cli

@@ -321,6 +321,12 @@ def parser():
                    "put down (print only): for a robot already placed, and for tests")
     p.add_argument("--setup-command", metavar="CMD", help="instead of asking, run `CMD lifted` or `CMD floor` "
                    "(a lift on the bench)")
+    p.add_argument("--electrical-only", action="store_true",
+                   help="commissioning, then the electrical runs only (wheels lifted): R, k_e and, at the PWM "
+                        "rate (--tick-us 50), L per motor; every other value is the base file's; no validation")
+    p.add_argument("--skip-commissioning", action="store_true",
+                   help="leave the wiring check out: only for a robot already commissioned (an earlier identify "
+                        "found its wiring as expected and nothing was rewired since)")
     p.set_defaults(run=cmd_identify)
 
     p = sub.add_parser("drive", help="enable, command a motion for S seconds, then stop")

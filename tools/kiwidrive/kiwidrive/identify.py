@@ -14,6 +14,11 @@ all at one sample period; each run starts at rest after the drive's quiet
 lead-in, and the fit leaves the samples around each seam out. An electrical
 phase recorded slower than the PWM rate leaves L at the base file's value
 (kiwi-ident says so in the file's header).
+
+`electrical_only` stops after the electrical phase (R, L, k_e; at a 50 us
+tick its runs are at the PWM rate, the only rate that gives L) and fits it
+alone; `skip_commissioning` leaves the wiring check out, for a robot already
+commissioned.
 """
 
 import math
@@ -88,6 +93,8 @@ class Settings:
     setup_command: str = ""
     run_wait_s: float = 60.0
     retries: int = 2  # a motion that went beyond its bound runs again at 0.6 x the amplitude
+    electrical_only: bool = False  # commissioning and the electrical phase; R, L, k_e only
+    skip_commissioning: bool = False  # a robot already commissioned: its wiring is not checked again
     log: object = field(default=sys.stdout)
 
 
@@ -136,7 +143,15 @@ def plan(settings):
         # (a translation leaves one wheel near rest, and its fit says little).
         (FLOOR, [Run("validation", "motion", 2, 1.15 * settings.turn_v, 2000 * scale, mechanical, "--turn-v")]),
     ]
-    return [(placement, run) for placement, runs in phases for run in fit_buffer(runs, settings)]
+    return [(placement, run) for placement, runs in phases if included(runs[0].phase, settings)
+            for run in fit_buffer(runs, settings)]
+
+
+def included(phase, settings):
+    """Whether the procedure the settings ask for runs this phase."""
+    if phase == "commissioning":
+        return not settings.skip_commissioning
+    return phase == "electrical" or not settings.electrical_only
 
 
 class Procedure:
@@ -260,6 +275,14 @@ class Procedure:
         motion_s = sum(r.duration_ms for _, r in runs) / 1000.0
         self.say(f"kiwidrive identify: node {self.drive.node_id}, {len(runs)} runs, {motion_s:.1f} s of motion "
                  f"(tick {self.s.tick_us:g} us, capture buffer {self.s.capture_samples} samples)")
+        if self.s.skip_commissioning:
+            self.say("commissioning skipped (--skip-commissioning): this run does not check the wiring")
+        if self.s.electrical_only:
+            pwm_rate = self.s.tick_us <= 75.0  # kiwi-ident's is_decimated: over 1.5 PWM periods
+            self.say("electrical phase only (--electrical-only): R, k_e" + (", L" if pwm_rate else "")
+                     + " per motor; every other value stays the base file's"
+                     + ("" if pwm_rate else f". At a {self.s.tick_us:g} us tick L stays the base file's too: "
+                        "it needs the PWM rate (--tick-us 50 on a drive that ticks at it)"))
         for index, (placement, run) in enumerate(runs):
             self.place(placement)
             self.record(run, first=index == 0)
@@ -273,19 +296,24 @@ class Procedure:
                     raise IdentifyError(f"kiwi-ident commission failed (exit {status}); nothing identified")
         self.say("fit (kiwi-ident fit):")
         candidate = self.s.out + ".candidate"
-        status = self.ident("fit", self.s.capture, "--base", self.s.base, "--out", candidate)
+        only = ["--electrical-only"] if self.s.electrical_only else []
+        status = self.ident("fit", self.s.capture, "--base", self.s.base, "--out", candidate, *only)
         if status != 0:
             self.remove(candidate)
             raise IdentifyError(f"the fit was refused (kiwi-ident exit {status}, reason above); nothing written. "
                                 f"The capture is in {self.s.capture}")
-        self.say("validation (kiwi-ident validate):")
-        argv = ["validate", self.s.capture, "--params", candidate]
-        if self.s.plot_dir:
-            argv += ["--plot-dir", self.s.plot_dir]
-        status = self.ident(*argv)
-        if status != 0:
-            self.remove(candidate)
-            raise IdentifyError(f"validation failed (kiwi-ident exit {status}, above); nothing written")
+        if self.s.electrical_only:
+            # The held-out run is a floor motion: predicting it needs the mechanical values this run keeps.
+            self.say("validation: not run (--electrical-only has no held-out floor motion)")
+        else:
+            self.say("validation (kiwi-ident validate):")
+            argv = ["validate", self.s.capture, "--params", candidate]
+            if self.s.plot_dir:
+                argv += ["--plot-dir", self.s.plot_dir]
+            status = self.ident(*argv)
+            if status != 0:
+                self.remove(candidate)
+                raise IdentifyError(f"validation failed (kiwi-ident exit {status}, above); nothing written")
         os.replace(candidate, self.s.out)
         rate_hz = round(1e6 / self.s.tick_us)
         self.say(f"\nwrote {self.s.out} (how each value was identified is in its header). Next, with the robot "
@@ -310,7 +338,8 @@ def main(args, network, drive):
                         plot_dir=args.plot_dir or "", tick_us=args.tick_us, capture_samples=args.capture_samples,
                         commissioning_v=args.commissioning_v, electrical_v=args.electrical_v,
                         blocks_v=args.blocks_v, floor_v=args.floor_v, turn_v=args.turn_v,
-                        time_scale=args.time_scale, yes=args.yes, setup_command=args.setup_command or "")
+                        time_scale=args.time_scale, yes=args.yes, setup_command=args.setup_command or "",
+                        electrical_only=args.electrical_only, skip_commissioning=args.skip_commissioning)
     procedure = Procedure(drive, settings)
     try:
         return procedure.run()
