@@ -88,6 +88,18 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bi
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
 
+# The electrical identification alone over CAN at the PWM rate: kiwi-fw and
+# kiwi-plant at 20 kHz, `kiwidrive identify --electrical-only
+# --skip-commissioning` on the same hidden perturbed set, R, L and k_e of
+# every motor within 2 %, the rest the base file's and labelled so.
+if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
+  add_test(NAME hil.identify-electrical
+           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/identify_electrical_hil.py
+                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(hil.identify-electrical PROPERTIES LABELS "hil;python;ident" TIMEOUT 600
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
+
 # Retuning over CAN: kiwi-gains designs from a perturbed file, `kiwidrive gains
 # upload --select` stores the set in kiwi-fw's parameter store, the next enable
 # runs it (GainSetInUse), corrupted and wrong-rate uploads are refused.

@@ -16,22 +16,19 @@ with kiwi-plant in lock-step. The user's hands are kiwi-plant's signals
 
 Shortened for the suite's time: --time-scale 0.75 (every run but the
 commissioning pulses three quarters as long as a user's default). The drive
-runs with the plant's parameter file (see Robot): kiwi-ident sees only the
-nominal one.
+runs the nominal file, as kiwi-ident sees only the nominal one (the robot,
+the truth and the reading back: identify_robot.py, shared with
+identify_electrical_hil.py).
 
 usage: identify_hil.py BUILD_DIR SOURCE_DIR
 """
 
-import subprocess
 import sys
-import time
 import unittest
 
-from hil_env import FW, IDENT, IFACE, PARAMS, PLANT, SOURCE
-from hil_processes import Processes  # noqa: E402
+from hil_env import PARAMS
+from identify_robot import Robot, assert_within, hidden_truth, read_parameters, truth_value
 
-TIME_SCALE = 0.75
-PERTURBATION_SEED = 4
 PLANT_COULOMB_NM = 0.15  # kiwi-plant's realistic Coulomb friction at the wheel (PlantEffects)
 PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's B_Σ holds too
 # Tolerances at the HIL's 1 kHz tick, in %: the issue's (R, k_e 2 %; Θ_Σ, B_Σ,
@@ -43,72 +40,9 @@ TOLERANCE_PERCENT = {"R": 2.0, "k_m_e": 2.0, "Theta_Sigma": 5.0, "B_Sigma": 5.0,
                      "coulomb": 10.0}
 
 
-def read_parameters(path):
-    """name -> value of a model/params file, and the '# identified,...' and '# not identified,...' lines."""
-    values, header = {}, {}
-    with open(path, encoding="utf-8") as stream:
-        lines = stream.readlines()
-    for line in lines:
-        if line.startswith("# identified,") or line.startswith("# not identified,"):
-            fields = line[2:].split(",")
-            header[fields[1]] = (fields[0], float(fields[2]), line.strip())
-        elif line.strip() and not line.startswith("#") and not line.startswith("name,"):
-            fields = line.split(",")
-            values[fields[0]] = float(fields[1])
-    return values, header
-
-
-def truth_value(truth, name, wheel):
-    """The truth's value of a per-wheel parameter (NAME_w when the file has it, else NAME)."""
-    return truth.get(f"{name}_{wheel}", truth.get(name))
-
-
-class Robot:
-    """kiwi-fw + kiwi-plant (running `plant_params`, with extra plant options) in lock-step."""
-
-    def __init__(self, name, plant_params, *plant_options):
-        self.hil = Processes(f"identify-hil-{name}.")
-        self.work = self.hil.work
-        # The drive runs the nominal file, as a user's drive would before identification: its
-        # motors are 20-40 % off the robot's (the winding check waits during excitation runs).
-        fw_params = PARAMS
-        subprocess.run([FW, "--params", fw_params, "--rate-hz", "1000", "--write-gains", self.work / "gains.txt"],
-                       check=True, stdout=subprocess.DEVNULL)
-        self.hil.start("fw", FW, "--can", IFACE, "--plant", "hil", "--params", fw_params, "--rate-hz", 1000,
-                       "--gains", self.work / "gains.txt", "--flash", self.work / "fw.flash")
-        self.plant, _ = self.hil.start("plant", PLANT, "--can", IFACE, "--params", plant_params, *plant_options)
-        # The user's hands: kiwi-plant lifts on SIGUSR1 and sets down on SIGUSR2.
-        self.setup = self.work / "place-robot"
-        self.setup.write_text("#!/bin/sh\n"
-                              f"if [ \"$1\" = lifted ]; then kill -USR1 {self.plant.pid}; "
-                              f"else kill -USR2 {self.plant.pid}; fi\n")
-        self.setup.chmod(0o755)
-
-    def identify(self):
-        started = time.monotonic()
-        out = self.work / "identified.csv"
-        argv = [sys.executable, "-m", "kiwidrive", "--can", IFACE, "--heartbeat-timeout", "30",
-                "--state-timeout", "30", "identify", "--base", PARAMS, "--out", out,
-                "--capture", self.work / "capture.csv", "--kiwi-ident", IDENT, "--time-scale", TIME_SCALE,
-                "--setup-command", self.setup, "--yes"]
-        env = {"PYTHONPATH": str(SOURCE / "tools" / "kiwidrive"), "PYTHONDONTWRITEBYTECODE": "1"}
-        result = subprocess.run([str(a) for a in argv], capture_output=True, text=True, env=env)
-        print(f"--- kiwidrive identify ({time.monotonic() - started:.1f} s wall, exit {result.returncode})\n"
-              f"{result.stdout}{result.stderr}", file=sys.stderr)
-        return result, out
-
-    def close(self):
-        self.hil.close()
-
-
 class IdentifyOverCan(unittest.TestCase):
     def test_a_hidden_perturbed_robot_is_identified_within_tolerance(self):
-        hidden = Processes("identify-hil-truth.")
-        self.addCleanup(hidden.close)
-        truth_path = hidden.work / "truth.csv"
-        subprocess.run([IDENT, "simulate", "--params", PARAMS, "--perturb", str(PERTURBATION_SEED), "--truth-out",
-                        truth_path, "--ideal", "--out", hidden.work / "unused.csv"], check=True,
-                       stdout=subprocess.DEVNULL)
+        truth_path = hidden_truth(self)
         robot = Robot("perturbed", truth_path)
         self.addCleanup(robot.close)
         result, out = robot.identify()
@@ -136,14 +70,7 @@ class IdentifyOverCan(unittest.TestCase):
         errors.append(("m_r", identified["m_r"], truth["m_r"], TOLERANCE_PERCENT["m_r"]))
         errors.append(("Theta_z", header["Theta_z"][1], 0.5 * truth["m_r"] * truth["R_r"] ** 2,
                        TOLERANCE_PERCENT["Theta_z"]))
-        failed = []
-        for key, estimate, expected, tolerance in errors:
-            percent = 100.0 * (estimate / expected - 1.0)
-            print(f"  {key:<14} identified {estimate:.6g}, true {expected:.6g}: {percent:+6.2f} % "
-                  f"(tolerance {tolerance:g} %)", file=sys.stderr)
-            if abs(percent) > tolerance:
-                failed.append(f"{key} off by {percent:+.2f} %")
-        self.assertEqual([], failed)
+        assert_within(self, errors)
         # kiwi-ident validate accepted the held-out motion (every output at or above 90 %).
         fits = [float(line.split()[-2]) for line in result.stdout.splitlines() if line.strip().endswith(" %")
                 and ("wheel" in line or "current" in line)]

@@ -1,0 +1,106 @@
+"""What the HIL tests of `kiwidrive identify` share (identify_hil.py,
+identify_electrical_hil.py; run under scripts/with-vcan): a robot kiwi-ident
+never sees, kiwi-fw + kiwi-plant in lock-step at a given tick with the user's
+hands as identify's --setup-command, identify run as a user runs it, and the
+identified file read back and compared with the truth.
+
+The drive runs the nominal file, as a user's drive would before
+identification: kiwi-ident sees only the nominal one too. Shortened for the
+suite's time: --time-scale 0.75 (every run but the commissioning pulses three
+quarters as long as a user's default)."""
+
+import subprocess
+import sys
+import time
+
+from hil_env import FW, IDENT, IFACE, PARAMS, PLANT, SOURCE
+from hil_processes import Processes
+
+TIME_SCALE = 0.75
+PERTURBATION_SEED = 4
+
+
+def read_parameters(path):
+    """name -> value of a model/params file, and the '# identified,...' and '# not identified,...' lines."""
+    values, header = {}, {}
+    with open(path, encoding="utf-8") as stream:
+        lines = stream.readlines()
+    for line in lines:
+        if line.startswith("# identified,") or line.startswith("# not identified,"):
+            fields = line[2:].split(",")
+            header[fields[1]] = (fields[0], float(fields[2]), line.strip())
+        elif line.strip() and not line.startswith("#") and not line.startswith("name,"):
+            fields = line.split(",")
+            values[fields[0]] = float(fields[1])
+    return values, header
+
+
+def truth_value(truth, name, wheel):
+    """The truth's value of a per-wheel parameter (NAME_w when the file has it, else NAME)."""
+    return truth.get(f"{name}_{wheel}", truth.get(name))
+
+
+def hidden_truth(test):
+    """The perturbed set of PERTURBATION_SEED (every wheel's R, L, k_e, Θ_Σ, B_Σ and the body off by
+    20-40 %), written by `kiwi-ident simulate --perturb --truth-out` for kiwi-plant to run; removed
+    with the test."""
+    hidden = Processes("identify-hil-truth.")
+    test.addCleanup(hidden.close)
+    truth_path = hidden.work / "truth.csv"
+    subprocess.run([IDENT, "simulate", "--params", PARAMS, "--perturb", str(PERTURBATION_SEED), "--truth-out",
+                    truth_path, "--ideal", "--out", hidden.work / "unused.csv"], check=True,
+                   stdout=subprocess.DEVNULL)
+    return truth_path
+
+
+def assert_within(test, errors):
+    """Prints each (name, estimate, expected, tolerance %) with its error and fails on any beyond."""
+    failed = []
+    for key, estimate, expected, tolerance in errors:
+        percent = 100.0 * (estimate / expected - 1.0)
+        print(f"  {key:<14} identified {estimate:.6g}, true {expected:.6g}: {percent:+6.2f} % "
+              f"(tolerance {tolerance:g} %)", file=sys.stderr)
+        if abs(percent) > tolerance:
+            failed.append(f"{key} off by {percent:+.2f} %")
+    test.assertEqual([], failed)
+
+
+class Robot:
+    """kiwi-fw + kiwi-plant (running `plant_params`, with extra plant options) in lock-step at rate_hz."""
+
+    def __init__(self, name, plant_params, *plant_options, rate_hz=1000):
+        self.hil = Processes(f"identify-hil-{name}.")
+        self.work = self.hil.work
+        # The drive runs the nominal file, as a user's drive would before identification: its
+        # motors are 20-40 % off the robot's (the winding check waits during excitation runs).
+        fw_params = PARAMS
+        subprocess.run([FW, "--params", fw_params, "--rate-hz", str(rate_hz), "--write-gains",
+                        self.work / "gains.txt"], check=True, stdout=subprocess.DEVNULL)
+        self.hil.start("fw", FW, "--can", IFACE, "--plant", "hil", "--params", fw_params, "--rate-hz", rate_hz,
+                       "--gains", self.work / "gains.txt", "--flash", self.work / "fw.flash")
+        self.plant, _ = self.hil.start("plant", PLANT, "--can", IFACE, "--params", plant_params,
+                                       "--rate-hz", rate_hz, *plant_options)
+        # The user's hands: kiwi-plant lifts on SIGUSR1 and sets down on SIGUSR2.
+        self.setup = self.work / "place-robot"
+        self.setup.write_text("#!/bin/sh\n"
+                              f"if [ \"$1\" = lifted ]; then kill -USR1 {self.plant.pid}; "
+                              f"else kill -USR2 {self.plant.pid}; fi\n")
+        self.setup.chmod(0o755)
+
+    def identify(self, *options, time_scale=TIME_SCALE):
+        """`kiwidrive identify` with identify's extra `options`; the result and the file it writes."""
+        started = time.monotonic()
+        out = self.work / "identified.csv"
+        argv = [sys.executable, "-m", "kiwidrive", "--can", IFACE, "--heartbeat-timeout", "30",
+                "--state-timeout", "30", "identify", "--base", PARAMS, "--out", out,
+                "--capture", self.work / "capture.csv", "--kiwi-ident", IDENT, "--time-scale", time_scale,
+                "--setup-command", self.setup, "--yes", *options]
+        env = {"PYTHONPATH": str(SOURCE / "tools" / "kiwidrive"), "PYTHONDONTWRITEBYTECODE": "1"}
+        result = subprocess.run([str(a) for a in argv], capture_output=True, text=True, env=env)
+        self.wall_s = time.monotonic() - started
+        print(f"--- kiwidrive identify ({self.wall_s:.1f} s wall, exit {result.returncode})\n"
+              f"{result.stdout}{result.stderr}", file=sys.stderr)
+        return result, out
+
+    def close(self):
+        self.hil.close()
