@@ -593,6 +593,7 @@ class Identify(WithFake):
         text = "\n".join(self.log)
         self.assertIn("validation: not run", text)
         self.assertIn("L stays the base file's too", text)  # the default 1 ms tick is no PWM rate
+        self.assertIn("take the base file's inertias", text)
         self.assertTrue((self.work / "identified.csv").exists())
 
     def test_electrical_only_at_the_pwm_rate_records_every_tick(self):

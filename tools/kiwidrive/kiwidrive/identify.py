@@ -322,6 +322,9 @@ class Procedure:
                  "From the next enable the drive runs these gains, and its current-sense check compares "
                  "each winding with this robot's own R and k_e, which the uploaded set carries "
                  "(docs/identification.md, \"The drive's own check\").")
+        if self.s.electrical_only:
+            self.say("Gains designed from this file take the base file's inertias, damping and body: the "
+                     "whole procedure (without --electrical-only) identifies them too.")
         return 0
 
     @staticmethod
