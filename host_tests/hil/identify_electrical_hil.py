@@ -2,7 +2,7 @@
 """HIL test of the electrical identification over CAN at the drive's PWM rate
 (run under scripts/with-vcan): `kiwidrive identify --electrical-only` against
 kiwi-fw and kiwi-plant in lock-step at 20 kHz, the Nucleo-G474RE's tick, where
-the electrical time constant (about 0.1 ms) spans a few ticks and the fit
+the electrical time constant (0.11-0.24 ms on this robot) spans a few ticks and the fit
 gives L as well as R and k_e.
 
 The robot is identify_hil.py's hidden perturbed set (seed 4). R, L and k_e of
@@ -11,9 +11,9 @@ value of the file is the base file's and its header says it was not
 identified.
 
 Commissioning is left out (--skip-commissioning, for a robot already
-commissioned): its 3.62 s of pulses are 72 400 ticks at 20 kHz, about 100 s of
-lock-step wall time; identify_hil.py checks the wiring stop at 1 kHz. What is
-left is the electrical phase, 1.35 s of motion at --time-scale 0.75.
+commissioned): its 3.62 s of pulses are 72 400 ticks at 20 kHz, 170-250 s more
+of lock-step wall time at the 290-420 exchanges a second measured here; identify_hil.py checks the wiring stop at 1 kHz. What is
+left is the electrical phase, 0.9 s of motion at --time-scale 0.5 (TIME_SCALE).
 
 usage: identify_electrical_hil.py BUILD_DIR SOURCE_DIR
 """
@@ -26,8 +26,8 @@ from hil_env import PARAMS
 from identify_robot import Robot, assert_within, hidden_truth, read_parameters, truth_value
 
 RATE_HZ = 20000
-# Half a user's run lengths: 0.9 s of motion, 18 000 ticks, and as many again for the
-# download (three 6-byte frames a sample, four frames a tick).
+# Half a user's run lengths, for the suite's time: 0.9 s of motion (18 000 lock-step
+# ticks) and about as many ticks again for the download (three CAN frames a sample).
 TIME_SCALE = 0.5
 TOLERANCE_PERCENT = 2.0  # the issue's, for R, L and k_e
 
