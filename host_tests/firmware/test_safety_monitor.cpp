@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "kiwi/firmware/float_compare.hpp"
+#include "kiwi/firmware/float_bits.hpp"
 #include "kiwi/firmware/safety_monitor.hpp"
 #include "kiwi/protocol/frames.hpp"
 
@@ -239,8 +239,8 @@ TEST(SafetyMonitor, AnEncoderSpeedJumpIsAGlitchAndTripsAtOnce) {
   LONGS_EQUAL(0, feed(parked_glitch, 1));
 }
 
-// The comparisons on the float's bits that the checks use without an FPU give the float
-// comparison's result for every x: special values, every exponent's edges,
+// The comparisons and the finiteness test on the float's bits that the tick
+// uses without an FPU give the float operation's result for every x: special values, every exponent's edges,
 // and random bit patterns, against limits from zero up to +inf.
 TEST_GROUP(FloatCompare){};
 
@@ -270,7 +270,8 @@ TEST(FloatCompare, OnTheBitsItIsTheFloatComparisonForEveryValue) {
       const float x = std::bit_cast<float>(pattern);
       const bool agrees = above(x, limit) == (x > limit) && below(x, limit) == (x < limit) &&
                           magnitude_above(x, limit) == (std::fabs(x) > limit) &&
-                          magnitude_below(x, limit) == (std::fabs(x) < limit);
+                          magnitude_below(x, limit) == (std::fabs(x) < limit) &&
+                          (kiwi::firmware::on_bits::not_finite_bit(x) == 0) == std::isfinite(x);
       if (!agrees && first_disagreement.empty()) {
         first_disagreement = "bits " + std::to_string(pattern) + " against " + std::to_string(limit);
       }

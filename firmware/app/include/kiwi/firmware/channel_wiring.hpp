@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "kiwi/firmware/float_bits.hpp"
 #include "kiwi/firmware/parameters.hpp"
 
 namespace kiwi::firmware {
@@ -23,7 +24,7 @@ class ChannelWiring {
                                               ParameterIndex::encoder_2_direction,
                                               ParameterIndex::encoder_3_direction};
     for (std::size_t c = 0; c < 3; ++c) {
-      motor_polarity_[c] = static_cast<float>(parameters.sign(kPolarity[c]));
+      motor_polarity_[c] = Sign::negative_if(parameters.sign(kPolarity[c]) < 0);
       encoder_reversed_[c] = parameters.sign(kDirection[c]) < 0;
     }
   }
@@ -32,14 +33,14 @@ class ChannelWiring {
   // swapped leads reverse it.
   void currents_to_motor(Eigen::Vector3f& current_a) const {
     for (Eigen::Index c = 0; c < 3; ++c) {
-      current_a(c) *= motor_polarity_[static_cast<std::size_t>(c)];
+      current_a(c) = motor_polarity_[static_cast<std::size_t>(c)].apply(current_a(c));
     }
   }
 
   // The motors' duties as the bridges must drive them.
   [[nodiscard]] std::array<float, 3> duties_to_bridge(std::array<float, 3> duty) const {
     for (std::size_t c = 0; c < 3; ++c) {
-      duty[c] *= motor_polarity_[c];
+      duty[c] = motor_polarity_[c].apply(duty[c]);
     }
     return duty;
   }
@@ -51,7 +52,7 @@ class ChannelWiring {
   }
 
  private:
-  std::array<float, 3> motor_polarity_{1.0F, 1.0F, 1.0F};
+  std::array<Sign, 3> motor_polarity_{};
   std::array<bool, 3> encoder_reversed_{};
 };
 

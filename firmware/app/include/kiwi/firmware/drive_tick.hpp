@@ -21,6 +21,7 @@
 #include "kiwi/firmware/app_config.hpp"
 #include "kiwi/firmware/drive_controller_contract.hpp"
 #include "kiwi/firmware/excitation_run.hpp"
+#include "kiwi/firmware/float_bits.hpp"
 #include "kiwi/firmware/motion_command.hpp"
 #include "kiwi/firmware/odometry.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
@@ -38,9 +39,20 @@ namespace kiwi::firmware {
 
 // Whether every entry is finite, without a branch per entry: x·0 is ±0 for a
 // finite x (never an overflow, unlike a plain sum) and NaN for ±inf or NaN.
-// One running sum, so each entry is one multiply-add (vfma) on an FPU.
+// One running sum, so each entry is one multiply-add (vfma) on an FPU;
+// without one, the exponent fields' test on the bits (float_bits.hpp).
 template <typename... Vectors>
 [[nodiscard]] bool all_finite(const Vectors&... vectors) {
+  if constexpr (kSoftFloat) {
+    std::uint32_t carries = 0;
+    const auto add = [&carries](const auto& vector) {
+      for (Eigen::Index k = 0; k < vector.size(); ++k) {
+        carries |= on_bits::not_finite_bit(static_cast<float>(vector(k)));
+      }
+    };
+    (add(vectors), ...);
+    return carries == 0;
+  }
   float zero_when_finite = 0.0F;
   const auto add = [&zero_when_finite](const auto& vector) {
     for (Eigen::Index k = 0; k < vector.size(); ++k) {
@@ -108,6 +120,7 @@ class DriveTick {
         rad_per_count_(config.encoder_counts_per_wheel_rev > 0.0F
                            ? 6.28318530717958647692F / config.encoder_counts_per_wheel_rev
                            : 0.0F),
+        rad_s_per_count_(rad_per_count_ / tick_period_s_),
         winding_(config.motor_constants),
         have_motor_constants_(winding_.complete()) {}
 
@@ -221,7 +234,7 @@ class DriveTick {
       }
       const auto i = static_cast<Eigen::Index>(w);
       increment_rad(i) = static_cast<float>(delta_counts[w]) * rad_per_count_;
-      sample.encoder_speed_rad_s[w] = increment_rad(i) / tick_period_s_;
+      sample.encoder_speed_rad_s[w] = static_cast<float>(delta_counts[w]) * rad_s_per_count_;
     }
     previous_counts_ = sensors.counts;
     have_previous_counts_ = true;
@@ -298,11 +311,11 @@ class DriveTick {
 
     // Duties from the measured bus voltage.
     std::array<float, 3> duty{};
-    if (drive_motors && sensors.bus_voltage_v > kMinimumBusVoltageV && estimates_finite) {
+    if (drive_motors && above(sensors.bus_voltage_v, kMinimumBusVoltageV) && estimates_finite) {
       for (int w = 0; w < 3; ++w) {
         float d = voltage_v(w) / sensors.bus_voltage_v;
-        if (d > 1.0F || d < -1.0F) {
-          d = d > 1.0F ? 1.0F : -1.0F;
+        if (magnitude_above(d, 1.0F)) {
+          d = above(d, 0.0F) ? 1.0F : -1.0F;
           saturated = true;
         }
         duty[static_cast<std::size_t>(w)] = d;
@@ -375,7 +388,7 @@ class DriveTick {
       // Without motor constants only a wheel at rest is known to be currentless.
       const bool diodes_block = have_motor_constants_
                                     ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
-                                    : std::fabs(sample.encoder_speed_rad_s[w]) < standstill_speed;
+                                    : magnitude_below(sample.encoder_speed_rad_s[w], standstill_speed);
       sample.currentless[w] = coasted && diodes_block;
     }
   }
@@ -444,6 +457,7 @@ class DriveTick {
   float tick_period_s_;
   float wheel_radius_m_;  // the geometry's double, converted once
   float rad_per_count_;
+  float rad_s_per_count_;  // a count in one tick as a speed: a multiply, not a division a wheel
   WindingConstants winding_;
   bool have_motor_constants_;  // the winding checks run
 

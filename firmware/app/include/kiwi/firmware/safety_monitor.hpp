@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "kiwi/firmware/float_compare.hpp"
+#include "kiwi/firmware/float_bits.hpp"
 #include "kiwi/protocol/frames.hpp"
 
 namespace kiwi::firmware {

@@ -1,12 +1,12 @@
-// Float comparisons with a limit in integer arithmetic on the float's bits,
-// with exactly the float comparison's result for every input (NaN, ±0,
+// What the tick does to floats besides arithmetic (comparisons with a limit,
+// finiteness, a ±1 factor), in integer operations on the float's bits where
+// the core has no FPU and each float operation is a library call (Cortex-M3:
+// −800 instructions a tick for the safety checks' comparisons alone). With an
+// FPU the float instruction is shorter (STM32F405: +13 on bits), and it stays.
+// Every result is exactly the float operation's, for every input (NaN, ±0,
 // subnormals, infinities): IEEE 754 orders the non-negative floats as their
 // bit patterns read as unsigned integers, and every NaN pattern lies above
-// +inf's. The safety checks make some thirty such comparisons a tick; on a
-// core without an FPU each float comparison is a library call, and these
-// take their place (Cortex-M3 tick −800 instructions). With an FPU the
-// float comparison is shorter (STM32F405 +13), and it stays.
-// The limits are ≥ 0 (the parameters' ranges; −0 counts as +0), never NaN.
+// +inf's. The limits are ≥ 0 (the parameters' ranges; −0 counts as +0), never NaN.
 #pragma once
 
 #include <bit>
@@ -16,9 +16,9 @@
 namespace kiwi::firmware {
 
 #if defined(__arm__) && !defined(__ARM_FP)
-inline constexpr bool kFloatCompareOnBits = true;
+inline constexpr bool kSoftFloat = true;
 #else
-inline constexpr bool kFloatCompareOnBits = false;
+inline constexpr bool kSoftFloat = false;
 #endif
 
 inline constexpr std::uint32_t kSignBit = 0x80000000U;
@@ -29,6 +29,12 @@ inline constexpr std::uint32_t kInfinityBits = 0x7F800000U;
 }
 
 namespace on_bits {
+
+// The sign bit when x is not finite: its exponent field is all ones, so
+// adding the field's lowest bit carries out of it. ORed over many values.
+[[nodiscard]] constexpr std::uint32_t not_finite_bit(float x) {
+  return ((std::bit_cast<std::uint32_t>(x) & kInfinityBits) + 0x00800000U) & kSignBit;
+}
 
 // |x| > limit: false for NaN, whose magnitude lies above +inf's.
 [[nodiscard]] constexpr bool magnitude_above(float x, float limit) {
@@ -58,16 +64,30 @@ namespace on_bits {
 }  // namespace on_bits
 
 [[nodiscard]] inline bool magnitude_above(float x, float limit) {
-  return kFloatCompareOnBits ? on_bits::magnitude_above(x, limit) : std::fabs(x) > limit;
+  return kSoftFloat ? on_bits::magnitude_above(x, limit) : std::fabs(x) > limit;
 }
 [[nodiscard]] inline bool magnitude_below(float x, float limit) {
-  return kFloatCompareOnBits ? on_bits::magnitude_below(x, limit) : std::fabs(x) < limit;
+  return kSoftFloat ? on_bits::magnitude_below(x, limit) : std::fabs(x) < limit;
 }
 [[nodiscard]] inline bool above(float x, float limit) {
-  return kFloatCompareOnBits ? on_bits::above(x, limit) : x > limit;
+  return kSoftFloat ? on_bits::above(x, limit) : x > limit;
 }
 [[nodiscard]] inline bool below(float x, float limit) {
-  return kFloatCompareOnBits ? on_bits::below(x, limit) : x < limit;
+  return kSoftFloat ? on_bits::below(x, limit) : x < limit;
 }
+
+// A ±1 factor (a motor's polarity): a multiply with an FPU, a flip of the
+// sign bit without one.
+struct Sign {
+  float factor = 1.0F;
+  std::uint32_t bit = 0;
+
+  [[nodiscard]] static constexpr Sign negative_if(bool negative) {
+    return negative ? Sign{-1.0F, kSignBit} : Sign{};
+  }
+  [[nodiscard]] float apply(float x) const {
+    return kSoftFloat ? std::bit_cast<float>(std::bit_cast<std::uint32_t>(x) ^ bit) : x * factor;
+  }
+};
 
 }  // namespace kiwi::firmware
