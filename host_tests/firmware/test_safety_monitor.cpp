@@ -271,7 +271,9 @@ TEST(FloatCompare, OnTheBitsItIsTheFloatComparisonForEveryValue) {
       const bool agrees = above(x, limit) == (x > limit) && below(x, limit) == (x < limit) &&
                           magnitude_above(x, limit) == (std::fabs(x) > limit) &&
                           magnitude_below(x, limit) == (std::fabs(x) < limit) &&
-                          (kiwi::firmware::on_bits::not_finite_bit(x) == 0) == std::isfinite(x);
+                          (kiwi::firmware::on_bits::not_finite_bit(x) == 0) == std::isfinite(x) &&
+                          kiwi::firmware::on_bits::equal(x, limit) == (x == limit) &&
+                          kiwi::firmware::on_bits::equal(x, x) == (x == x);
       if (!agrees && first_disagreement.empty()) {
         first_disagreement = "bits " + std::to_string(pattern) + " against " + std::to_string(limit);
       }

@@ -14,8 +14,8 @@
 # so a regression fails ...closed-loop.instruction_ceiling, measured with every
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
-set(KIWI_TICK_CEILING_float 1852 1778)  # measured: worst 1684, mean 1616 (+10 %)
-set(KIWI_TICK_CEILING_fixed 11528 9939)  # measured: worst 10480, mean 9035 (+10 %)
+set(KIWI_TICK_CEILING_float 1857 1782)  # measured: worst 1688, mean 1620 (+10 %)
+set(KIWI_TICK_CEILING_fixed 11132 9472)  # measured: worst 10120, mean 8611 (+10 %)
 # The worst CAN poll (frames in, telemetry out), the same way: measured + 10 %,
 # at most the 2 000 a CAN poll may take beside the tick.
 set(KIWI_CAN_POLL_CEILING_float 1565)  # measured: worst 1423

@@ -15,6 +15,7 @@
 
 #include "kiwi/control/h_bridge.hpp"
 #include "kiwi/control/plant_simulator.hpp"
+#include "kiwi/firmware/float_bits.hpp"
 #include "kiwi/hal/board.hpp"
 
 namespace kiwi::closed_loop {
@@ -113,7 +114,9 @@ class SimulatedBoard final : public hal::PwmOutput,
   void set_duties(const std::array<float, 3>& duty) override {
     for (std::size_t w = 0; w < 3; ++w) {
       const float d = duty[w];
-      duty_[w] = d > 1.0F ? 1.0F : (d < -1.0F ? -1.0F : (d == d ? d : 0.0F));  // clamped, NaN -> 0
+      // Clamped, NaN -> 0; compared on the bits without an FPU, as the tick does.
+      duty_[w] = firmware::magnitude_above(d, 1.0F) ? (firmware::above(d, 0.0F) ? 1.0F : -1.0F)
+                                                    : (firmware::is_finite(d) ? d : 0.0F);
     }
   }
   void set_mode(hal::BridgeMode mode) override { mode_ = mode; }

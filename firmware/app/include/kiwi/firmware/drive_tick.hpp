@@ -242,7 +242,7 @@ class DriveTick {
 
     std::uint16_t tripped = 0;
     const bool currents_finite = all_finite(sensors.current_a);
-    if (!currents_finite || !std::isfinite(sensors.bus_voltage_v)) {
+    if (!currents_finite || !is_finite(sensors.bus_voltage_v)) {
       tripped |= protocol::fault::non_finite;
     }
     // Command timeout: only while following commands.
@@ -396,7 +396,7 @@ class DriveTick {
   void learn_current_offsets(const SafetySample& sample, const Sensors& sensors) {
     for (std::size_t w = 0; w < 3; ++w) {
       const float reading_a = sensors.current_a(static_cast<Eigen::Index>(w));
-      if (sample.currents_measured && sample.currentless[w] && std::isfinite(reading_a)) {
+      if (sample.currents_measured && sample.currentless[w] && is_finite(reading_a)) {
         current_offset_.add_currentless_sample(w, reading_a);
       } else {
         current_offset_.restart_block(w);

@@ -36,6 +36,13 @@ namespace on_bits {
   return ((std::bit_cast<std::uint32_t>(x) & kInfinityBits) + 0x00800000U) & kSignBit;
 }
 
+// a == b: the same bits, unless NaN (equal to nothing), or both zeros (+0 == −0).
+[[nodiscard]] constexpr bool equal(float a, float b) {
+  const std::uint32_t x = std::bit_cast<std::uint32_t>(a);
+  const std::uint32_t y = std::bit_cast<std::uint32_t>(b);
+  return (x == y && (x & ~kSignBit) <= kInfinityBits) || ((x | y) & ~kSignBit) == 0;
+}
+
 // |x| > limit: false for NaN, whose magnitude lies above +inf's.
 [[nodiscard]] constexpr bool magnitude_above(float x, float limit) {
   const std::uint32_t m = magnitude_bits(x);
@@ -63,6 +70,17 @@ namespace on_bits {
 
 }  // namespace on_bits
 
+[[nodiscard]] inline bool is_finite(float x) {
+  return kSoftFloat ? on_bits::not_finite_bit(x) == 0 : std::isfinite(x);
+}
+[[nodiscard]] inline bool equal(float a, float b) {
+  return kSoftFloat ? on_bits::equal(a, b) : a == b;
+}
+// Every entry of two 3-vectors equal (Eigen's ==).
+template <typename A, typename B>
+[[nodiscard]] bool equal3(const A& a, const B& b) {
+  return equal(a(0), b(0)) && equal(a(1), b(1)) && equal(a(2), b(2));
+}
 [[nodiscard]] inline bool magnitude_above(float x, float limit) {
   return kSoftFloat ? on_bits::magnitude_above(x, limit) : std::fabs(x) > limit;
 }

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
+#include "kiwi/firmware/float_bits.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
 #include "kiwi/firmware/motion_limits.hpp"
 #include "kiwi/firmware/parameter_server.hpp"
@@ -105,7 +106,7 @@ class MotionCommand {
     if (excited_ && !stopping && mode_ == protocol::DriveMode::open_loop_voltage) {
       target = excitation_v_;  // the drive's own excitation, not the host's voltages
     }
-    if (reference_ == target) {
+    if (equal3(reference_, target)) {
       return;  // every ramp below leaves a reference at its target
     }
     switch (mode_) {
