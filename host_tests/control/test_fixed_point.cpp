@@ -50,6 +50,26 @@ TEST(FixedPoint, RoundingShiftAndSaturationAreTheExactArithmetic) {
   STRCMP_EQUAL("", first_difference.c_str());
 }
 
+// ⌊√v⌋ is the r with r² ≤ v < (r + 1)², for v of every magnitude, both word sizes' edges.
+TEST(FixedPoint, IntegerSquareRootIsTheFloorOfTheRoot) {
+  std::mt19937_64 random(17);
+  std::string first_wrong;
+  for (int k = 0; k < 200000; ++k) {
+    const std::uint64_t v = k < 6 ? std::array<std::uint64_t, 6>{0,
+                                                                 1,
+                                                                 0xFFFFFFFFULL,
+                                                                 0x100000000ULL,
+                                                                 0xFFFFFFFFFFFFFFFFULL,
+                                                                 3}[static_cast<std::size_t>(k)]
+                                  : random() >> (k % 64);
+    const Wide r = fixed::isqrt(v);
+    if ((r * r > Wide{v} || (r + 1) * (r + 1) <= Wide{v}) && first_wrong.empty()) {
+      first_wrong = std::to_string(v);
+    }
+  }
+  STRCMP_EQUAL("", first_wrong.c_str());
+}
+
 TEST(FixedPoint, GainsAreQuantisedToWithinAPartPerMillion) {
   // Measured worst case: 3.9e-7 of the row maximum (ethon-realistic, 20 kHz).
   const auto& g = kiwi::test::realistic_gains_20khz();

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstdint>
 
 #include "kiwi/control/fixed_point.hpp"
@@ -77,12 +78,15 @@ inline constexpr int kUnitBits = 30;  // saturation scale factor s in [0, 1]
 namespace fixed {
 
 // Integer square root of a non-negative 64-bit value (floor).
-constexpr std::uint32_t isqrt(std::uint64_t v) {
-  std::uint64_t result = 0;
-  std::uint64_t bit = std::uint64_t{1} << 62;
-  while (bit > v) {
-    bit >>= 2;
+// ⌊√v⌋ digit by digit, from the highest power of 4 not above v (found by
+// counting leading zeros, not by a loop), in 32-bit words when v fits one.
+template <typename Unsigned>
+constexpr Unsigned isqrt_digits(Unsigned v) {
+  if (v == 0) {
+    return 0;
   }
+  Unsigned result = 0;
+  Unsigned bit = Unsigned{1} << ((std::bit_width(v) - 1) & ~1U);
   while (bit != 0) {
     if (v >= result + bit) {
       v -= result + bit;
@@ -92,7 +96,14 @@ constexpr std::uint32_t isqrt(std::uint64_t v) {
     }
     bit >>= 2;
   }
-  return static_cast<std::uint32_t>(result);
+  return result;
+}
+
+constexpr std::uint32_t isqrt(std::uint64_t v) {
+  if ((v >> 32) == 0) {
+    return isqrt_digits(static_cast<std::uint32_t>(v));
+  }
+  return static_cast<std::uint32_t>(isqrt_digits(v));
 }
 
 inline std::int32_t norm3(const FixedVector& v) {
