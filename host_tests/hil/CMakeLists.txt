@@ -65,39 +65,31 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3)
   endforeach()
 endif()
 
-# Commissioning over CAN: the drive runs the pulses and records, the kiwidrive
-# library downloads the capture, kiwi-ident commission finds the plant's
-# reversed motor; motor_3_polarity = -1 corrects it.
-if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
-  add_test(NAME hil.ident-commissioning
-           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ident_hil.py
+# The identification over CAN, each a Python script under with-vcan against
+# kiwi-fw and kiwi-plant (BUILD_DIR SOURCE_DIR), with its timeout in s.
+function(kiwi_add_ident_hil_test name script timeout)
+  add_test(NAME ${name}
+           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/${script}
                    ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(hil.ident-commissioning PROPERTIES LABELS "hil;python;ident" TIMEOUT 300
+  set_tests_properties(${name} PROPERTIES LABELS "hil;python;ident" TIMEOUT ${timeout}
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
-endif()
+endfunction()
 
-# The whole procedure over CAN, as a user runs it: `kiwidrive identify` against
-# kiwi-plant running a perturbed set kiwi-ident never sees (values within the
-# stated tolerances, held-out fit, the file written), and against a miswired
-# plant (stops after commissioning with the fix named, nothing written).
 if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
-  add_test(NAME hil.identify
-           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/identify_hil.py
-                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(hil.identify PROPERTIES LABELS "hil;python;ident" TIMEOUT 900
-                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
-endif()
-
-# The electrical identification alone over CAN at the PWM rate: kiwi-fw and
-# kiwi-plant at 20 kHz, `kiwidrive identify --electrical-only
-# --skip-commissioning` on the same hidden perturbed set, R, L and k_e of
-# every motor within 2 %, the rest the base file's and labelled so.
-if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
-  add_test(NAME hil.identify-electrical
-           COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/identify_electrical_hil.py
-                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(hil.identify-electrical PROPERTIES LABELS "hil;python;ident" TIMEOUT 600
-                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  # Commissioning: the drive runs the pulses and records, the kiwidrive
+  # library downloads the capture, kiwi-ident commission finds the plant's
+  # reversed motor; motor_3_polarity = -1 corrects it.
+  kiwi_add_ident_hil_test(hil.ident-commissioning ident_hil.py 300)
+  # The whole procedure, as a user runs it: `kiwidrive identify` against
+  # kiwi-plant running a perturbed set kiwi-ident never sees (values within the
+  # stated tolerances, held-out fit, the file written), and against a miswired
+  # plant (stops after commissioning with the fix named, nothing written).
+  kiwi_add_ident_hil_test(hil.identify identify_hil.py 900)
+  # The electrical identification alone at the PWM rate: kiwi-fw and
+  # kiwi-plant at 20 kHz, `kiwidrive identify --electrical-only
+  # --skip-commissioning` on the same hidden perturbed set, R, L and k_e of
+  # every motor within 2 %, the rest the base file's and labelled so.
+  kiwi_add_ident_hil_test(hil.identify-electrical identify_electrical_hil.py 600)
 endif()
 
 # Retuning over CAN: kiwi-gains designs from a perturbed file, `kiwidrive gains

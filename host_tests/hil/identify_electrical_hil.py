@@ -22,8 +22,7 @@ import sys
 import time
 import unittest
 
-from hil_env import PARAMS
-from identify_robot import Robot, assert_within, hidden_truth, read_parameters, truth_value
+from identify_robot import Robot, assert_within, hidden_truth, read_results, truth_value
 
 RATE_HZ = 20000
 # Half a user's run lengths, for the suite's time: 0.9 s of motion (18 000 lock-step
@@ -43,9 +42,7 @@ class ElectricalIdentificationOverCan(unittest.TestCase):
         self.assertEqual(0, result.returncode, result.stdout + result.stderr)
         self.assertIn("does not check the wiring", result.stdout)
         self.assertIn("validation: not run", result.stdout)
-        identified, header = read_parameters(out)
-        truth, _ = read_parameters(truth_path)
-        base, _ = read_parameters(PARAMS)
+        identified, header, truth, base = read_results(out, truth_path)
         errors = []
         for wheel in (1, 2, 3):
             for name in ("R", "L", "k_m_e"):

@@ -27,7 +27,7 @@ import sys
 import unittest
 
 from hil_env import PARAMS
-from identify_robot import Robot, assert_within, hidden_truth, read_parameters, truth_value
+from identify_robot import Robot, assert_within, hidden_truth, read_results, truth_value
 
 PLANT_COULOMB_NM = 0.15  # kiwi-plant's realistic Coulomb friction at the wheel (PlantEffects)
 PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's B_Σ holds too
@@ -49,9 +49,7 @@ class IdentifyOverCan(unittest.TestCase):
         self.assertEqual(0, result.returncode, result.stdout + result.stderr)
         self.assertIn("wiring as expected", result.stdout)
         self.assertIn("kiwidrive gains upload", result.stdout)
-        identified, header = read_parameters(out)
-        truth, _ = read_parameters(truth_path)
-        base, _ = read_parameters(PARAMS)
+        identified, header, truth, base = read_results(out, truth_path)
         errors = []
         for wheel in (1, 2, 3):
             for name in ("R", "k_m_e", "Theta_Sigma", "B_Sigma", "coulomb"):

@@ -40,6 +40,14 @@ def truth_value(truth, name, wheel):
     return truth.get(f"{name}_{wheel}", truth.get(name))
 
 
+def read_results(out, truth_path):
+    """The identified file (values, header), the truth's values and the base file's values."""
+    identified, header = read_parameters(out)
+    truth, _ = read_parameters(truth_path)
+    base, _ = read_parameters(PARAMS)
+    return identified, header, truth, base
+
+
 def hidden_truth(test):
     """The perturbed set of PERTURBATION_SEED (every wheel's R, L, k_e, Θ_Σ, B_Σ and the body off by
     20-40 %), written by `kiwi-ident simulate --perturb --truth-out` for kiwi-plant to run; removed

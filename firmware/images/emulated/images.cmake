@@ -15,7 +15,7 @@
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
 set(KIWI_TICK_CEILING_float 1857 1782)  # measured: worst 1688, mean 1620 (+10 %)
-set(KIWI_TICK_CEILING_fixed 10736 8908)  # measured: worst 9760, mean 8098 (+10 %)
+set(KIWI_TICK_CEILING_fixed 10736 8922)  # measured: worst 9760, mean 8111 (+10 %)
 # The worst CAN poll (frames in, telemetry out), the same way: measured + 10 %,
 # at most the 2 000 a CAN poll may take beside the tick.
 set(KIWI_CAN_POLL_CEILING_float 1565)  # measured: worst 1423

@@ -17,13 +17,12 @@ namespace kiwi::control::fixed {
 
 inline constexpr int kEntryBits = 27;
 
-// v fits in int32 when its high word is its low word's sign: one 32-bit
-// compare on a 32-bit core, not two 64-bit ones.
+// v fits in int32 when its low word, sign-extended, is v again: on a 32-bit
+// core one compare of the high word with the low word's sign, not two 64-bit ones.
 constexpr std::int32_t saturate_to_int32(std::int64_t v) {
-  const auto high = static_cast<std::int32_t>(v >> 32);
   const auto low = static_cast<std::int32_t>(static_cast<std::uint32_t>(v));
-  if (high != (low >> 31)) {
-    return high < 0 ? INT32_MIN : INT32_MAX;
+  if (std::int64_t{low} != v) {
+    return v < 0 ? INT32_MIN : INT32_MAX;
   }
   return low;
 }
