@@ -718,7 +718,7 @@ Identification identify_electrical(const Capture& capture, const model::Paramete
     out.motors[w].resultant_damping_nm_s_per_rad = {base.motors[w].resultant_damping_nm_s_per_rad, 0.0};
   }
   out.body.mass_kg = {base.body.mass_kg, 0.0};
-  out.body.yaw_inertia_kg_m2 = {0.5 * base.body.mass_kg * base.body.radius_m * base.body.radius_m, 0.0};
+  out.body.yaw_inertia_kg_m2 = {base.body.yaw_inertia_kg_m2(), 0.0};
   make_model(base, out);
   return out;
 }

@@ -42,8 +42,7 @@ struct StateSpace {
 inline Matrix3<double> mass_matrix(const Parameters& p) {
   const Matrix3<double> t_robot = robot_twist_from_wheels_matrix<double>(p.geometry);
   const double m = p.body.mass_kg;
-  const double theta_z = 0.5 * m * p.body.radius_m * p.body.radius_m;  // eq. (22), zz entry
-  const Eigen::Vector3d body_inertia(m, m, theta_z);
+  const Eigen::Vector3d body_inertia(m, m, p.body.yaw_inertia_kg_m2());
   return t_robot.transpose() * body_inertia.asDiagonal() * t_robot;
 }
 

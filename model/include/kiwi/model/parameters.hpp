@@ -34,6 +34,9 @@ struct Body {
   double radius_m = 0.0;       // R_r (cylinder model, eq. 22)
   double height_m = 0.0;       // h_r
   double wheel_mass_kg = 0.0;  // m_wheel (not used by eq. 23; kept for completeness)
+
+  // Θ_z of the cylinder model, eq. (22): the zz entry of the body's inertia.
+  [[nodiscard]] constexpr double yaw_inertia_kg_m2() const { return 0.5 * mass_kg * radius_m * radius_m; }
 };
 
 // What the observer and firmware need beside Table A1.

@@ -94,8 +94,7 @@ class PlantSimulator {
     slip_ = effects.wheel_slip && p.body.mass_kg > 0.0;
     if (slip_) {
       const Eigen::Matrix3d wheels_from_twist = model::wheel_speeds_from_twist_matrix<double>(p.geometry);
-      const Eigen::Vector3d body_inertia(p.body.mass_kg, p.body.mass_kg,
-                                         0.5 * p.body.mass_kg * p.body.radius_m * p.body.radius_m);
+      const Eigen::Vector3d body_inertia(p.body.mass_kg, p.body.mass_kg, p.body.yaw_inertia_kg_m2());
       // Slip acceleration per unit contact torque: the wheel's own (n1/Θ_Σ) and the body's (J D⁻¹ Jᵀ).
       Eigen::Matrix3d compliance =
           wheels_from_twist * body_inertia.cwiseInverse().asDiagonal() * wheels_from_twist.transpose();
