@@ -27,23 +27,37 @@ TEST(FixedPoint, ArithmeticRoundsAndSaturates) {
 
 // Against the exact arithmetic in 128 bits: the rounding shift at every
 // shift and the saturation, over the ends of the range and random values of
-// every magnitude.
+// every magnitude; the word-wise shift-and-saturate over all of int64.
 __extension__ using Wide = __int128;  // the exact reference, wider than any product
 TEST(FixedPoint, RoundingShiftAndSaturationAreTheExactArithmetic) {
   std::mt19937_64 random(2026);
+  const auto saturated = [](Wide v) {
+    return static_cast<std::int32_t>(v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : v));
+  };
+  const std::array<std::int64_t, 8> ends{INT64_MIN / 2,
+                                         INT64_MAX / 2,
+                                         -1,
+                                         0,
+                                         INT64_MIN,
+                                         INT64_MAX,
+                                         std::int64_t{INT32_MAX} << 32,
+                                         std::int64_t{INT32_MIN} << 32};
   std::string first_difference;
-  for (int k = 0; k < 400000; ++k) {
-    const std::int64_t v =
-        k < 4 ? std::array<std::int64_t, 4>{INT64_MIN / 2, INT64_MAX / 2, -1, 0}[static_cast<std::size_t>(k)]
-              : static_cast<std::int64_t>(random()) >> (1 + k % 63);
-    const int shift = k % 63;
+  for (int k = 0; k < 800000; ++k) {
+    const bool whole_range = k % 2 == 1;  // round_shift itself needs |v| < 2^62
+    const int shift = (k / 2) % 63;
+    const auto end = static_cast<std::size_t>(k / (2 * 63));  // each end at every shift first
+    const std::int64_t v = end < ends.size()
+                               ? ends[end]
+                               : static_cast<std::int64_t>(random()) >> (whole_range ? k % 64 : 1 + k % 63);
     const Wide wide = v;
-    const auto exact_shift =
-        static_cast<std::int64_t>(shift == 0 ? wide : (wide + (Wide{1} << (shift - 1))) >> shift);
-    const auto exact_saturated =
-        static_cast<std::int32_t>(v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : v));
-    if ((fixed::round_shift(v, shift) != exact_shift || fixed::saturate_to_int32(v) != exact_saturated) &&
-        first_difference.empty()) {
+    const Wide exact_wide = shift == 0 ? wide : (wide + (Wide{1} << (shift - 1))) >> shift;
+    const auto exact_shift = static_cast<std::int64_t>(exact_wide);
+    const bool wrong =
+        fixed::round_shift_to_int32(v, shift) != saturated(exact_wide) ||
+        (!whole_range && v >= INT64_MIN / 2 && v <= INT64_MAX / 2 &&
+         (fixed::round_shift(v, shift) != exact_shift || fixed::saturate_to_int32(v) != saturated(wide)));
+    if (wrong && first_difference.empty()) {
       first_difference = std::to_string(v) + " shifted by " + std::to_string(shift);
     }
   }

@@ -36,6 +36,39 @@ constexpr std::int64_t round_shift(std::int64_t v, int shift) {
   return ((v >> (shift - 1)) + 1) >> 1;
 }
 
+// saturate_to_int32(round_shift(v, shift)), exactly, on the value's 32-bit
+// words: a 32-bit core has no 64-bit shifter, and a 64-bit shift by a
+// run-time amount is a branchless sequence for either word order; here each
+// word is shifted once and the rounding bit is added to the low word.
+constexpr std::int32_t round_shift_to_int32(std::int64_t v, int shift) {
+  if (shift <= 0) {
+    return saturate_to_int32(v);
+  }
+  const auto bits = static_cast<std::uint64_t>(v);
+  const auto hi = static_cast<std::int32_t>(static_cast<std::uint32_t>(bits >> 32U));
+  const auto lo = static_cast<std::uint32_t>(bits);
+  if (shift < 32) {
+    const auto s = static_cast<unsigned>(shift);
+    const std::uint32_t round_bit = (lo >> (s - 1U)) & 1U;  // bit s−1: the half
+    std::uint32_t result_lo = ((lo >> s) | (static_cast<std::uint32_t>(hi) << (32U - s))) + round_bit;
+    // hi >> s lies within ±2^30, so the carry cannot overflow it.
+    const std::int32_t result_hi = (hi >> s) + static_cast<std::int32_t>(result_lo < round_bit);
+    if (result_hi != (static_cast<std::int32_t>(result_lo) >> 31)) {
+      return result_hi < 0 ? INT32_MIN : INT32_MAX;
+    }
+    return static_cast<std::int32_t>(result_lo);
+  }
+  // From 32 on the result is the high word shifted, within int32 but for
+  // 2^31 itself (hi = INT32_MAX rounded up at shift 32).
+  const auto s = static_cast<unsigned>(shift - 32);
+  const std::uint32_t round_bit = s == 0U ? lo >> 31U : static_cast<std::uint32_t>(hi >> (s - 1U)) & 1U;
+  const std::int32_t high = hi >> s;
+  if (high == INT32_MAX && round_bit != 0U) {
+    return INT32_MAX;
+  }
+  return high + static_cast<std::int32_t>(round_bit);
+}
+
 constexpr std::int32_t add_sat(std::int32_t a, std::int32_t b) {
   return saturate_to_int32(std::int64_t{a} + std::int64_t{b});
 }
@@ -48,14 +81,14 @@ struct FixedScalar {
   std::int32_t value = 0;
   std::int8_t shift = 0;
   [[nodiscard]] constexpr std::int32_t apply(std::int32_t x) const {
-    return saturate_to_int32(round_shift(std::int64_t{x} * value, shift));
+    return round_shift_to_int32(std::int64_t{x} * value, shift);
   }
   // apply() for a running sum: the rounding remainder is carried into the next
   // call, so Σ outputs stays within one LSB of Σ x·value·2^−shift (a plain
   // rounding of a steady x adds the same error every tick).
   constexpr std::int32_t apply_carrying(std::int32_t x, std::int64_t& carry) const {
     const std::int64_t exact = std::int64_t{x} * value + carry;
-    const std::int32_t y = saturate_to_int32(round_shift(exact, shift));
+    const std::int32_t y = round_shift_to_int32(exact, shift);
     carry = shift > 0 ? exact - (std::int64_t{y} << shift) : 0;
     return y;
   }
@@ -77,7 +110,9 @@ struct FixedMatrix {
     }
   }
 
-  // y = M·x, every row with its own shift.
+  // y = M·x, every row with its own shift. The 64-bit shift here, not
+  // round_shift_to_int32: inlined into the rows it is shorter on the M3
+  // (observer 890 against 961 instructions a tick, measured).
   constexpr void apply(const std::int32_t* x, std::int32_t* y) const {
     for (int r = 0; r < R; ++r) {
       std::int64_t acc = 0;

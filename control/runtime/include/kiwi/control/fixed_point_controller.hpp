@@ -232,8 +232,9 @@ class FixedPointDriveController {
   Output control() {
     using fixed::add_sat;
     using fixed::sub_sat;
-    Output out;
-    out.angle_innovation = angle_innovation_;
+    // The output is built at the end, each field once: a default-initialised
+    // one costs a memset call on the M3.
+    bool saturated = false;
 
     // --- reference and feedforward.
     shape();
@@ -264,7 +265,7 @@ class FixedPointDriveController {
       for (std::size_t r = 0; r < 3; ++r) {
         const auto& row = g_.current_ref.entry[r];
         const std::int64_t acc = std::int64_t{row[6]} * ref_in[6] + std::int64_t{row[7]} * ref_in[7];
-        hold_current[r] = fixed::saturate_to_int32(fixed::round_shift(acc, g_.current_ref.shift[r]));
+        hold_current[r] = fixed::round_shift_to_int32(acc, g_.current_ref.shift[r]);
       }
       for (std::size_t r = 0; r < 3; ++r) {
         const auto& row = g_.voltage_ff.entry[r];
@@ -272,7 +273,7 @@ class FixedPointDriveController {
         for (std::size_t c = 0; c < 3; ++c) {
           acc += std::int64_t{row[c]} * hold_current[c];
         }
-        hold_drive[r] = fixed::saturate_to_int32(fixed::round_shift(acc, g_.voltage_ff.shift[r]));
+        hold_drive[r] = fixed::round_shift_to_int32(acc, g_.voltage_ff.shift[r]);
       }
     }
 
@@ -338,7 +339,7 @@ class FixedPointDriveController {
         shrink(hold[k], drive[k], bus);
       }
       s = s < 0 ? 0 : s;
-      out.voltage_saturated = s < kOne || hold_scale < kOne || drive_shift > 0;
+      saturated = s < kOne || hold_scale < kOne || drive_shift > 0;
       largest = 0;
       for (std::size_t k = 0; k < 3; ++k) {
         demand[k] = add_sat(hold[k], fixed::saturate_to_int32((std::int64_t{drive[k]} * s) >> kUnitBits));
@@ -346,20 +347,19 @@ class FixedPointDriveController {
         largest = magnitude > largest ? magnitude : largest;
       }
     }
+    FixedVector voltage = demand;
     if (largest > bus) {
-      out.voltage_saturated = true;
+      saturated = true;
       if (saturation_mode_ != SaturationMode::clip_each_wheel) {
-        out.voltage = fixed::scale(demand, bus, largest);
+        voltage = fixed::scale(demand, bus, largest);
       } else {
         for (std::size_t k = 0; k < 3; ++k) {
-          out.voltage[k] = demand[k] > bus ? bus : (demand[k] < -bus ? -bus : demand[k]);
+          voltage[k] = demand[k] > bus ? bus : (demand[k] < -bus ? -bus : demand[k]);
         }
       }
-    } else {
-      out.voltage = demand;
     }
-    last_voltage_ = out.voltage;
-    if (!out.voltage_saturated) {
+    last_voltage_ = voltage;
+    if (!saturated) {
       for (std::size_t k = 0; k < 3; ++k) {
         const std::int32_t increment =
             sub_sat(g_.integrator_step.apply_carrying(ref_in[k], integrator_carry_[k]),
@@ -369,11 +369,11 @@ class FixedPointDriveController {
                                                  : (z < -g_.integrator_limit ? -g_.integrator_limit : z);
       }
     }
-    for (std::size_t k = 0; k < 3; ++k) {
-      out.estimated_wheel_speed[k] = dynamics_[k];
-      out.estimated_current[k] = dynamics_[3 + k];
-    }
-    return out;
+    return Output{voltage,
+                  {dynamics_[0], dynamics_[1], dynamics_[2]},
+                  {dynamics_[3], dynamics_[4], dynamics_[5]},
+                  angle_innovation_,
+                  saturated};
   }
 
   [[nodiscard]] const FixedVector& integrator() const { return integrator_; }

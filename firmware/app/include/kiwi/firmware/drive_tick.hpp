@@ -312,8 +312,11 @@ class DriveTick {
     // Duties from the measured bus voltage.
     std::array<float, 3> duty{};
     if (drive_motors && above(sensors.bus_voltage_v, kMinimumBusVoltageV) && estimates_finite) {
+      // One division, not one a wheel: a soft-float division is ~100
+      // instructions on the M3, and vdiv takes 14 cycles on the M4F.
+      const float per_bus_volt = 1.0F / sensors.bus_voltage_v;
       for (int w = 0; w < 3; ++w) {
-        float d = voltage_v(w) / sensors.bus_voltage_v;
+        float d = voltage_v(w) * per_bus_volt;
         if (magnitude_above(d, 1.0F)) {
           d = above(d, 0.0F) ? 1.0F : -1.0F;
           saturated = true;
