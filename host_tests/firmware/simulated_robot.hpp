@@ -39,15 +39,6 @@ inline const control::ControllerGains<float>& float_gains() {
   return gains;
 }
 
-// Back-EMF per wheel rad/s, as the plant computes it.
-inline Eigen::Vector3d back_emf_v_per_wheel_rad_s() {
-  Eigen::Vector3d k;
-  for (int w = 0; w < 3; ++w) {
-    k(w) = robot().motors[static_cast<std::size_t>(w)].speed_constant_v_s_per_rad / robot().gear_ratio;
-  }
-  return k;
-}
-
 // The application's configuration for this robot, with the motor constants
 // its plausibility checks use.
 inline firmware::AppConfig robot_config() {

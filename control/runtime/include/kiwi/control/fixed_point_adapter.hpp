@@ -100,24 +100,26 @@ template <std::floating_point Scalar>
 std::int32_t to_q(Scalar value, int fraction_bits) {
   if constexpr (std::is_same_v<Scalar, float>) {
     return float_to_q(value, fraction_bits);
+  } else {
+    const Scalar scaled = value * power_of_two<Scalar>(fraction_bits);
+    // 2^31 - 0.5 and -2^31 - 0.5 rounded to Scalar: the values whose nearest integer leaves int32.
+    if (!(scaled < static_cast<Scalar>(2147483647.5))) {
+      return scaled > Scalar(0) ? INT32_MAX : 0;
+    }
+    if (scaled <= static_cast<Scalar>(-2147483648.5)) {
+      return INT32_MIN;
+    }
+    return static_cast<std::int32_t>(std::lround(scaled));
   }
-  const Scalar scaled = value * power_of_two<Scalar>(fraction_bits);
-  // 2^31 - 0.5 and -2^31 - 0.5 rounded to Scalar: the values whose nearest integer leaves int32.
-  if (!(scaled < static_cast<Scalar>(2147483647.5))) {
-    return scaled > Scalar(0) ? INT32_MAX : 0;
-  }
-  if (scaled <= static_cast<Scalar>(-2147483648.5)) {
-    return INT32_MIN;
-  }
-  return static_cast<std::int32_t>(std::lround(scaled));
 }
 
 template <std::floating_point Scalar>
 Scalar from_q(std::int32_t raw, int fraction_bits) {
   if constexpr (std::is_same_v<Scalar, float>) {
     return float_from_q(raw, fraction_bits);
+  } else {
+    return static_cast<Scalar>(raw) * power_of_two<Scalar>(-fraction_bits);
   }
-  return static_cast<Scalar>(raw) * power_of_two<Scalar>(-fraction_bits);
 }
 
 template <std::floating_point Scalar>
