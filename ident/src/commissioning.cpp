@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "kiwi/ident/fit.hpp"
+#include "kiwi/ident/least_squares.hpp"
 #include "kiwi/ident/model_simulator.hpp"
 #include "kiwi/protocol/parameter_table.hpp"
 
@@ -34,6 +35,10 @@ std::string number(double value, int precision = 3) {
   out.precision(precision);
   out << value;
   return out.str();
+}
+
+std::string whole(double value) {
+  return std::to_string(std::lround(value));
 }
 
 struct Span {
@@ -95,6 +100,86 @@ std::array<std::array<double, 3>, 3> responses(const std::vector<std::array<doub
   return e;
 }
 
+// Counts per wheel revolution of encoder j from channel c's two pulses. Per
+// window of ticks [a, b) the voltage equation summed over the window,
+//   T·Σu − L·(i_b − i_a) = R·T·Σi + k_e·Δφ_motor,   Δφ_wheel = n_1·Δφ_motor = N / c,
+// gives the counts N = c/k_e,wheel·(T·Σu − L·Δi) − c·R/k_e,wheel·T·Σi: a
+// regression of N on the two back-EMF terms, with R fitted alongside (a few
+// per cent of error in R is most of a slow wheel's back-EMF), and a constant
+// for the error of the current-sense offset (R·δi, the same in every window).
+// It holds whatever the wheel's mechanics, so the body and friction do not matter.
+CountsPerRevolution counts_regression(const std::vector<CaptureSample>& samples, double offset, std::size_t c,
+                                      std::size_t j, const std::array<std::size_t, 2>& pulse_begins,
+                                      const model::Parameters& nominal,
+                                      const CommissioningSettings& settings) {
+  const double period = samples.front().period_s;
+  const double ke_wheel = nominal.motors[c].speed_constant_v_s_per_rad / nominal.gear_ratio;
+  const double inductance = nominal.motors[c].inductance_h;
+  const auto window = static_cast<std::size_t>(std::max(1L, std::lround(settings.counts_window_s / period)));
+  struct Row {
+    double back_emf_angle, current_angle, counts;
+    bool follows;  // the previous row is this pulse's previous window
+  };
+  std::vector<Row> rows;
+  for (const std::size_t begin : pulse_begins) {
+    std::size_t end = begin;
+    while (end + 1 < samples.size() && samples[end].voltage_v[c] != 0.0) {
+      ++end;
+    }
+    // From the pulse's third tick: the first two hold the electrical rise,
+    // which tick-mean currents do not resolve for L·Δi. Sample m+1 holds
+    // tick m's counts and mean current (capture.hpp).
+    for (std::size_t a = begin + 2; a + window <= end; a += window) {
+      const std::size_t b = a + window;
+      double volt_seconds = 0.0;
+      double amp_seconds = 0.0;
+      double counts = 0.0;
+      for (std::size_t m = a; m < b; ++m) {
+        volt_seconds += samples[m].voltage_v[c] * period;
+        amp_seconds += (samples[m + 1].current_a[c] - offset) * period;
+        counts += samples[m + 1].encoder_increment[j];
+      }
+      const double di = samples[b].current_a[c] - samples[a].current_a[c];
+      rows.push_back(
+          {(volt_seconds - inductance * di) / ke_wheel, amp_seconds / ke_wheel, counts, a != begin + 2});
+    }
+  }
+  CountsPerRevolution out;
+  const auto n = static_cast<Eigen::Index>(rows.size());
+  if (n < 6) {
+    return out;
+  }
+  Eigen::MatrixXd x(n, 3);
+  Eigen::VectorXd y(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Row& row = rows[static_cast<std::size_t>(k)];
+    x(k, 0) = row.back_emf_angle;
+    x(k, 1) = row.current_angle;
+    x(k, 2) = 1.0;
+    y(k) = row.counts;
+  }
+  const LeastSquaresResult fit = least_squares(x, y);
+  if (!std::isfinite(fit.condition_number) || !std::isfinite(fit.theta(0))) {
+    return out;
+  }
+  // Neighbouring windows' residuals correlate a little (lag-1 up to 0.25 on
+  // simulated robots), which OLS's standard error assumes they do not: widen
+  // it as for AR(1) noise, or the interval misses the truth too often.
+  const Eigen::VectorXd residual = y - x * fit.theta;
+  double lagged = 0.0;
+  for (Eigen::Index k = 1; k < n; ++k) {
+    if (rows[static_cast<std::size_t>(k)].follows) {
+      lagged += residual(k) * residual(k - 1);
+    }
+  }
+  const double rho = std::clamp(lagged / std::max(residual.squaredNorm(), 1e-300), 0.0, 0.9);
+  const double standard_error = fit.standard_error(0) * std::sqrt((1.0 + rho) / (1.0 - rho));
+  out.value = 2.0 * kPi * std::fabs(fit.theta(0));
+  out.uncertainty = 2.0 * 2.0 * kPi * standard_error;  // two standard errors: about 95 %
+  out.estimated = out.value > 0.0 && out.uncertainty <= settings.counts_max_uncertainty * out.value;
+  return out;
+}
+
 }  // namespace
 
 bool CommissioningReport::has(WiringFault fault, std::size_t channel) const {
@@ -152,30 +237,16 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   const auto e = responses(measured, spans);
   const auto g = responses(expected_increments, spans);
 
-  // Current and back-EMF per channel, over the + pulse after the electrical transient.
+  // Current per channel, over the + pulse after the electrical rise.
   std::array<bool, 3> has_current{};
-  std::array<bool, 3> turned{};
-  std::array<double, 3> emf_speed{};
-  // The + pulse's samples past the electrical rise, [begin, end), and its last
-  // third, [tail, end), where the wheel turns at its settled speed.
-  struct PulseWindow {
-    std::size_t begin, end, tail;
-  };
-  std::array<PulseWindow, 3> windows{};
-  for (std::size_t c = 0; c < 3; ++c) {
-    PulseWindow& w = windows[c];
-    w.begin = spans[c].positive_begin + 2;
-    w.end = w.begin;
-    while (w.end < spans[c].negative_begin && samples[w.end].voltage_v[c] > 0.0) {
-      ++w.end;
-    }
-    w.tail = w.end - (w.end - w.begin) / 3;
-  }
   for (std::size_t c = 0; c < 3; ++c) {
     const auto& motor = nominal.motors[c];
     const double pulse_v = samples[spans[c].positive_begin].voltage_v[c];  // as applied, whatever was asked
-    const std::size_t begin = windows[c].begin;
-    const std::size_t pulse_end = windows[c].end;
+    const std::size_t begin = spans[c].positive_begin + 2;
+    std::size_t pulse_end = begin;
+    while (pulse_end < spans[c].negative_begin && samples[pulse_end].voltage_v[c] > 0.0) {
+      ++pulse_end;
+    }
     double mean_abs = 0.0;
     for (std::size_t k = begin; k < pulse_end; ++k) {
       mean_abs += std::fabs(samples[k].current_a[c] - offsets[c]);
@@ -187,22 +258,7 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
           "motor " + std::to_string(c + 1) + " draws no current at " + number(pulse_v) +
               " V: a motor lead is open or the motor is unplugged; check the connector of motor " +
               std::to_string(c + 1));
-      continue;
     }
-    // Back-EMF over the pulse's last third, with the resistance measured at the
-    // pulse's start (the wheel still at rest: i = U/R), not the data sheet's:
-    // from the pulse's second tick, whose current mean is past the electrical
-    // rise (the first tick's mean holds it: τ/T, about 15 % low at 1 ms).
-    const double settled_current = std::fabs(samples[begin].current_a[c] - offsets[c]);
-    const double resistance = pulse_v / std::max(settled_current, 1e-6);
-    const std::size_t tail = windows[c].tail;
-    double emf = 0.0;
-    for (std::size_t k = tail; k < pulse_end; ++k) {
-      emf += samples[k].voltage_v[c] - resistance * (samples[k].current_a[c] - offsets[c]);
-    }
-    emf /= static_cast<double>(std::max<std::size_t>(1, pulse_end - tail));
-    emf_speed[c] = emf / (motor.speed_constant_v_s_per_rad / nominal.gear_ratio);
-    turned[c] = emf > 0.1 * pulse_v;
   }
 
   // Dead encoders: silent through every channel's pulses while another
@@ -374,28 +430,28 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     }
   }
 
-  // Counts per wheel revolution: encoder speed against the back-EMF speed.
+  // Counts per wheel revolution, each encoder from the channel that drives its wheel.
+  const double configured = nominal.encoder_counts_per_wheel_rev();
+  const double tolerance = settings.speed_constant_tolerance;
   for (std::size_t c = 0; c < 3; ++c) {
     const std::size_t j = best[c];
-    if (!has_current[c] || dead[j] || !turned[c]) {
+    if (!has_current[c] || dead[j]) {
       continue;
     }
-    const std::size_t pulse_end = windows[c].end;
-    const std::size_t tail = windows[c].tail;
-    double counts = 0.0;
-    for (std::size_t k = tail + 1; k <= pulse_end; ++k) {
-      counts += measured[k][j];
+    const CountsPerRevolution counts = counts_regression(
+        samples, offsets[c], c, j, {spans[c].positive_begin, spans[c].negative_begin}, nominal, settings);
+    report.counts_per_wheel_rev[j] = counts;
+    if (!(counts.value > 0.0)) {
+      continue;
     }
-    const double counts_per_s = std::fabs(counts) / (static_cast<double>(pulse_end - tail) * period);
-    report.counts_per_wheel_rev[j] = counts_per_s / std::fabs(emf_speed[c]) * 2.0 * kPi;
-    const double configured = nominal.encoder_counts_per_wheel_rev();
-    const double ratio = report.counts_per_wheel_rev[j] / configured;
-    if (ratio > settings.counts_tolerance || ratio < 1.0 / settings.counts_tolerance) {
+    if (counts.value + counts.uncertainty < configured / (1.0 + tolerance) ||
+        counts.value - counts.uncertainty > configured / (1.0 - tolerance)) {
       add(WiringFault::counts_mismatch, j,
-          "encoder " + std::to_string(j + 1) + " gives about " + number(report.counts_per_wheel_rev[j], 4) +
-              " counts per wheel revolution, the parameter file " + number(configured, 4) +
-              ": check encoder_counts_per_motor_rev (about " +
-              number(report.counts_per_wheel_rev[j] * nominal.gear_ratio, 4) + ") and n_1");
+          "encoder " + std::to_string(j + 1) + " gives " + whole(counts.value) + " ± " +
+              whole(counts.uncertainty) + " counts per wheel revolution, the parameter file " +
+              whole(configured) + " (more than the data sheet k_e's ±" + number(100.0 * tolerance) +
+              " % explains): check encoder_counts_per_motor_rev (about " +
+              whole(counts.value * nominal.gear_ratio) + " with this n_1) and n_1");
     }
   }
   return report;

@@ -122,21 +122,33 @@ void print_electrical(const ident::Identification& identification) {
       "the Coulomb friction is unknown; the whole procedure gives them\n");
 }
 
+// One line per encoder: the figure with its 95 % interval, or why there is none.
+void print_counts(const ident::CommissioningReport& report) {
+  const ident::CommissioningSettings settings;
+  std::printf(
+      "  counts per wheel revolution (95 %% interval of the regression on the back-EMF, which goes through "
+      "the data sheet's k_e: its error, up to ±%.0f %%, scales the figure too):\n",
+      100.0 * settings.speed_constant_tolerance);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const ident::CountsPerRevolution& counts = report.counts_per_wheel_rev[j];
+    if (counts.estimated) {
+      std::printf("    encoder %zu: %.0f ± %.0f\n", j + 1, counts.value, counts.uncertainty);
+    } else if (counts.value > 0.0) {
+      std::printf(
+          "    encoder %zu: not estimated (%.0f ± %.0f, more than %.0f %%): its wheel turned too little in "
+          "the pulses; raise them (kiwidrive identify --commissioning-v) to check its counts\n",
+          j + 1, counts.value, counts.uncertainty, 100.0 * settings.counts_max_uncertainty);
+    } else {
+      std::printf("    encoder %zu: not estimated (its pulses hold too few samples for the regression)\n",
+                  j + 1);
+    }
+  }
+}
+
 int report_wiring(const ident::CommissioningReport& report) {
   if (report.wiring_ok()) {
-    std::string counts;
-    bool unmeasured = false;
-    for (double c : report.counts_per_wheel_rev) {
-      counts += c > 0.0 ? " " + std::to_string(std::lround(c)) : " -";
-      unmeasured = unmeasured || !(c > 0.0);
-    }
-    std::printf("commissioning: wiring as expected (counts per wheel revolution from the back-EMF:%s)\n",
-                counts.c_str());
-    if (unmeasured) {
-      std::printf(
-          "  -: that wheel turned too slowly in its pulse for a back-EMF above 10 %% of the pulse "
-          "voltage; raise the pulses (kiwidrive identify --commissioning-v) to check its counts\n");
-    }
+    std::printf("commissioning: wiring as expected\n");
+    print_counts(report);
     return 0;
   }
   std::printf("commissioning: %zu wiring fault(s), fix before identifying:\n", report.findings.size());

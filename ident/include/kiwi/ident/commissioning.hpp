@@ -30,10 +30,17 @@ struct CommissioningSettings {
   double period_s = 1e-3;
   double min_counts = 20.0;         // an encoder response smaller than this is no response
   double open_lead_fraction = 0.1;  // mean |i| below this share of U/R: no current
-  // Counts per wheel revolution come from the back-EMF through the data
-  // sheet's k_e (±40 % on a real motor): only a mismatch beyond this factor is
-  // a fault (a ×1 instead of ×4 quadrature count, a gear stage left out).
-  double counts_tolerance = 1.6;
+  // Counts per wheel revolution: the encoder's counts regressed on the
+  // back-EMF's angle, one row per window of this length (the voltage equation
+  // summed over it, so encoder quantisation and di/dt noise do not add up).
+  double counts_window_s = 0.02;
+  // An estimate whose 95 % interval is wider than this share of it is reported as not estimated.
+  double counts_max_uncertainty = 0.2;
+  // The angle comes through the data sheet's k_e (±40 % on a real motor), which
+  // scales the estimate by k_e,sheet / k_e,true: a mismatch is a fault only when
+  // the interval lies wholly outside that band (×1 instead of ×4 quadrature
+  // counting, a gear stage left out).
+  double speed_constant_tolerance = 0.4;
 };
 
 // The pulse schedule, with its quiet lead-in, one row per tick.
@@ -55,12 +62,19 @@ struct WiringFinding {
   std::string message;      // what the user does about it
 };
 
+// An encoder's counts per wheel revolution, as the commissioning pulses show them.
+struct CountsPerRevolution {
+  double value = 0.0;        // 0: no regression (no current, dead encoder, too few samples)
+  double uncertainty = 0.0;  // half-width of the regression's 95 % interval (k_e's error not included)
+  bool estimated = false;    // value > 0 and uncertainty within counts_max_uncertainty of it
+};
+
 struct CommissioningReport {
   std::vector<WiringFinding> findings;
-  std::array<int, 3> motor_polarity{1, 1, 1};              // per channel
-  std::array<int, 3> encoder_direction{1, 1, 1};           // per encoder
-  std::array<std::size_t, 3> encoder_of_channel{0, 1, 2};  // the encoder of the wheel channel c drives
-  std::array<double, 3> counts_per_wheel_rev{};            // estimated from the back-EMF; 0 if not measurable
+  std::array<int, 3> motor_polarity{1, 1, 1};                 // per channel
+  std::array<int, 3> encoder_direction{1, 1, 1};              // per encoder
+  std::array<std::size_t, 3> encoder_of_channel{0, 1, 2};     // the encoder of the wheel channel c drives
+  std::array<CountsPerRevolution, 3> counts_per_wheel_rev{};  // per encoder
   [[nodiscard]] bool wiring_ok() const { return findings.empty(); }
   [[nodiscard]] bool has(WiringFault fault, std::size_t channel) const;
 };
