@@ -441,7 +441,9 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     const CountsPerRevolution counts = counts_regression(
         samples, offsets[c], c, j, {spans[c].positive_begin, spans[c].negative_begin}, nominal, settings);
     report.counts_per_wheel_rev[j] = counts;
-    if (!(counts.value > 0.0)) {
+    // A wide interval may reach below the band only because the wheel hardly
+    // turned: that one is shown as not estimated, never as a fault.
+    if (!counts.estimated) {
       continue;
     }
     if (counts.value + counts.uncertainty < configured / (1.0 + tolerance) ||

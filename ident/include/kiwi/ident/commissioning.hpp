@@ -38,8 +38,8 @@ struct CommissioningSettings {
   double counts_max_uncertainty = 0.2;
   // The angle comes through the data sheet's k_e (±40 % on a real motor), which
   // scales the estimate by k_e,sheet / k_e,true: a mismatch is a fault only when
-  // the interval lies wholly outside that band (×1 instead of ×4 quadrature
-  // counting, a gear stage left out).
+  // an estimated figure's interval lies wholly outside that band (×1 instead of
+  // ×4 quadrature counting, a gear stage left out).
   double speed_constant_tolerance = 0.4;
 };
 
