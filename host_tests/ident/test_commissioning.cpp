@@ -2,6 +2,7 @@
 // Eigen and the standard headers before CppUTest (its leak checker redefines new).
 #include <Eigen/Dense>
 #include <array>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -16,15 +17,17 @@ using namespace kiwi;
 
 namespace {
 
-// Only the commissioning phase: that is all the check reads.
-ident::CommissioningReport commission(const model::Parameters& truth, const hil::WiringFaults& faults) {
+// Only the commissioning phase: that is all the check reads. The pulses are
+// the procedure's default (6 V, on the floor); `base` is the user's parameter file.
+ident::CommissioningReport commission(const model::Parameters& truth, const hil::WiringFaults& faults,
+                                      const model::Parameters& base = ident_test::realistic()) {
   ident::SimulatedRobot robot{truth, hil::realistic_effects(3), faults};
   const ident::ProcedureSettings settings;
   auto phases = ident::procedure_excitations(ident_test::realistic(), settings);
   phases.resize(1);
   CHECK(phases[0].phase == ident::Phase::commissioning);
   const auto run = ident::simulate_procedure(robot, phases);
-  return ident::analyse_commissioning(run.capture, ident_test::realistic(), settings.commissioning);
+  return ident::analyse_commissioning(run.capture, base, settings.commissioning);
 }
 
 std::string all(const ident::CommissioningReport& report) {
@@ -98,5 +101,73 @@ TEST(Commissioning, FindsAnOpenLead) {
     hil::WiringFaults faults;
     faults.open_lead[c] = true;
     check_finds_only(faults, ident::WiringFault::open_lead, c);
+  }
+}
+
+// What the back-EMF regression should find: the truth's counts, seen through
+// the data sheet's k_e (the base file's), which scales them by k_e,sheet / k_e,true.
+double counts_through_sheet_speed_constant(const model::Parameters& truth, std::size_t wheel) {
+  return truth.encoder_counts_per_wheel_rev() *
+         ident_test::realistic().motors[wheel].speed_constant_v_s_per_rad /
+         truth.motors[wheel].speed_constant_v_s_per_rad;
+}
+
+void check_counts_within_their_interval(const model::Parameters& truth) {
+  CHECK_EQUAL(6.0, ident::ProcedureSettings{}.commissioning.pulse_v);
+  const auto report = commission(truth, {});
+  CHECK_TEXT(report.wiring_ok(), all(report).c_str());
+  for (std::size_t j = 0; j < 3; ++j) {
+    const ident::CountsPerRevolution& counts = report.counts_per_wheel_rev[j];
+    const double expected = counts_through_sheet_speed_constant(truth, j);
+    const std::string what = "encoder " + std::to_string(j + 1) + ": " + std::to_string(counts.value) +
+                             " ± " + std::to_string(counts.uncertainty) + ", expected " +
+                             std::to_string(expected);
+    CHECK_TEXT(counts.estimated, what.c_str());
+    CHECK_TEXT(std::fabs(counts.value - expected) <= counts.uncertainty, what.c_str());
+  }
+}
+
+model::Parameters with_counts_per_motor_rev(model::Parameters p, double counts) {
+  p.electronics.encoder_counts_per_motor_rev = counts;
+  return p;
+}
+
+model::Parameters with_speed_constant_factor(model::Parameters p, double factor) {
+  for (auto& m : p.motors) {
+    m.speed_constant_v_s_per_rad *= factor;
+    m.torque_constant_nm_per_a = m.speed_constant_v_s_per_rad;
+  }
+  return p;
+}
+
+TEST(Commissioning, CountsPerWheelRevOnTheFloorAt6VLieWithinTheirIntervalOfTheTruth) {
+  // The data sheet's k_e is the truth's: 15748 counts per wheel revolution.
+  check_counts_within_their_interval(ident_test::realistic());
+}
+
+TEST(Commissioning, CountsPerWheelRevOfAPerturbedRobotAreTheTruthsScaledByItsSpeedConstantError) {
+  // Seed 1: k_e 1.25, 0.76 and 1.28 times the data sheet's.
+  check_counts_within_their_interval(ident::perturbed_parameters(ident_test::realistic(), 1));
+}
+
+TEST(Commissioning, FindsACountsPerMotorRevInTheBaseFileCountedX1InsteadOfX4) {
+  const auto report =
+      commission(ident_test::realistic(), {}, with_counts_per_motor_rev(ident_test::realistic(), 500));
+  for (std::size_t j = 0; j < 3; ++j) {
+    CHECK_TEXT(report.has(ident::WiringFault::counts_mismatch, j), all(report).c_str());
+  }
+  CHECK_EQUAL_TEXT(3U, report.findings.size(), all(report).c_str());
+  STRCMP_CONTAINS("counts per wheel revolution, the parameter file 3937",
+                  report.findings.at(0).message.c_str());
+  STRCMP_CONTAINS("check encoder_counts_per_motor_rev (about ", report.findings.at(0).message.c_str());
+}
+
+TEST(Commissioning, FindsNoCountsMismatchWhenTheSpeedConstantIsOffByAsMuchAsTheDataSheetAllows) {
+  // k_e 38 % below the data sheet's: the counts come out 1.61 times the file's, inside the ±40 % band.
+  for (double factor : {0.62, 1.38}) {
+    const auto report = commission(with_speed_constant_factor(ident_test::realistic(), factor), {});
+    for (std::size_t j = 0; j < 3; ++j) {
+      CHECK_TEXT(!report.has(ident::WiringFault::counts_mismatch, j), all(report).c_str());
+    }
   }
 }
