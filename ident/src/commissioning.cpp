@@ -162,9 +162,9 @@ CountsPerRevolution counts_regression(const std::vector<CaptureSample>& samples,
   if (!std::isfinite(fit.condition_number) || !std::isfinite(fit.theta(0))) {
     return out;
   }
-  // Neighbouring windows' residuals correlate a little (lag-1 up to 0.25 on
-  // simulated robots), which OLS's standard error assumes they do not: widen
-  // it as for AR(1) noise, or the interval misses the truth too often.
+  // Neighbouring windows' residuals correlate a little on simulated robots,
+  // which OLS's standard error assumes they do not: widen it as for AR(1)
+  // noise, or the interval misses the truth too often.
   const Eigen::VectorXd residual = y - x * fit.theta;
   double lagged = 0.0;
   for (Eigen::Index k = 1; k < n; ++k) {
@@ -441,8 +441,8 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     const CountsPerRevolution counts = counts_regression(
         samples, offsets[c], c, j, {spans[c].positive_begin, spans[c].negative_begin}, nominal, settings);
     report.counts_per_wheel_rev[j] = counts;
-    // A wide interval may reach below the band only because the wheel hardly
-    // turned: that one is shown as not estimated, never as a fault.
+    // A figure too uncertain to be estimated accuses nothing: where a wheel
+    // hardly turned, small model errors move it a long way.
     if (!counts.estimated) {
       continue;
     }
