@@ -71,6 +71,20 @@ void check_identifies(std::uint32_t perturbation_seed, double coulomb_nm) {
   }
 }
 
+// The procedure's electrical phase alone (the PWM rate), recorded on `truth`
+// with the noise of `seed`, as `kiwidrive identify --electrical-only` does.
+ident::Capture electrical_phase_of(const model::Parameters& truth, std::uint32_t seed) {
+  ident::ProcedureSettings settings;
+  settings.seed = seed;
+  std::vector<ident::PhaseExcitation> electrical;
+  for (const auto& phase : ident::procedure_excitations(ident_test::realistic(), settings)) {
+    if (phase.phase == ident::Phase::electrical) {
+      electrical.push_back(phase);
+    }
+  }
+  return ident::simulate_procedure(ident_test::robot(truth, 0.15, seed), electrical).capture;
+}
+
 }  // namespace
 
 TEST_GROUP(IdentificationAccuracy){};
@@ -109,23 +123,30 @@ TEST(IdentificationAccuracy, ElectricalPhaseAtAOneKilohertzTick) {
   }
 }
 
+// The two robots whose fast lifted wheels the speed smoothing's lag biased
+// most (seed 3 motor 1 L −1.07 %, seed 4 motor 3 L −1.04 % and R +0.28 % with
+// R and L fitted against the widely smoothed speed): now every R and L within
+// 0.4 % (measured at worst 0.07 % and 0.17 % over seeds 1-8).
+TEST(IdentificationAccuracy, ElectricalFitHasNoSmoothingLagOnFastWheels) {
+  const model::Parameters base = ident_test::realistic();
+  for (const std::uint32_t seed : {3U, 4U}) {
+    const model::Parameters truth = ident::perturbed_parameters(base, seed);
+    const ident::Identification id = ident::identify_electrical(electrical_phase_of(truth, seed), base, {});
+    for (std::size_t w = 0; w < 3; ++w) {
+      const auto& m = id.model.parameters.motors[w];
+      check_within("R", w + 1, m.resistance_ohm, truth.motors[w].resistance_ohm, 0.4);
+      check_within("L", w + 1, m.inductance_h, truth.motors[w].inductance_h, 0.4);
+    }
+  }
+}
+
 // The electrical phase alone at the PWM rate, as `kiwidrive identify
 // --electrical-only` records it on a drive ticking at 20 kHz: R, L, k_e
 // identified, everything else the base file's, and the file says which.
 TEST(IdentificationAccuracy, ElectricalPhaseAloneAtThePwmRate) {
   const model::Parameters truth = ident::perturbed_parameters(ident_test::realistic(), 4);
   const model::Parameters base = ident_test::realistic();
-  ident::ProcedureSettings settings;
-  settings.seed = 4;
-  std::vector<ident::PhaseExcitation> electrical;
-  for (const auto& phase : ident::procedure_excitations(base, settings)) {
-    if (phase.phase == ident::Phase::electrical) {
-      electrical.push_back(phase);
-    }
-  }
-  const ident::SimulationOutcome run =
-      ident::simulate_procedure(ident_test::robot(truth, 0.15, 4), electrical);
-  const ident::Identification id = ident::identify_electrical(run.capture, base, {});
+  const ident::Identification id = ident::identify_electrical(electrical_phase_of(truth, 4), base, {});
   CHECK(id.electrical_only);
   for (std::size_t w = 0; w < 3; ++w) {
     const auto& m = id.model.parameters.motors[w];
@@ -139,7 +160,7 @@ TEST(IdentificationAccuracy, ElectricalPhaseAloneAtThePwmRate) {
   }
   DOUBLES_EQUAL(base.body.mass_kg, id.model.parameters.body.mass_kg, 0.0);
   DOUBLES_EQUAL(base.body.radius_m, id.model.parameters.body.radius_m, 0.0);
-  LONGS_EQUAL(3, id.regressions.size());  // one electrical regression per motor, nothing else
+  LONGS_EQUAL(6, id.regressions.size());  // two electrical regressions per motor (k_e; R and L), nothing else
 
   const std::string file = ident::format_identified_parameters(id, "capture.csv");
   const auto has = [&file](const std::string& text) {

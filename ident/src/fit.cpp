@@ -306,43 +306,74 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
       rows.push_back(k);
     }
   }
+  // Two regressions per motor. k_e from the speed smoothed over
+  // electrical_speed_sigma_s, which averages the counts' quantisation away;
+  // then R and L with that k_e's back-EMF taken off the voltage, from a speed
+  // smoothed over only electrical_lag_sigma_s: a wide smoothing lags a lifted
+  // wheel's fast speed and biased R and L (R +0.28 %, L −1.04 %), and with
+  // the back-EMF's coefficient known the speed's noise is a small part of
+  // the regressor u − k_e ω.
+  const signals::Kernel lag_kernel = signals::make_kernel(settings.electrical_lag_sigma_s / period);
+  const auto a_checked = [](const LeastSquaresResult& fit, const std::string& name) {
+    const double a = fit.theta(0);
+    if (!(a > 0.0 && a < 1.0) || !(fit.theta(1) > 0.0)) {
+      throw Refusal(name + ": the current does not follow a first-order lag (a = " + format(a) +
+                    "): sample the current at the PWM rate, in step with the voltage");
+    }
+    return a;
+  };
   for (std::size_t w = 0; w < 3; ++w) {
     const WheelSignals sig = wheel_signals(samples, w, counts_per_rad, 0.0, period);
     refuse_without_current_response(sig.current_a, w, settings);
-    Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), 4);
-    Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
+    // Mean speed over tick k: the smoothed angle's slope at its midpoint.
+    const auto speed = [&sig, period](const signals::Kernel& smoothing, std::ptrdiff_t k) {
+      return signals::filter_at(sig.angle_rad, smoothing, static_cast<double>(k) + 0.5, 1, period);
+    };
+    const auto rows_n = static_cast<Eigen::Index>(rows.size());
+    Eigen::MatrixXd x(rows_n, 4);
+    Eigen::VectorXd y(rows_n);
     for (std::size_t row = 0; row < rows.size(); ++row) {
       const std::ptrdiff_t k = rows[row];
       const auto r = static_cast<Eigen::Index>(row);
       const auto kk = static_cast<std::size_t>(k);
-      // Mean speed over tick k: the smoothed angle's slope at its midpoint.
-      const double speed = signals::filter_at(sig.angle_rad, kernel, static_cast<double>(k) + 0.5, 1, period);
       x(r, 0) = sig.current_a[kk];
       x(r, 1) = samples[kk].voltage_v[w];
-      x(r, 2) = speed;
+      x(r, 2) = speed(kernel, k);
       x(r, 3) = 1.0;
       y(r) = sig.current_a[kk + 1];
     }
     const LeastSquaresResult fit = least_squares(x, y);
     const std::string name = "electrical " + motor_label(w);
     check_conditioning(fit, name, settings);
-    const double a = fit.theta(0);
-    if (!(a > 0.0 && a < 1.0) || !(fit.theta(1) > 0.0)) {
-      throw Refusal(name + ": the current does not follow a first-order lag (a = " + format(a) +
-                    "): sample the current at the PWM rate, in step with the voltage");
-    }
-    const auto resistance = [](const Eigen::VectorXd& t) { return (1.0 - t(0)) / t(1); };
+    a_checked(fit, name);
     const auto back_emf = [](const Eigen::VectorXd& t) { return -t(2) / t(1); };
+    const double back_emf_v_per_wheel_rad_s = back_emf(fit.theta);
+
+    Eigen::MatrixXd lag_x(rows_n, 3);
+    for (std::size_t row = 0; row < rows.size(); ++row) {
+      const std::ptrdiff_t k = rows[row];
+      const auto r = static_cast<Eigen::Index>(row);
+      lag_x(r, 0) = x(r, 0);
+      lag_x(r, 1) = x(r, 1) - back_emf_v_per_wheel_rad_s * speed(lag_kernel, k);
+      lag_x(r, 2) = 1.0;
+    }
+    const LeastSquaresResult lag_fit = least_squares(lag_x, y);
+    const std::string lag_name = name + ", R and L";
+    check_conditioning(lag_fit, lag_name, settings);
+    const double a = a_checked(lag_fit, lag_name);
+    const auto resistance = [](const Eigen::VectorXd& t) { return (1.0 - t(0)) / t(1); };
     const auto inductance = [period, resistance](const Eigen::VectorXd& t) {
       return -resistance(t) * period / std::log(t(0));
     };
     auto& motor = out.motors[w];
-    motor.resistance_ohm = {resistance(fit.theta), propagated_error(fit, resistance)};
-    motor.inductance_h = {inductance(fit.theta), propagated_error(fit, inductance)};
-    motor.speed_constant_v_s_per_rad = {back_emf(fit.theta) * base.gear_ratio,
+    // Their standard errors leave out k_e's uncertainty.
+    motor.resistance_ohm = {resistance(lag_fit.theta), propagated_error(lag_fit, resistance)};
+    motor.inductance_h = {inductance(lag_fit.theta), propagated_error(lag_fit, inductance)};
+    motor.speed_constant_v_s_per_rad = {back_emf_v_per_wheel_rad_s * base.gear_ratio,
                                         propagated_error(fit, back_emf) * base.gear_ratio};
-    motor.current_offset_a = fit.theta(3) / (1.0 - a);
+    motor.current_offset_a = lag_fit.theta(2) / (1.0 - a);
     out.regressions.push_back({name, rows.size(), fit.condition_number, fit.residual_rms});
+    out.regressions.push_back({lag_name, rows.size(), lag_fit.condition_number, lag_fit.residual_rms});
   }
 }
 

@@ -35,7 +35,10 @@ struct FitSettings {
   double saturation_fraction = 0.01;  // samples at ≥ 98 % of the bus voltage
   double min_current_std_a = 0.1;     // below: no current response (open lead)
   double min_speed_rad_s = 2.0;       // friction rows: wheel faster than this, one sign
+  // The electrical fit's speed: for k_e, smoothed widely (quantisation
+  // averaged); for R and L, with k_e's back-EMF known, hardly (no lag).
   double electrical_speed_sigma_s = 1e-3;
+  double electrical_lag_sigma_s = 1e-4;
   double blocks_sigma_s = 4e-3;  // lifted wheels: fast (15 ms), large accelerations
   // On the floor accelerations are small against the encoder's quantisation:
   // a narrower filter's noisy ω̇ biases the inertias low (errors in variables).
