@@ -27,7 +27,8 @@ TEST(FixedPoint, ArithmeticRoundsAndSaturates) {
 
 // Against the exact arithmetic in 128 bits: the rounding shift at every
 // shift and the saturation, over the ends of the range and random values of
-// every magnitude; the word-wise shift-and-saturate over all of int64.
+// every magnitude; the word-wise shift-and-saturate over all of int64, and
+// the saturating sum and difference of the value's two words.
 __extension__ using Wide = __int128;  // the exact reference, wider than any product
 TEST(FixedPoint, RoundingShiftAndSaturationAreTheExactArithmetic) {
   std::mt19937_64 random(2026);
@@ -53,7 +54,10 @@ TEST(FixedPoint, RoundingShiftAndSaturationAreTheExactArithmetic) {
     const Wide wide = v;
     const Wide exact_wide = shift == 0 ? wide : (wide + (Wide{1} << (shift - 1))) >> shift;
     const auto exact_shift = static_cast<std::int64_t>(exact_wide);
+    const auto a = static_cast<std::int32_t>(v);
+    const auto b = static_cast<std::int32_t>(v >> 32U);
     const bool wrong =
+        fixed::add_sat(a, b) != saturated(Wide{a} + b) || fixed::sub_sat(a, b) != saturated(Wide{a} - b) ||
         fixed::round_shift_to_int32(v, shift) != saturated(exact_wide) ||
         (!whole_range && v >= INT64_MIN / 2 && v <= INT64_MAX / 2 &&
          (fixed::round_shift(v, shift) != exact_shift || fixed::saturate_to_int32(v) != saturated(wide)));

@@ -69,11 +69,21 @@ constexpr std::int32_t round_shift_to_int32(std::int64_t v, int shift) {
   return high + static_cast<std::int32_t>(round_bit);
 }
 
+// The 32-bit sum, or the end of the range it left: on the M3 an add and a
+// branch on the overflow flag, not a 64-bit add and a compare.
 constexpr std::int32_t add_sat(std::int32_t a, std::int32_t b) {
-  return saturate_to_int32(std::int64_t{a} + std::int64_t{b});
+  std::int32_t sum = 0;
+  if (__builtin_add_overflow(a, b, &sum)) {
+    return b < 0 ? INT32_MIN : INT32_MAX;
+  }
+  return sum;
 }
 constexpr std::int32_t sub_sat(std::int32_t a, std::int32_t b) {
-  return saturate_to_int32(std::int64_t{a} - std::int64_t{b});
+  std::int32_t difference = 0;
+  if (__builtin_sub_overflow(a, b, &difference)) {
+    return b > 0 ? INT32_MIN : INT32_MAX;
+  }
+  return difference;
 }
 
 // A scalar gain in the same scheme: y = x·value >> shift.
