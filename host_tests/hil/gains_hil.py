@@ -50,6 +50,12 @@ def start_fw():
     drive.gains.timeout_s = 5.0
     drive.wait_heartbeat()
     drive.params.write("command_timeout_ms", 500)  # the commander shares UML's one CPU
+    # Its real-time tick shares UML's one CPU: when the host stalls UML, a tick
+    # is charged the stall (CI's run of 4b773e7 latched tick_overrun before the
+    # first enable). Late ticks are expected here, not a fault to test; one
+    # latched before this write is cleared.
+    drive.params.write("overrun_trip_count", 1000)
+    drive.fault_reset()
 
 
 def stop_fw():
