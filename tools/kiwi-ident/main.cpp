@@ -123,8 +123,7 @@ void print_electrical(const ident::Identification& identification) {
 }
 
 // One line per encoder: the figure with its 95 % interval, or why there is none.
-void print_counts(const ident::CommissioningReport& report) {
-  const ident::CommissioningSettings settings;
+void print_counts(const ident::CommissioningReport& report, const ident::CommissioningSettings& settings) {
   std::printf(
       "  counts per wheel revolution (95 %% interval of the regression on the back-EMF, which goes through "
       "the data sheet's k_e: its error, up to ±%.0f %%, scales the figure too):\n",
@@ -145,10 +144,13 @@ void print_counts(const ident::CommissioningReport& report) {
   }
 }
 
-int report_wiring(const ident::CommissioningReport& report) {
+// The wiring check of the capture's commissioning phase, printed; 0 when the wiring is as expected.
+int report_wiring(const ident::Capture& capture, const model::Parameters& base) {
+  const ident::CommissioningSettings settings;
+  const ident::CommissioningReport report = ident::analyse_commissioning(capture, base, settings);
   if (report.wiring_ok()) {
     std::printf("commissioning: wiring as expected\n");
-    print_counts(report);
+    print_counts(report, settings);
     return 0;
   }
   std::printf("commissioning: %zu wiring fault(s), fix before identifying:\n", report.findings.size());
@@ -278,14 +280,12 @@ int run_main(int argc, char** argv) {
     const ident::Capture capture = ident::load_capture(capture_path);
     if (commission->parsed()) {
       const model::Parameters base = model::load_parameters(base_path);
-      return report_wiring(ident::analyse_commissioning(capture, base, ident::CommissioningSettings{}));
+      return report_wiring(capture, base);
     }
     if (fit->parsed()) {
       const model::Parameters base = model::load_parameters(base_path);
       if (capture.has_phase(ident::Phase::commissioning)) {
-        if (const int status =
-                report_wiring(ident::analyse_commissioning(capture, base, ident::CommissioningSettings{}));
-            status != 0) {
+        if (const int status = report_wiring(capture, base); status != 0) {
           std::printf("fit: not run, nothing written\n");
           return status;
         }
