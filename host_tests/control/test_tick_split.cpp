@@ -6,7 +6,6 @@
 #include "eigen_checks.hpp"
 #include "kiwi/control/drive_controller.hpp"
 #include "kiwi/control/fixed_point_design.hpp"
-#include "kiwi/control/plant_simulator.hpp"
 
 namespace {
 
@@ -25,34 +24,6 @@ bool same_output(const Out& a, const Out& b) {
          a.voltage_saturated == b.voltage_saturated;
 }
 
-bool same_fixed_output(const kiwi::control::FixedControlOutput& a,
-                       const kiwi::control::FixedControlOutput& b) {
-  return a.voltage == b.voltage && a.estimated_wheel_speed == b.estimated_wheel_speed &&
-         a.estimated_current == b.estimated_current && a.angle_innovation == b.angle_innovation &&
-         a.voltage_saturated == b.voltage_saturated;
-}
-
-// Drives a double controller on the plant; every controller under test sees the same inputs.
-// A saturating twist so the limiter and the frozen integrators are exercised too;
-// every third tick without currents so both observer gains run.
-template <typename Check>
-void run_shared_inputs(Check&& check) {
-  const auto& p = kiwi::test::realistic_parameters();
-  const auto& g = kiwi::test::realistic_gains_20khz();
-  kiwi::control::DriveController<double> driver(g.mimo);
-  kiwi::control::PlantSimulator<double> plant(p, g.mimo.ts_s);
-  driver.set_twist_command(Eigen::Vector3d(1.5, 0.0, 6.0));
-  for (int k = 0; k < 4000; ++k) {
-    const Eigen::Vector3d increment = plant.take_angle_increment_rad();
-    const bool currents_valid = k % 3 != 0;
-    const auto out =
-        driver.step({increment, plant.measured_currents_a(), currents_valid, plant.bus_voltage_v()});
-    check(increment, plant.measured_currents_a(), currents_valid, plant.bus_voltage_v());
-    plant.set_voltages(out.voltage_v);
-    plant.advance();
-  }
-}
-
 template <typename Scalar>
 void check_split_is_step() {
   const auto gains = kiwi::control::cast_gains<Scalar>(kiwi::test::realistic_gains_20khz());
@@ -62,7 +33,7 @@ void check_split_is_step() {
   whole.set_twist_command(twist);
   split.set_twist_command(twist);
   int mismatches = 0;
-  run_shared_inputs(
+  kiwi::test::run_shared_inputs(
       [&](const Eigen::Vector3d& increment, const Eigen::Vector3d& current, bool valid, double bus) {
         const typename kiwi::control::DriveController<Scalar>::Input in{
             increment.cast<Scalar>(), current.cast<Scalar>(), valid, static_cast<Scalar>(bus)};
@@ -96,13 +67,13 @@ TEST(TickSplit, ObserveThenControlIsStepInFixedPoint) {
   whole.set_twist_command(twist);
   split.set_twist_command(twist);
   int mismatches = 0;
-  run_shared_inputs(
+  kiwi::test::run_shared_inputs(
       [&](const Eigen::Vector3d& increment, const Eigen::Vector3d& current, bool valid, double bus) {
         const auto in = kiwi::control::to_fixed_input(f.format, increment, current, valid, bus);
         const auto a = whole.step(in);
         split.observe(in);
         const auto b = split.control();
-        mismatches += same_fixed_output(a, b) ? 0 : 1;
+        mismatches += kiwi::test::same_fixed_output(a, b) ? 0 : 1;
       });
   LONGS_EQUAL(0, mismatches);
   CHECK(whole.integrator() == split.integrator());

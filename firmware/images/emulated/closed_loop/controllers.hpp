@@ -12,7 +12,6 @@
 
 namespace kiwi::closed_loop {
 
-namespace scenario_gains = control::gains::ethon_realistic_20khz;
 static_assert(scenario_gains::kControlPeriodS > kTickPeriodUs * 1e-6 - 1e-12 &&
                   scenario_gains::kControlPeriodS < kTickPeriodUs * 1e-6 + 1e-12,
               "the gain set is designed for the scenario's tick");
@@ -22,7 +21,7 @@ inline control::DriveController<float> make_float_controller() {
 }
 
 inline FixedPointFirmwareController make_fixed_controller() {
-  return FixedPointFirmwareController(scenario_gains::kFixed);
+  return FixedPointFirmwareController();
 }
 
 }  // namespace kiwi::closed_loop

@@ -9,16 +9,23 @@
 
 #include "kiwi/control/fixed_point_adapter.hpp"
 #include "kiwi/control/fixed_point_controller.hpp"
+#include "kiwi/control/gains/ethon_realistic_20khz.hpp"
 #include "kiwi/hal/timing.hpp"
 
 namespace kiwi::closed_loop {
 
-[[gnu::noinline]] inline void fixed_point_observe(control::FixedPointDriveController& controller,
+namespace scenario_gains = control::gains::ethon_realistic_20khz;
+
+// The image's gains are built in, so the compiler folds them into the tick.
+using ImageFixedPointController =
+    control::BasicFixedPointDriveController<control::BuiltInFixedGains<scenario_gains::kFixed>>;
+
+[[gnu::noinline]] inline void fixed_point_observe(ImageFixedPointController& controller,
                                                   const control::FixedControlInput& in) {
   controller.observe(in);
 }
 [[gnu::noinline]] inline control::FixedControlOutput fixed_point_control(
-    control::FixedPointDriveController& controller) {
+    ImageFixedPointController& controller) {
   return controller.control();
 }
 
@@ -30,8 +37,6 @@ class CountedFixedPointCore {
   using Output = control::FixedControlOutput;
   using Twist = control::FixedVector;
   static constexpr std::uint32_t kClockReadsPerStep = 4;
-
-  explicit CountedFixedPointCore(const control::FixedGains& gains) : controller_(gains) {}
 
   void reset() { controller_.reset(); }
   void set_twist_command(const Twist& twist) { controller_.set_twist_command(twist); }
@@ -48,13 +53,14 @@ class CountedFixedPointCore {
   }
 
   void measure_with(const hal::MonotonicClock& clock) { clock_ = &clock; }
+  [[nodiscard]] const control::FixedGains& gains() const { return controller_.gains(); }
   [[nodiscard]] std::uint32_t last_observe() const { return last_observe_; }
   [[nodiscard]] std::uint32_t last_control() const { return last_control_; }
 
  private:
   [[nodiscard]] std::uint32_t read_clock() const { return clock_ != nullptr ? clock_->cycle_count() : 0U; }
 
-  control::FixedPointDriveController controller_;
+  ImageFixedPointController controller_;
   const hal::MonotonicClock* clock_ = nullptr;
   std::uint32_t last_observe_ = 0;
   std::uint32_t last_control_ = 0;

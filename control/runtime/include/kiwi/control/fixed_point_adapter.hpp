@@ -165,11 +165,13 @@ class FixedPointAdapter {
   using Input = ControlInput<Scalar>;
   using Output = ControlOutput<Scalar>;
 
-  explicit FixedPointAdapter(const FixedGains& gains) : core_(gains), format_(gains.format) {}
+  explicit FixedPointAdapter(const FixedGains& gains) : core_(gains) {}
+  // A core whose gains are built into the image (BuiltInFixedGains).
+  FixedPointAdapter() = default;
 
   void reset() { core_.reset(); }
   void set_twist_command(const Vector& twist) {
-    core_.set_twist_command(fixed::to_q(twist, format_.twist_bits));
+    core_.set_twist_command(fixed::to_q(twist, format().twist_bits));
   }
 
   Output step(const Input& in) {
@@ -177,16 +179,16 @@ class FixedPointAdapter {
     return control();
   }
   // The two halves of the tick, as in the controller.
-  void observe(const Input& in) { core_.observe(to_fixed_input(format_, in)); }
-  Output control() { return from_fixed_output<Scalar>(format_, core_.control()); }
+  void observe(const Input& in) { core_.observe(to_fixed_input(format(), in)); }
+  Output control() { return from_fixed_output<Scalar>(format(), core_.control()); }
 
   [[nodiscard]] Core& core() { return core_; }
   [[nodiscard]] const Core& core() const { return core_; }
-  [[nodiscard]] const FixedFormat& format() const { return format_; }
+  // The core's: a constant for gains built into the image.
+  [[nodiscard]] const FixedFormat& format() const { return core_.gains().format; }
 
  private:
   Core core_;
-  FixedFormat format_;
 };
 
 }  // namespace kiwi::control

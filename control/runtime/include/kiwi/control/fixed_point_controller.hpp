@@ -139,14 +139,35 @@ inline FixedVector scale(const FixedVector& v, std::int32_t num, std::int32_t de
 
 }  // namespace fixed
 
-class FixedPointDriveController {
+// Where the integer controller's gains live. A copy made at run time (sets
+// built from a parameter file, the host's tests), or a constexpr set built
+// into the image: then every entry, row shift and format is a constant the
+// compiler folds into the tick (a 64-bit shift by a constant is three
+// instructions on the M3, by a run-time amount a branch and some ten more).
+class RunTimeFixedGains {
+ public:
+  // Implicit, so a controller is still made from a FixedGains.
+  RunTimeFixedGains(const FixedGains& gains) : gains_(gains) {}
+  [[nodiscard]] const FixedGains& get() const { return gains_; }
+
+ private:
+  FixedGains gains_;
+};
+
+template <const FixedGains& Gains>
+struct BuiltInFixedGains {
+  [[nodiscard]] static constexpr const FixedGains& get() { return Gains; }
+};
+
+template <typename GainSource = RunTimeFixedGains>
+class BasicFixedPointDriveController {
  public:
   using Input = FixedControlInput;
   using Output = FixedControlOutput;
   using Twist = FixedVector;  // ξ̇, η̇ m/s and ω rad/s, FixedFormat::twist_bits
   using Gains = FixedGains;
 
-  explicit FixedPointDriveController(const FixedGains& gains) : g_(gains) { reset(); }
+  explicit BasicFixedPointDriveController(GainSource gains = GainSource{}) : source_(gains) { reset(); }
 
   void reset() {
     angle_error_ = {};
@@ -164,16 +185,16 @@ class FixedPointDriveController {
   }
 
   void set_twist_command(const Twist& twist) {
-    FixedVector weighted{twist[0], twist[1], g_.weighted_from_rad_s.apply(twist[2])};
+    FixedVector weighted{twist[0], twist[1], g().weighted_from_rad_s.apply(twist[2])};
     FixedVector wheels;
-    g_.wheel_speeds_from_twist.apply(weighted.data(), wheels.data());
+    g().wheel_speeds_from_twist.apply(weighted.data(), wheels.data());
     std::int32_t fastest = 0;
     for (const auto w : wheels) {
       fastest = w > fastest ? w : (-w > fastest ? -w : fastest);
     }
     // fastest > 0 as well: a gain set with a negative limit must not divide by zero.
-    command_ = fastest > g_.wheel_speed_limit && fastest > 0
-                   ? fixed::scale(weighted, g_.wheel_speed_limit, fastest)
+    command_ = fastest > g().wheel_speed_limit && fastest > 0
+                   ? fixed::scale(weighted, g().wheel_speed_limit, fastest)
                    : weighted;
   }
 
@@ -200,9 +221,9 @@ class FixedPointDriveController {
       model_in[6 + k] = last_voltage_[k];
     }
     std::array<std::int32_t, 6> predicted{};
-    g_.predict.apply(model_in.data(), predicted.data());
+    g().predict.apply(model_in.data(), predicted.data());
     FixedVector predicted_increment;
-    g_.predict_angle.apply(model_in.data(), predicted_increment.data());
+    g().predict_angle.apply(model_in.data(), predicted_increment.data());
     FixedVector predicted_error;
     std::array<std::int32_t, 6> innovation{};
     for (std::size_t k = 0; k < 3; ++k) {
@@ -213,9 +234,9 @@ class FixedPointDriveController {
     }
     std::array<std::int32_t, 9> correction{};
     if (in.currents_valid) {
-      g_.observer_gain.apply(innovation.data(), correction.data());
+      g().observer_gain.apply(innovation.data(), correction.data());
     } else {
-      g_.observer_gain_angles.apply(innovation.data(), correction.data());
+      g().observer_gain_angles.apply(innovation.data(), correction.data());
     }
     for (std::size_t k = 0; k < 3; ++k) {
       angle_error_[k] = add_sat(predicted_error[k], correction[k]);
@@ -239,41 +260,41 @@ class FixedPointDriveController {
     // --- reference and feedforward.
     shape();
     std::array<std::int32_t, 8> ref_in{};
-    g_.wheel_speeds_from_twist.apply(twist_.data(), ref_in.data());  // ω_r
-    g_.wheel_accels_from_twist.apply(accel_.data(), ref_in.data() + 3);
+    g().wheel_speeds_from_twist.apply(twist_.data(), ref_in.data());  // ω_r
+    g().wheel_accels_from_twist.apply(accel_.data(), ref_in.data() + 3);
     if (rotating_frame_feedforward_) {  // else the force inputs stay 0
       // F = m·ω×v from the estimated twist (see DriveController), ω·l weighted:
       // (−(ωl)·v_η, (ωl)·v_ξ)·m/l.
       FixedVector twist;
-      g_.twist_from_wheel_speeds.apply(dynamics_.data(), twist.data());
-      ref_in[6] = g_.force_from_twist_product.apply(
-          fixed::saturate_to_int32(-(std::int64_t{twist[2]} * twist[1]) >> g_.format.twist_bits));
-      ref_in[7] = g_.force_from_twist_product.apply(
-          fixed::saturate_to_int32((std::int64_t{twist[2]} * twist[0]) >> g_.format.twist_bits));
+      g().twist_from_wheel_speeds.apply(dynamics_.data(), twist.data());
+      ref_in[6] = g().force_from_twist_product.apply(
+          fixed::saturate_to_int32(-(std::int64_t{twist[2]} * twist[1]) >> g().format.twist_bits));
+      ref_in[7] = g().force_from_twist_product.apply(
+          fixed::saturate_to_int32((std::int64_t{twist[2]} * twist[0]) >> g().format.twist_bits));
     }
     FixedVector current_ref;
-    g_.current_ref.apply(ref_in.data(), current_ref.data());
+    g().current_ref.apply(ref_in.data(), current_ref.data());
     std::array<std::int32_t, 6> ff_in{current_ref[0], current_ref[1], current_ref[2],
                                       ref_in[0],      ref_in[1],      ref_in[2]};
     FixedVector voltage_ff;
-    g_.voltage_ff.apply(ff_in.data(), voltage_ff.data());
+    g().voltage_ff.apply(ff_in.data(), voltage_ff.data());
     // R·i_h of the rotating-frame current alone: the force columns of
     // current_ref, then the current columns of voltage_ff.
     FixedVector hold_drive{};
     if (rotating_frame_feedforward_) {
       FixedVector hold_current;
       for (std::size_t r = 0; r < 3; ++r) {
-        const auto& row = g_.current_ref.entry[r];
+        const auto& row = g().current_ref.entry[r];
         const std::int64_t acc = std::int64_t{row[6]} * ref_in[6] + std::int64_t{row[7]} * ref_in[7];
-        hold_current[r] = fixed::round_shift_to_int32(acc, g_.current_ref.shift[r]);
+        hold_current[r] = fixed::round_shift_to_int32(acc, g().current_ref.shift[r]);
       }
       for (std::size_t r = 0; r < 3; ++r) {
-        const auto& row = g_.voltage_ff.entry[r];
+        const auto& row = g().voltage_ff.entry[r];
         std::int64_t acc = 0;
         for (std::size_t c = 0; c < 3; ++c) {
           acc += std::int64_t{row[c]} * hold_current[c];
         }
-        hold_drive[r] = fixed::round_shift_to_int32(acc, g_.voltage_ff.shift[r]);
+        hold_drive[r] = fixed::round_shift_to_int32(acc, g().voltage_ff.shift[r]);
       }
     }
 
@@ -287,7 +308,7 @@ class FixedPointDriveController {
     // In 64 bits: far from the command (a step) the demand exceeds the voltage
     // format, and saturating each wheel there would turn its direction.
     std::array<std::int64_t, 3> feedback{};
-    g_.feedback.apply_wide(deviation.data(), feedback.data());
+    g().feedback.apply_wide(deviation.data(), feedback.data());
     std::array<std::int64_t, 3> wide_demand{};
     for (std::size_t k = 0; k < 3; ++k) {
       wide_demand[k] = std::int64_t{voltage_ff[k]} - feedback[k];
@@ -307,13 +328,13 @@ class FixedPointDriveController {
     if (saturation_mode_ == SaturationMode::keep_direction) {
       constexpr std::int64_t kOne = std::int64_t{1} << kUnitBits;
       FixedVector emf;
-      g_.back_emf.apply(dynamics_.data(), emf.data());
+      g().back_emf.apply(dynamics_.data(), emf.data());
       // A hold current beyond the limit is scaled down first.
       std::int64_t hold_scale = kOne;
       for (std::size_t k = 0; k < 3; ++k) {
         const std::int64_t magnitude = hold_drive[k] < 0 ? -std::int64_t{hold_drive[k]} : hold_drive[k];
-        if (((magnitude * hold_scale) >> kUnitBits) > g_.drive_limit[k]) {
-          hold_scale = (std::int64_t{g_.drive_limit[k]} << kUnitBits) / magnitude;
+        if (((magnitude * hold_scale) >> kUnitBits) > g().drive_limit[k]) {
+          hold_scale = (std::int64_t{g().drive_limit[k]} << kUnitBits) / magnitude;
         }
       }
       std::int64_t s = kOne;
@@ -335,7 +356,7 @@ class FixedPointDriveController {
       FixedVector drive;
       for (std::size_t k = 0; k < 3; ++k) {
         drive[k] = static_cast<std::int32_t>(wide_drive[k] >> drive_shift);
-        shrink(hold_drive[k], drive[k], g_.drive_limit[k]);
+        shrink(hold_drive[k], drive[k], g().drive_limit[k]);
         shrink(hold[k], drive[k], bus);
       }
       s = s < 0 ? 0 : s;
@@ -362,11 +383,11 @@ class FixedPointDriveController {
     if (!saturated) {
       for (std::size_t k = 0; k < 3; ++k) {
         const std::int32_t increment =
-            sub_sat(g_.integrator_step.apply_carrying(ref_in[k], integrator_carry_[k]),
-                    g_.integrator_from_angle.apply(measured_increment_[k]));
+            sub_sat(g().integrator_step.apply_carrying(ref_in[k], integrator_carry_[k]),
+                    g().integrator_from_angle.apply(measured_increment_[k]));
         const std::int32_t z = add_sat(integrator_[k], increment);
-        integrator_[k] = z > g_.integrator_limit ? g_.integrator_limit
-                                                 : (z < -g_.integrator_limit ? -g_.integrator_limit : z);
+        integrator_[k] = z > g().integrator_limit ? g().integrator_limit
+                                                  : (z < -g().integrator_limit ? -g().integrator_limit : z);
       }
     }
     return Output{voltage,
@@ -378,12 +399,14 @@ class FixedPointDriveController {
 
   [[nodiscard]] const FixedVector& integrator() const { return integrator_; }
   [[nodiscard]] const FixedVector& weighted_twist_reference() const { return twist_; }
-  [[nodiscard]] const FixedGains& gains() const { return g_; }
+  [[nodiscard]] const FixedGains& gains() const { return source_.get(); }
 
  private:
+  [[nodiscard]] const FixedGains& g() const { return source_.get(); }
+
   // ReferenceShaper::step in integers (weighted twist, so one format fits all three).
   void shape() {
-    if (!g_.shaping) {
+    if (!g().shaping) {
       twist_ = command_;
       accel_ = {};
       return;
@@ -395,9 +418,10 @@ class FixedPointDriveController {
     const std::int32_t distance = fixed::norm3(error);
     FixedVector target{};
     if (distance > 0) {
-      const std::uint64_t braking_sq = static_cast<std::uint64_t>(2 * std::int64_t{g_.jerk_limit} * distance);
+      const std::uint64_t braking_sq =
+          static_cast<std::uint64_t>(2 * std::int64_t{g().jerk_limit} * distance);
       const auto braking = static_cast<std::int32_t>(fixed::isqrt(braking_sq));
-      const std::int32_t magnitude = braking < g_.accel_limit ? braking : g_.accel_limit;
+      const std::int32_t magnitude = braking < g().accel_limit ? braking : g().accel_limit;
       target = fixed::scale(error, magnitude, distance);
     }
     FixedVector change;
@@ -405,13 +429,13 @@ class FixedPointDriveController {
       change[k] = fixed::sub_sat(target[k], accel_[k]);
     }
     const std::int32_t change_norm = fixed::norm3(change);
-    if (change_norm > g_.jerk_per_tick) {
-      change = fixed::scale(change, g_.jerk_per_tick, change_norm);
+    if (change_norm > g().jerk_per_tick) {
+      change = fixed::scale(change, g().jerk_per_tick, change_norm);
     }
     FixedVector step;
     for (std::size_t k = 0; k < 3; ++k) {
       accel_[k] = fixed::add_sat(accel_[k], change[k]);
-      step[k] = g_.twist_step.apply_carrying(accel_[k], twist_carry_[k]);
+      step[k] = g().twist_step.apply_carrying(accel_[k], twist_carry_[k]);
     }
     if (fixed::norm3(step) >= distance) {
       twist_ = command_;
@@ -424,7 +448,7 @@ class FixedPointDriveController {
     }
   }
 
-  FixedGains g_;
+  [[no_unique_address]] GainSource source_;
   FixedVector angle_error_{};
   std::array<std::int32_t, 6> dynamics_{};  // [ω̂ î]
   FixedVector integrator_{};
@@ -442,5 +466,7 @@ class FixedPointDriveController {
   SaturationMode saturation_mode_ = SaturationMode::keep_direction;
   bool rotating_frame_feedforward_ = true;
 };
+
+using FixedPointDriveController = BasicFixedPointDriveController<>;
 
 }  // namespace kiwi::control
