@@ -221,9 +221,9 @@ class BasicFixedPointDriveController {
       model_in[6 + k] = last_voltage_[k];
     }
     std::array<std::int32_t, 6> predicted{};
-    g().predict.apply(model_in.data(), predicted.data());
+    g().predict.apply_dense(model_in.data(), predicted.data());
     FixedVector predicted_increment;
-    g().predict_angle.apply(model_in.data(), predicted_increment.data());
+    g().predict_angle.apply_dense(model_in.data(), predicted_increment.data());
     FixedVector predicted_error;
     std::array<std::int32_t, 6> innovation{};
     for (std::size_t k = 0; k < 3; ++k) {
@@ -234,9 +234,9 @@ class BasicFixedPointDriveController {
     }
     std::array<std::int32_t, 9> correction{};
     if (in.currents_valid) {
-      g().observer_gain.apply(innovation.data(), correction.data());
+      g().observer_gain.apply_dense(innovation.data(), correction.data());
     } else {
-      g().observer_gain_angles.apply(innovation.data(), correction.data());
+      g().observer_gain_angles.apply_dense(innovation.data(), correction.data());
     }
     for (std::size_t k = 0; k < 3; ++k) {
       angle_error_[k] = add_sat(predicted_error[k], correction[k]);
