@@ -35,7 +35,7 @@ Scalar power_of_two(int n) {
 // core without an FPU the float compares, rounding and conversions they
 // replace are library calls. The same results as the arithmetic below, for
 // every float (host_tests: FixedPointAdapter).
-inline std::int32_t float_to_q(float value, int fraction_bits) {
+[[gnu::always_inline]] inline std::int32_t float_to_q(float value, int fraction_bits) {
   const auto bits = std::bit_cast<std::uint32_t>(value);
   const bool negative = (bits >> 31U) != 0U;
   const auto biased = static_cast<int>((bits >> 23U) & 0xFFU);
@@ -64,7 +64,7 @@ inline std::int32_t float_to_q(float value, int fraction_bits) {
   return negative ? -q : q;
 }
 
-inline float float_from_q(std::int32_t raw, int fraction_bits) {
+[[gnu::always_inline]] inline float float_from_q(std::int32_t raw, int fraction_bits) {
   if (raw == 0) {
     return 0.0F;
   }
@@ -97,7 +97,7 @@ inline float float_from_q(std::int32_t raw, int fraction_bits) {
 // and need no double on a float target (soft-float double on the M3 costs far
 // more). Out of range saturates; NaN gives 0.
 template <std::floating_point Scalar>
-std::int32_t to_q(Scalar value, int fraction_bits) {
+[[gnu::always_inline]] inline std::int32_t to_q(Scalar value, int fraction_bits) {
   if constexpr (std::is_same_v<Scalar, float>) {
     return float_to_q(value, fraction_bits);
   } else {
@@ -114,7 +114,7 @@ std::int32_t to_q(Scalar value, int fraction_bits) {
 }
 
 template <std::floating_point Scalar>
-Scalar from_q(std::int32_t raw, int fraction_bits) {
+[[gnu::always_inline]] inline Scalar from_q(std::int32_t raw, int fraction_bits) {
   if constexpr (std::is_same_v<Scalar, float>) {
     return float_from_q(raw, fraction_bits);
   } else {
@@ -123,12 +123,12 @@ Scalar from_q(std::int32_t raw, int fraction_bits) {
 }
 
 template <std::floating_point Scalar>
-FixedVector to_q(const Eigen::Matrix<Scalar, 3, 1>& value, int fraction_bits) {
+[[gnu::always_inline]] inline FixedVector to_q(const Eigen::Matrix<Scalar, 3, 1>& value, int fraction_bits) {
   return {to_q(value(0), fraction_bits), to_q(value(1), fraction_bits), to_q(value(2), fraction_bits)};
 }
 
 template <std::floating_point Scalar>
-Eigen::Matrix<Scalar, 3, 1> from_q(const FixedVector& raw, int fraction_bits) {
+[[gnu::always_inline]] inline Eigen::Matrix<Scalar, 3, 1> from_q(const FixedVector& raw, int fraction_bits) {
   return {from_q<Scalar>(raw[0], fraction_bits), from_q<Scalar>(raw[1], fraction_bits),
           from_q<Scalar>(raw[2], fraction_bits)};
 }
