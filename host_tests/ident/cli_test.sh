@@ -62,6 +62,25 @@ status=0
 grep -q "Coulomb friction comes from its blocks phase" "$work/electrical-validate.txt" \
   || fail "$(cat "$work/electrical-validate.txt")"
 
+# The mechanics fitted with that file's R, L, k_e (the whole procedure on a
+# drive ticking slower than the PWM rate): its values in the file, with their source.
+"$tool" fit "$work/capture.csv" --base "$params" --out "$work/merged.csv" --electrical-from "$work/electrical.csv" \
+  > "$work/merged.txt" || { cat "$work/merged.txt"; fail "fit --electrical-from"; }
+grep -q "^R, L, k_e: those of $work/electrical.csv" "$work/merged.txt" || fail "$(cat "$work/merged.txt")"
+for name in R_1 L_2 k_m_e_3; do
+  [ "$(grep "^# identified,$name," "$work/merged.csv" | cut -d, -f3-4)" = \
+    "$(grep "^# identified,$name," "$work/electrical.csv" | cut -d, -f3-4)" ] || fail "--electrical-from: $name not the file's"
+done
+grep -q "^# identified,Theta_Sigma_1," "$work/merged.csv" || fail "--electrical-from: Theta_Sigma not identified"
+# A file that is not of the electrical phase alone is refused, with what to do.
+status=0
+"$tool" fit "$work/capture.csv" --base "$params" --out "$work/never.csv" --electrical-from "$work/truth.csv" \
+  > "$work/not-electrical.txt" 2>&1 || status=$?
+[ "$status" -eq 1 ] || fail "--electrical-from a plain parameter file: status $status, wanted 1"
+grep -q "not a file written by kiwi-ident fit --electrical-only" "$work/not-electrical.txt" \
+  || fail "$(cat "$work/not-electrical.txt")"
+[ ! -e "$work/never.csv" ] || fail "a refused fit wrote its file"
+
 # A miswired robot: the fit stops at commissioning, exit 4, nothing written.
 "$tool" simulate --params "$params" --reverse-motor 3 --out "$work/miswired.csv" > /dev/null
 status=0

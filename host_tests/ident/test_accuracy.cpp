@@ -175,3 +175,63 @@ TEST(IdentificationAccuracy, ElectricalPhaseAloneAtThePwmRate) {
   has("\n# Coulomb friction (coulomb_1): not identified");
   CHECK(file.find("# identified,coulomb_") == std::string::npos);
 }
+
+// A drive that ticks slower than the PWM rate (kiwi-fw's 1 kHz) gives no L
+// in the whole procedure. Its electrical phase alone at 20 kHz, written by
+// `fit --electrical-only`, then gives R, L, k_e, and the blocks and floor
+// phases of a 1 kHz run are fitted with them (`fit --electrical-from`).
+TEST(IdentificationAccuracy, MechanicsAtOneKilohertzWithTheElectricalFileOfThePwmRate) {
+  const model::Parameters truth = ident::perturbed_parameters(ident_test::realistic(), 4);
+  const model::Parameters base = ident_test::realistic();
+  const ident::Identification electrical =
+      ident::identify_electrical(electrical_phase_of(truth, 4), base, {});
+  std::istringstream file(ident::format_identified_parameters(electrical, "capture.csv"));
+  const ident::ElectricalConstants constants =
+      ident::parse_electrical_constants(file, "electrical.csv", base);
+
+  ident::ProcedureSettings settings;
+  settings.seed = 4;
+  settings.electrical_period_s = 1e-3;
+  std::vector<ident::PhaseExcitation> phases;
+  for (const auto& phase : ident::procedure_excitations(base, settings)) {
+    if (phase.phase == ident::Phase::blocks || phase.phase == ident::Phase::floor) {
+      phases.push_back(phase);
+    }
+  }
+  const double coulomb_nm = 0.15;
+  const ident::SimulationOutcome run =
+      ident::simulate_procedure(ident_test::robot(truth, coulomb_nm, 4), phases);
+  const ident::Identification id = ident::identify_mechanics(run.capture, base, constants, {});
+  const double viscous_wheel = control::PlantEffects{}.viscous_torque_nm_s_per_rad;
+  for (std::size_t w = 0; w < 3; ++w) {
+    const auto& m = id.model.parameters.motors[w];
+    const auto& e = electrical.motors[w];
+    // As the file states them (six significant digits), standard errors too.
+    DOUBLES_EQUAL(e.resistance_ohm.value, m.resistance_ohm, 1e-5 * m.resistance_ohm);
+    DOUBLES_EQUAL(e.inductance_h.value, m.inductance_h, 1e-5 * m.inductance_h);
+    DOUBLES_EQUAL(e.speed_constant_v_s_per_rad.value, m.speed_constant_v_s_per_rad,
+                  1e-5 * m.speed_constant_v_s_per_rad);
+    DOUBLES_EQUAL(e.inductance_h.standard_error, id.motors[w].inductance_h.standard_error,
+                  1e-5 * e.inductance_h.standard_error);
+    check_within("L", w + 1, m.inductance_h, truth.motors[w].inductance_h, 2.0);
+    check_within("Theta_Sigma", w + 1, m.resultant_inertia_kg_m2, truth.motors[w].resultant_inertia_kg_m2,
+                 5.0);
+    check_within("B_Sigma", w + 1, m.resultant_damping_nm_s_per_rad,
+                 truth.motors[w].resultant_damping_nm_s_per_rad + truth.gear_ratio * viscous_wheel, 5.0);
+    check_within("Coulomb", w + 1, id.motors[w].coulomb_wheel_nm.value, coulomb_nm, 10.0);
+  }
+  check_within("m_r", 0, id.model.parameters.body.mass_kg, truth.body.mass_kg, 5.0);
+  check_within("Theta_z", 0, id.model.parameters.body.yaw_inertia_kg_m2(), truth.body.yaw_inertia_kg_m2(),
+               5.0);
+
+  const std::string whole = ident::format_identified_parameters(id, "whole.csv");
+  const auto has = [&whole](const std::string& text) {
+    CHECK_TEXT(whole.find(text) != std::string::npos, ("no '" + text + "' in\n" + whole).c_str());
+  };
+  has("# R, L and k_e per motor are those of electrical.csv");
+  has("\n# identified,L_2,");
+  has(",H,from electrical.csv (kiwi-ident fit --electrical-only)\n");
+  has("\n# identified,Theta_Sigma_3,");
+  has("\n# identified,coulomb_1,");
+  CHECK(whole.find("# not identified") == std::string::npos);
+}

@@ -1,6 +1,7 @@
 // The fit refuses doubtful data with a reason, rather than return an estimate.
 // Eigen and the standard headers before CppUTest (its leak checker redefines new).
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <sstream>
@@ -11,7 +12,9 @@
 #include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
 #include "kiwi/ident/fit.hpp"
+#include "kiwi/ident/report.hpp"
 #include "kiwi/ident/validation.hpp"
+#include "kiwi/model/parameter_file.hpp"
 #include "misbehaviour.hpp"
 
 using namespace kiwi;
@@ -169,4 +172,59 @@ TEST(Refusal, NrmseIsMatlabCompareFit) {
   // ‖y − ŷ‖ = 1, ‖y − ȳ‖ = √2: 100 (1 − 1/√2)
   DOUBLES_EQUAL(100.0 * (1.0 - 1.0 / std::sqrt(2.0)),
                 ident::nrmse_fit_percent({1.0, 2.0, 3.0}, {1.0, 3.0, 3.0}), 1e-12);
+}
+
+namespace {
+
+// What `fit --electrical-only` writes for an electrical phase at `period_s`.
+std::string electrical_file(double period_s, const model::Parameters& parameters) {
+  ident::Identification id;
+  id.electrical_only = true;
+  id.electrical_period_s = period_s;
+  for (std::size_t w = 0; w < 3; ++w) {
+    id.motors[w].resistance_ohm = {parameters.motors[w].resistance_ohm, 0.01};
+    id.motors[w].inductance_h = {parameters.motors[w].inductance_h, 1e-6};
+    id.motors[w].speed_constant_v_s_per_rad = {parameters.motors[w].speed_constant_v_s_per_rad, 1e-4};
+  }
+  id.model.parameters = parameters;
+  return ident::format_identified_parameters(id, "capture.csv");
+}
+
+std::string electrical_refusal(const std::string& text) {
+  std::istringstream file(text);
+  try {
+    ident::parse_electrical_constants(file, "electrical.csv", ident_test::realistic());
+  } catch (const model::ParameterError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Refusal, TakesTheElectricalFileOfThePwmRate) {
+  STRCMP_EQUAL("", electrical_refusal(electrical_file(50e-6, ident_test::realistic())).c_str());
+}
+
+// At a 1 kHz tick L stays the base file's: such a file has no L to give.
+TEST(Refusal, AnElectricalFileWithoutLNamesItsLineAndThePwmRate) {
+  const std::string text = electrical_file(1e-3, ident_test::realistic());
+  const std::size_t at = text.find("# not identified,L_1,");
+  CHECK(at != std::string::npos);
+  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+  const std::string reason = electrical_refusal(text);
+  STRCMP_CONTAINS(("electrical.csv:" + std::to_string(line) + ":").c_str(), reason.c_str());
+  STRCMP_CONTAINS("L_1 is not identified", reason.c_str());
+  STRCMP_CONTAINS("--tick-us 50", reason.c_str());
+}
+
+TEST(Refusal, AnElectricalFileOfAnotherGearIsNotTaken) {
+  model::Parameters other = ident_test::realistic();
+  other.gear_ratio *= 2.0;
+  STRCMP_CONTAINS("gear ratio", electrical_refusal(electrical_file(50e-6, other)).c_str());
+}
+
+TEST(Refusal, AParameterFileIsNotAnElectricalFile) {
+  STRCMP_CONTAINS("not a file written by kiwi-ident fit --electrical-only",
+                  electrical_refusal(model::format_parameters(ident_test::realistic())).c_str());
 }

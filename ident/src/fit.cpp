@@ -736,6 +736,28 @@ Identification identify(const Capture& capture, const model::Parameters& base, c
   return out;
 }
 
+Identification identify_mechanics(const Capture& capture, const model::Parameters& base,
+                                  const ElectricalConstants& electrical, const FitSettings& settings) {
+  for (Phase phase : {Phase::blocks, Phase::floor}) {
+    if (!capture.has_phase(phase)) {
+      throw Refusal(std::string("the capture has no ") + phase_name(phase) +
+                    " phase: with the electrical constants from a file, record the blocks and floor "
+                    "phases (kiwidrive identify --electrical-from)");
+    }
+  }
+  Identification out;
+  out.electrical_source = electrical.source;
+  for (std::size_t w = 0; w < 3; ++w) {
+    out.motors[w].resistance_ohm = electrical.motors[w].resistance_ohm;
+    out.motors[w].inductance_h = electrical.motors[w].inductance_h;
+    out.motors[w].speed_constant_v_s_per_rad = electrical.motors[w].speed_constant_v_s_per_rad;
+  }
+  fit_blocks(capture.phase(Phase::blocks), base, settings, out);
+  fit_floor(capture.phase(Phase::floor), base, settings, out);
+  make_model(base, out);
+  return out;
+}
+
 Identification identify_electrical(const Capture& capture, const model::Parameters& base,
                                    const FitSettings& settings) {
   if (!capture.has_phase(Phase::electrical)) {

@@ -1,7 +1,10 @@
 #include "kiwi/ident/report.hpp"
 
+#include <array>
 #include <fstream>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "kiwi/ident/capture.hpp"
 #include "kiwi/model/parameter_file.hpp"
@@ -48,8 +51,15 @@ std::string format_identified_parameters(const Identification& identification,
       line(name, e, unit, method);
     }
   };
-  const bool decimated = is_decimated(identification.electrical_period_s);
-  const char* electrical = decimated ? kElectricalQuasiStatic : kElectrical;
+  const bool from_file = !identification.electrical_source.empty();
+  const std::string taken =
+      "from " + identification.electrical_source + " (kiwi-ident fit --electrical-only)";
+  if (from_file) {
+    out << "# R, L and k_e per motor are those of " << identification.electrical_source
+        << "; the blocks and floor phases were fitted with them (kiwi-ident fit --electrical-from).\n";
+  }
+  const bool decimated = !from_file && is_decimated(identification.electrical_period_s);
+  const char* electrical = from_file ? taken.c_str() : (decimated ? kElectricalQuasiStatic : kElectrical);
   for (std::size_t w = 0; w < 3; ++w) {
     const std::string s = "_" + std::to_string(w + 1);
     const auto& m = identification.motors[w];
@@ -83,6 +93,80 @@ std::string format_identified_parameters(const Identification& identification,
   }
   out << model::format_parameters(identification.model.parameters);
   return out.str();
+}
+
+ElectricalConstants parse_electrical_constants(std::istream& input, const std::string& name,
+                                               const model::Parameters& base) {
+  std::stringstream text;
+  text << input.rdbuf();
+  const model::Parameters file = model::parse_parameters(text, name);
+  for (const auto& [what, ours, theirs] :
+       {std::tuple{"gear ratio", base.gear_ratio, file.gear_ratio},
+        std::tuple{"encoder counts per motor revolution", base.electronics.encoder_counts_per_motor_rev,
+                   file.electronics.encoder_counts_per_motor_rev}}) {
+    if (ours != theirs) {
+      throw model::ParameterError(name, 0,
+                                  std::string("its ") + what + " (" + std::to_string(theirs) +
+                                      ") is not the base file's (" + std::to_string(ours) +
+                                      "): identify both with the same base file");
+    }
+  }
+  ElectricalConstants out;
+  out.source = name;
+  std::array<std::array<bool, 3>, 3> found{};  // [motor][R, L, k_e]
+  text.clear();
+  text.seekg(0);
+  std::string line;
+  for (std::size_t number = 1; std::getline(text, line); ++number) {
+    for (std::size_t w = 0; w < 3; ++w) {
+      const std::string s = "_" + std::to_string(w + 1) + ",";
+      if (line.rfind("# not identified,L" + s, 0) == 0) {
+        throw model::ParameterError(name, number,
+                                    "L_" + std::to_string(w + 1) +
+                                        " is not identified (its electrical phase was recorded slower than "
+                                        "the PWM rate): record it with `kiwidrive identify --electrical-only "
+                                        "--tick-us 50` on a drive that ticks at 20 kHz");
+      }
+      auto& motor = out.motors[w];
+      const std::array<std::pair<std::string, Estimate*>, 3> fields{
+          {{"# identified,R" + s, &motor.resistance_ohm},
+           {"# identified,L" + s, &motor.inductance_h},
+           {"# identified,k_m_e" + s, &motor.speed_constant_v_s_per_rad}}};
+      for (std::size_t f = 0; f < fields.size(); ++f) {
+        if (line.rfind(fields[f].first, 0) != 0) {
+          continue;
+        }
+        std::istringstream values(line.substr(fields[f].first.size()));
+        char comma = 0;
+        if (!(values >> fields[f].second->value >> comma >> fields[f].second->standard_error) ||
+            comma != ',') {
+          throw model::ParameterError(name, number,
+                                      "expected VALUE,STANDARD_ERROR after '" + fields[f].first + "'");
+        }
+        found[w][f] = true;
+      }
+    }
+  }
+  for (std::size_t w = 0; w < 3; ++w) {
+    for (std::size_t f = 0; f < 3; ++f) {
+      if (!found[w][f]) {
+        const char* names[] = {"R", "L", "k_m_e"};
+        throw model::ParameterError(name, 0,
+                                    std::string("no '# identified,") + names[f] + "_" +
+                                        std::to_string(w + 1) +
+                                        ",...' line: not a file written by kiwi-ident fit --electrical-only");
+      }
+    }
+  }
+  return out;
+}
+
+ElectricalConstants load_electrical_constants(const std::string& path, const model::Parameters& base) {
+  std::ifstream file(path);
+  if (!file) {
+    throw model::ParameterError(path, 0, "cannot be read");
+  }
+  return parse_electrical_constants(file, path, base);
 }
 
 IdentifiedModel load_identified_model(const std::string& path) {

@@ -225,8 +225,15 @@ int run_main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   fit->add_option("--out", out_path, "Identified parameter file to write")->required();
   bool electrical_only = false;
-  fit->add_flag("--electrical-only", electrical_only,
-                "Fit the electrical phase alone (R, k_e, L at the PWM rate); the rest is the base file's");
+  auto* only_flag = fit->add_flag(
+      "--electrical-only", electrical_only,
+      "Fit the electrical phase alone (R, k_e, L at the PWM rate); the rest is the base file's");
+  std::string electrical_path;
+  fit->add_option("--electrical-from", electrical_path,
+                  "Take R, L, k_e from this file of fit --electrical-only (recorded at the PWM rate) and fit "
+                  "the blocks and floor phases with them")
+      ->check(CLI::ExistingFile)
+      ->excludes(only_flag);
 
   auto* validate = app.add_subcommand("validate", "Replay a held-out phase through identified parameters");
   std::string phase_text = "validation";
@@ -291,9 +298,12 @@ int run_main(int argc, char** argv) {
         }
       }
       const ident::FitSettings settings;
-      const ident::Identification identification = electrical_only
-                                                       ? ident::identify_electrical(capture, base, settings)
-                                                       : ident::identify(capture, base, settings);
+      const ident::Identification identification =
+          electrical_only ? ident::identify_electrical(capture, base, settings)
+          : electrical_path.empty()
+              ? ident::identify(capture, base, settings)
+              : ident::identify_mechanics(capture, base,
+                                          ident::load_electrical_constants(electrical_path, base), settings);
       if (electrical_only) {
         print_electrical(identification);
       } else {
@@ -303,7 +313,9 @@ int run_main(int argc, char** argv) {
         std::printf("regression %-20s %7zu rows, condition number %8.1f\n", r.name.c_str(), r.rows,
                     r.condition_number);
       }
-      if (ident::is_decimated(identification.electrical_period_s)) {
+      if (!identification.electrical_source.empty()) {
+        std::printf("R, L, k_e: those of %s\n", identification.electrical_source.c_str());
+      } else if (ident::is_decimated(identification.electrical_period_s)) {
         std::printf(
             "not identified: L (the base file's): the electrical phase was recorded every %g us, and L "
             "needs the PWM rate (kiwidrive identify --tick-us 50 on a drive that ticks at it)\n",

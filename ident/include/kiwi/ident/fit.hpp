@@ -63,6 +63,13 @@ Identification identify(const Capture& capture, const model::Parameters& base, c
 Identification identify_electrical(const Capture& capture, const model::Parameters& base,
                                    const FitSettings& settings);
 
+// The blocks and floor phases with R, L, k_e given (ElectricalConstants): a
+// drive whose tick is slower than the PWM rate gives no L in the whole
+// procedure, so its electrical phase is recorded alone at the PWM rate
+// first. The capture's electrical phase, if any, is not read.
+Identification identify_mechanics(const Capture& capture, const model::Parameters& base,
+                                  const ElectricalConstants& electrical, const FitSettings& settings);
+
 // Current-sense offsets from a phase's quiet lead-in; throws Refusal without one.
 std::array<double, 3> quiet_offsets(const std::vector<CaptureSample>& samples, const char* phase);
 

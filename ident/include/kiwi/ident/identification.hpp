@@ -54,6 +54,15 @@ struct Identification {
   // Only the electrical phase was fitted (identify_electrical): Θ_Σ, B_Σ and
   // the body are the base file's, the Coulomb friction is not known.
   bool electrical_only = false;
+  // R, L, k_e came from this file (identify_mechanics), not from the capture.
+  std::string electrical_source;
+};
+
+// R, L and k_e per motor with their standard errors, as a file written by
+// `kiwi-ident fit --electrical-only` at the PWM rate states them.
+struct ElectricalConstants {
+  std::array<MotorIdentification, 3> motors{};
+  std::string source;  // the file's name, for the identified file's header
 };
 
 }  // namespace kiwi::ident
