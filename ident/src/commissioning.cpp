@@ -80,6 +80,17 @@ std::array<Span, 3> find_spans(const std::vector<CaptureSample>& samples) {
   return spans;
 }
 
+// One past the last tick of channel c's pulse that runs at tick `from`: the
+// first tick before `limit` at 0 V on c, else `limit`.
+std::size_t pulse_end(const std::vector<CaptureSample>& samples, std::size_t c, std::size_t from,
+                      std::size_t limit) {
+  std::size_t end = from;
+  while (end < limit && samples[end].voltage_v[c] != 0.0) {
+    ++end;
+  }
+  return end;
+}
+
 // Response of encoder j to channel c: counts in the + half minus the − half, halved.
 std::array<std::array<double, 3>, 3> responses(const std::vector<std::array<double, 3>>& increments,
                                                const std::array<Span, 3>& spans) {
@@ -122,10 +133,8 @@ CountsPerRevolution counts_regression(const std::vector<CaptureSample>& samples,
   };
   std::vector<Row> rows;
   for (const std::size_t begin : pulse_begins) {
-    std::size_t end = begin;
-    while (end + 1 < samples.size() && samples[end].voltage_v[c] != 0.0) {
-      ++end;
-    }
+    // At most the last sample: a window's counts come from the sample after its ticks.
+    const std::size_t end = pulse_end(samples, c, begin, samples.size() - 1);
     // From the pulse's third tick: the first two hold the electrical rise,
     // which tick-mean currents do not resolve for L·Δi. Sample m+1 holds
     // tick m's counts and mean current (capture.hpp).
@@ -243,15 +252,13 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
     const auto& motor = nominal.motors[c];
     const double pulse_v = samples[spans[c].positive_begin].voltage_v[c];  // as applied, whatever was asked
     const std::size_t begin = spans[c].positive_begin + 2;
-    std::size_t pulse_end = begin;
-    while (pulse_end < spans[c].negative_begin && samples[pulse_end].voltage_v[c] > 0.0) {
-      ++pulse_end;
-    }
+    // Before negative_begin no voltage on c is negative (find_spans), so 0 V ends the + pulse.
+    const std::size_t end = pulse_end(samples, c, begin, spans[c].negative_begin);
     double mean_abs = 0.0;
-    for (std::size_t k = begin; k < pulse_end; ++k) {
+    for (std::size_t k = begin; k < end; ++k) {
       mean_abs += std::fabs(samples[k].current_a[c] - offsets[c]);
     }
-    mean_abs /= static_cast<double>(std::max<std::size_t>(1, pulse_end - begin));
+    mean_abs /= static_cast<double>(std::max<std::size_t>(1, end - begin));
     has_current[c] = mean_abs > settings.open_lead_fraction * pulse_v / motor.resistance_ohm;
     if (!has_current[c]) {
       add(WiringFault::open_lead, c,
