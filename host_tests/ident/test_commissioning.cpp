@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -18,16 +19,19 @@ using namespace kiwi;
 namespace {
 
 // Only the commissioning phase: that is all the check reads. The pulses are
-// the procedure's default (6 V, on the floor); `base` is the user's parameter file.
-ident::CommissioningReport commission(const model::Parameters& truth, const hil::WiringFaults& faults,
-                                      const model::Parameters& base = ident_test::realistic()) {
-  ident::SimulatedRobot robot{truth, hil::realistic_effects(3), faults};
-  const ident::ProcedureSettings settings;
-  auto phases = ident::procedure_excitations(ident_test::realistic(), settings);
+// the procedure's default (6 V, on the floor).
+ident::Capture commissioning_capture(const ident::SimulatedRobot& robot) {
+  auto phases = ident::procedure_excitations(ident_test::realistic(), ident::ProcedureSettings{});
   phases.resize(1);
   CHECK(phases[0].phase == ident::Phase::commissioning);
-  const auto run = ident::simulate_procedure(robot, phases);
-  return ident::analyse_commissioning(run.capture, base, settings.commissioning);
+  return ident::simulate_procedure(robot, phases).capture;
+}
+
+// `base` is the user's parameter file.
+ident::CommissioningReport commission(const model::Parameters& truth, const hil::WiringFaults& faults,
+                                      const model::Parameters& base = ident_test::realistic()) {
+  const ident::Capture capture = commissioning_capture({truth, hil::realistic_effects(3), faults});
+  return ident::analyse_commissioning(capture, base, ident::ProcedureSettings{}.commissioning);
 }
 
 std::string all(const ident::CommissioningReport& report) {
@@ -169,5 +173,49 @@ TEST(Commissioning, FindsNoCountsMismatchWhenTheSpeedConstantIsOffByAsMuchAsTheD
     for (std::size_t j = 0; j < 3; ++j) {
       CHECK_TEXT(!report.has(ident::WiringFault::counts_mismatch, j), all(report).c_str());
     }
+  }
+}
+
+// The capture with every pulse's voltage replaced by what p's voltage equation
+// gives for the recorded current and counts, paired as capture.hpp says
+// (sample m+1 holds tick m's counts and mean current). The wheel's speed is
+// smooth, so a one-tick shift fits a realistic capture almost as well (it
+// moves the counts by under 0.5 %, inside their interval); here it leaves each
+// tick's encoder quantisation unexplained, and only the right pairing is exact.
+ident::Capture obeying_the_voltage_equation_tick_by_tick(ident::Capture capture, const model::Parameters& p) {
+  std::vector<ident::CaptureSample>& s = capture.samples;
+  const double counts_per_rad = p.encoder_counts_per_wheel_rev() / (2.0 * std::numbers::pi);
+  for (std::size_t m = 0; m + 1 < s.size(); ++m) {
+    const double period_s = s[m].period_s;
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (s[m].voltage_v[c] == 0.0) {
+        continue;
+      }
+      const model::DriveBlock& motor = p.motors[c];
+      const double current_a = s[m + 1].current_a[c];
+      const double speed_rad_s = s[m + 1].encoder_increment[c] / counts_per_rad / period_s;
+      s[m].voltage_v[c] = motor.resistance_ohm * current_a +
+                          motor.inductance_h * (current_a - s[m].current_a[c]) / period_s +
+                          motor.speed_constant_v_s_per_rad / p.gear_ratio * speed_rad_s;
+    }
+  }
+  return capture;
+}
+
+TEST(Commissioning, CountsPerWheelRevPairEachTicksVoltageWithTheCountsAndCurrentOfThatTick) {
+  const model::Parameters p = ident_test::realistic();
+  // No noise: only the encoder's quantisation, which the one-tick shift cannot explain.
+  const ident::Capture capture =
+      obeying_the_voltage_equation_tick_by_tick(commissioning_capture({p, control::PlantEffects{}, {}}), p);
+  const auto report = ident::analyse_commissioning(capture, p, ident::ProcedureSettings{}.commissioning);
+  CHECK_TEXT(report.wiring_ok(), all(report).c_str());
+  // Exact but for rounding (1e-15 of it); a tick's shift of counts, current or both is off by 3e-4 or more.
+  const double tolerance = 1e-6 * p.encoder_counts_per_wheel_rev();
+  for (std::size_t j = 0; j < 3; ++j) {
+    const ident::CountsPerRevolution& counts = report.counts_per_wheel_rev[j];
+    const std::string what = "encoder " + std::to_string(j + 1) + ": " + std::to_string(counts.value) +
+                             " ± " + std::to_string(counts.uncertainty);
+    DOUBLES_EQUAL_TEXT(p.encoder_counts_per_wheel_rev(), counts.value, tolerance, what.c_str());
+    CHECK_TEXT(counts.uncertainty <= tolerance, what.c_str());
   }
 }
