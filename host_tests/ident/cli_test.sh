@@ -86,4 +86,12 @@ status=0
 [ "$status" -eq 3 ] || fail "slipping fit: status $status, wanted 3"
 grep -q "refused: floor phase, wheel 1: .*the wheel slipped" "$work/slipping.txt" || fail "$(cat "$work/slipping.txt")"
 [ ! -e "$work/never.csv" ] || fail "a refused fit wrote its file"
+# What an electrical phase at a tick period identifies, as kiwidrive identify asks before its
+# first run: L at the PWM rate (50 us), not at kiwi-fw's default 1 ms.
+"$tool" identifiable --electrical-period-us 50 > "$work/identifiable.txt" || fail "identifiable at 50 us"
+grep -q "^an electrical phase recorded every 50 us identifies R, L and k_e$" "$work/identifiable.txt" \
+  || fail "$(cat "$work/identifiable.txt")"
+"$tool" identifiable --electrical-period-us 1000 > "$work/identifiable.txt" || fail "identifiable at 1000 us"
+grep -q "^an electrical phase recorded every 1000 us identifies R and k_e; L stays the base file's: it needs the PWM rate" \
+  "$work/identifiable.txt" || fail "$(cat "$work/identifiable.txt")"
 echo "kiwi-ident CLI: all checks passed"

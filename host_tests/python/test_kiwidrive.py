@@ -587,12 +587,14 @@ class Identify(WithFake):
         self.assertEqual(0, self.procedure(electrical_only=True).run())
         self.assertEqual(["pulses", "steps", "prbs"], [e[0] for e in self.fake.excitations])
         self.assertEqual(["commissioning", "electrical"], self.phases_in_capture())
-        self.assertEqual(["commission", "fit"], self.ident_calls)  # no held-out floor motion to validate
-        self.assertIn("--electrical-only", self.ident_commands[1])
+        self.assertEqual(["identifiable", "commission", "fit"], self.ident_calls)  # no held-out floor motion
+        self.assertIn("--electrical-only", self.ident_commands[2])
         self.assertEqual(2, len(self.prompts))  # floor for commissioning, then lifted
         text = "\n".join(self.log)
         self.assertIn("validation: not run", text)
-        self.assertIn("L stays the base file's too", text)  # the default 1 ms tick is no PWM rate
+        # kiwi-ident, not this module, says whether the default 1 ms tick gives L; its answer is relayed
+        self.assertEqual(["kiwi-ident", "identifiable", "--electrical-period-us", "1000"], self.ident_commands[0])
+        self.assertIn("identifiable: fine", text)
         self.assertIn("take the base file's inertias", text)
         self.assertTrue((self.work / "identified.csv").exists())
 
@@ -603,11 +605,17 @@ class Identify(WithFake):
         # 1.8 s of electrical runs in a buffer of 1.09 s at 50 us
         self.assertEqual(1800, sum(r.duration_ms for _, r in runs if r.phase == "electrical"))
 
+    def test_electrical_only_with_a_kiwi_ident_that_cannot_say_what_it_identifies_runs_nothing(self):
+        self.answers["identifiable"] = (109, "The following argument was not expected: identifiable")
+        with self.assertRaisesRegex(self.identify.IdentifyError, "identifiable failed.*rebuild.*nothing run"):
+            self.procedure(electrical_only=True, yes=True).run()
+        self.assertEqual([], self.fake.excitations)
+
     def test_a_commissioned_robot_can_skip_the_wiring_check(self):
         self.assertEqual(0, self.procedure(electrical_only=True, skip_commissioning=True).run())
         self.assertEqual(["steps", "prbs"], [e[0] for e in self.fake.excitations])
         self.assertEqual(["electrical"], self.phases_in_capture())
-        self.assertEqual(["fit"], self.ident_calls)
+        self.assertEqual(["identifiable", "fit"], self.ident_calls)
         self.assertEqual(1, len(self.prompts))  # lifted only
         self.assertIn("does not check the wiring", "\n".join(self.log))
 

@@ -6,6 +6,7 @@
 //   kiwi-ident commission CAPTURE.csv --base NOMINAL.csv
 //   kiwi-ident fit CAPTURE.csv --base NOMINAL.csv --out PARAMS.csv [--electrical-only]
 //   kiwi-ident validate CAPTURE.csv --params PARAMS.csv [--phase validation] [--plot-dir DIR]
+//   kiwi-ident identifiable --electrical-period-us US
 //
 // Exit status: 0 done, 1 I/O or file error, 2 usage, 3 fit refused or
 // validation below its threshold, 4 wiring faults found (nothing identified).
@@ -241,6 +242,14 @@ int run_main(int argc, char** argv) {
   validate->add_option("--plot-dir", plot_dir, "Write measured-vs-predicted PNGs here");
   validate->add_option("--threshold", threshold, "Lowest acceptable fit per output [%]");
 
+  // kiwidrive identify asks this before its first run, so that only is_decimated decides it.
+  auto* identifiable =
+      app.add_subcommand("identifiable", "Say what an electrical phase recorded at this period identifies");
+  double electrical_period_us = 0.0;
+  identifiable->add_option("--electrical-period-us", electrical_period_us, "Its sample period [us]")
+      ->required()
+      ->check(CLI::PositiveNumber);
+
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -275,6 +284,18 @@ int run_main(int argc, char** argv) {
           "simulate: %zu samples, %.1f s of motion, peak current %.2f A, floor excursion %.3f m / %.3f rad\n",
           capture.samples.size(), outcome.motion_time_s, outcome.peak_current_a,
           outcome.floor_extent.max_distance_m, outcome.floor_extent.max_heading_rad);
+      return 0;
+    }
+    if (identifiable->parsed()) {
+      if (ident::is_decimated(electrical_period_us * 1e-6)) {
+        std::printf(
+            "an electrical phase recorded every %g us identifies R and k_e; L stays the base file's: "
+            "it needs the PWM rate (kiwidrive identify --tick-us 50 on a drive that ticks at it)\n",
+            electrical_period_us);
+      } else {
+        std::printf("an electrical phase recorded every %g us identifies R, L and k_e\n",
+                    electrical_period_us);
+      }
       return 0;
     }
     const ident::Capture capture = ident::load_capture(capture_path);

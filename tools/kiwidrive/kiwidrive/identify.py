@@ -278,11 +278,14 @@ class Procedure:
         if self.s.skip_commissioning:
             self.say("commissioning skipped (--skip-commissioning): this run does not check the wiring")
         if self.s.electrical_only:
-            pwm_rate = self.s.tick_us <= 75.0  # kiwi-ident's is_decimated: over 1.5 PWM periods
-            self.say("electrical phase only (--electrical-only): R, k_e" + (", L" if pwm_rate else "")
-                     + " per motor; every other value stays the base file's"
-                     + ("" if pwm_rate else f". At a {self.s.tick_us:g} us tick L stays the base file's too: "
-                        "it needs the PWM rate (--tick-us 50 on a drive that ticks at it)"))
+            self.say("electrical phase only (--electrical-only): per motor what kiwi-ident says below; every "
+                     "other value stays the base file's")
+            # Whether L is identifiable at this period is kiwi-ident's to say (its is_decimated).
+            period_us = next(self.s.tick_us * r.ticks_per_sample for _, r in runs if r.phase == "electrical")
+            status = self.ident("identifiable", "--electrical-period-us", f"{period_us:g}")
+            if status != 0:
+                raise IdentifyError(f"kiwi-ident identifiable failed (exit {status}, above): rebuild "
+                                    f"{self.s.kiwi_ident} from this checkout; nothing run")
         for index, (placement, run) in enumerate(runs):
             self.place(placement)
             self.record(run, first=index == 0)
