@@ -237,10 +237,12 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   IdentifiedModel nominal_model{nominal, {0.0, 0.0, 0.0}};
   const Prediction prediction = predict(nominal_model, voltages, period, false);
   const double counts_per_rad = nominal.encoder_counts_per_wheel_rev() / (2.0 * kPi);
+  // Both indexed by sample: sample k holds tick k−1's counts, and the
+  // prediction's mean speed at k is over that same tick.
   std::vector<std::array<double, 3>> expected_increments(samples.size());
-  for (std::size_t k = 0; k + 1 < samples.size(); ++k) {
+  for (std::size_t k = 0; k < samples.size(); ++k) {
     for (std::size_t j = 0; j < 3; ++j) {
-      expected_increments[k][j] = prediction.mean_speed_rad_s[k + 1][j] * period * counts_per_rad;
+      expected_increments[k][j] = prediction.mean_speed_rad_s[k][j] * period * counts_per_rad;
     }
   }
   const auto e = responses(measured, spans);
