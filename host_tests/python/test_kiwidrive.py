@@ -611,6 +611,24 @@ class Identify(WithFake):
             self.procedure(electrical_only=True, yes=True).run()
         self.assertEqual([], self.fake.excitations)
 
+    def test_electrical_from_a_file_records_no_electrical_run_and_fits_with_the_file(self):
+        electrical = self.work / "electrical.csv"
+        electrical.write_text("# identified,L_1,0.0002,1e-06,H,...\n")
+        self.assertEqual(0, self.procedure(electrical_from=str(electrical), yes=True).run())
+        self.assertEqual(["pulses", "steps", "motion", "motion", "motion", "motion"],
+                         [e[0] for e in self.fake.excitations])
+        self.assertEqual(["commissioning", "blocks", "floor", "validation"], self.phases_in_capture())
+        self.assertEqual(["commission", "fit", "validate"], self.ident_calls)
+        fit = self.ident_commands[1]
+        self.assertEqual(str(electrical), fit[fit.index("--electrical-from") + 1])
+        self.assertNotIn("--electrical-only", fit)
+        self.assertIn("no electrical runs", "\n".join(self.log))
+
+    def test_electrical_from_a_missing_file_runs_nothing(self):
+        with self.assertRaisesRegex(self.identify.IdentifyError, "no such file.*--electrical-only.*nothing run"):
+            self.procedure(electrical_from=str(self.work / "none.csv"), yes=True).run()
+        self.assertEqual([], self.fake.excitations)
+
     def test_a_commissioned_robot_can_skip_the_wiring_check(self):
         self.assertEqual(0, self.procedure(electrical_only=True, skip_commissioning=True).run())
         self.assertEqual(["steps", "prbs"], [e[0] for e in self.fake.excitations])

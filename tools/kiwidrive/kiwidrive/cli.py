@@ -324,6 +324,10 @@ def parser():
     p.add_argument("--electrical-only", action="store_true",
                    help="commissioning, then the electrical runs only (wheels lifted): R, k_e and, at the PWM "
                         "rate (--tick-us 50), L per motor; every other value is the base file's; no validation")
+    p.add_argument("--electrical-from", metavar="CSV",
+                   help="leave the electrical runs out and fit the blocks and floor phases with the R, L, k_e of "
+                        "this file of --electrical-only (recorded at the PWM rate): for a drive whose tick is "
+                        "slower than it, which gives no L")
     p.add_argument("--skip-commissioning", action="store_true",
                    help="leave the wiring check out: only for a robot already commissioned (an earlier identify "
                         "found its wiring as expected and nothing was rewired since)")

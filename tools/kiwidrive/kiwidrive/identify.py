@@ -17,8 +17,10 @@ phase recorded slower than the PWM rate leaves L at the base file's value
 
 `electrical_only` stops after the electrical phase (R, L, k_e; at a 50 us
 tick its runs are at the PWM rate, the only rate that gives L) and fits it
-alone; `skip_commissioning` leaves the wiring check out, for a robot already
-commissioned.
+alone; `electrical_from` leaves the electrical phase out and fits the rest
+with the R, L, k_e of such a file (a drive ticking slower than the PWM rate
+gives no L); `skip_commissioning` leaves the wiring check out, for a robot
+already commissioned.
 """
 
 import math
@@ -94,6 +96,7 @@ class Settings:
     run_wait_s: float = 60.0
     retries: int = 2  # a motion that went beyond its bound runs again at 0.6 x the amplitude
     electrical_only: bool = False  # commissioning and the electrical phase; R, L, k_e only
+    electrical_from: str = ""  # a file of --electrical-only: no electrical runs, its R, L, k_e fitted with
     skip_commissioning: bool = False  # a robot already commissioned: its wiring is not checked again
     log: object = field(default=sys.stdout)
 
@@ -151,7 +154,9 @@ def included(phase, settings):
     """Whether the procedure the settings ask for runs this phase."""
     if phase == "commissioning":
         return not settings.skip_commissioning
-    return phase == "electrical" or not settings.electrical_only
+    if phase == "electrical":
+        return not settings.electrical_from
+    return not settings.electrical_only
 
 
 class Procedure:
@@ -277,6 +282,15 @@ class Procedure:
                  f"(tick {self.s.tick_us:g} us, capture buffer {self.s.capture_samples} samples)")
         if self.s.skip_commissioning:
             self.say("commissioning skipped (--skip-commissioning): this run does not check the wiring")
+        if self.s.electrical_only and self.s.electrical_from:
+            raise IdentifyError("--electrical-only and --electrical-from exclude each other: the first records "
+                                "the electrical phase, the second takes it from a file; nothing run")
+        if self.s.electrical_from:
+            if not os.path.isfile(self.s.electrical_from):
+                raise IdentifyError(f"--electrical-from {self.s.electrical_from}: no such file (write it with "
+                                    "`kiwidrive identify --electrical-only --tick-us 50`); nothing run")
+            self.say(f"electrical phase from {self.s.electrical_from} (--electrical-from): no electrical runs, "
+                     "the blocks and floor phases are fitted with its R, L, k_e")
         if self.s.electrical_only:
             self.say("electrical phase only (--electrical-only): per motor what kiwi-ident says below; every "
                      "other value stays the base file's")
@@ -300,6 +314,8 @@ class Procedure:
         self.say("fit (kiwi-ident fit):")
         candidate = self.s.out + ".candidate"
         only = ["--electrical-only"] if self.s.electrical_only else []
+        if self.s.electrical_from:
+            only = ["--electrical-from", self.s.electrical_from]
         status = self.ident("fit", self.s.capture, "--base", self.s.base, "--out", candidate, *only)
         if status != 0:
             self.remove(candidate)
@@ -345,7 +361,8 @@ def main(args, network, drive):
                         commissioning_v=args.commissioning_v, electrical_v=args.electrical_v,
                         blocks_v=args.blocks_v, floor_v=args.floor_v, turn_v=args.turn_v,
                         time_scale=args.time_scale, yes=args.yes, setup_command=args.setup_command or "",
-                        electrical_only=args.electrical_only, skip_commissioning=args.skip_commissioning)
+                        electrical_only=args.electrical_only, electrical_from=args.electrical_from or "",
+                        skip_commissioning=args.skip_commissioning)
     procedure = Procedure(drive, settings)
     try:
         return procedure.run()
