@@ -138,19 +138,23 @@ struct FixedMatrix {
   // the compiler, which drops the zero entries of a built-in set (diagonal
   // blocks); apply_dense() makes every one a multiply_add, shorter for full
   // rows (M3 observer 794 against 680 instructions a tick, measured).
-  constexpr void apply(const std::int32_t* x, std::int32_t* y) const { rows<false>(x, y); }
-  constexpr void apply_dense(const std::int32_t* x, std::int32_t* y) const { rows<true>(x, y); }
+  constexpr void apply(const std::int32_t* x, std::int32_t* y) const { rows(x, y, false); }
+  constexpr void apply_dense(const std::int32_t* x, std::int32_t* y) const { rows(x, y, true); }
 
  private:
-  // The 64-bit shift here, not round_shift_to_int32: inlined into the rows
-  // it is shorter on the M3 (observer 890 against 961 instructions, measured).
-  template <bool Dense>
-  constexpr void rows(const std::int32_t* x, std::int32_t* y) const {
+  // Always inlined, so `dense` is a constant in each caller. The 64-bit shift
+  // here, not round_shift_to_int32: inlined into the rows it is shorter on
+  // the M3 (observer 890 against 961 instructions, measured).
+  [[gnu::always_inline]] constexpr void rows(const std::int32_t* x, std::int32_t* y, bool dense) const {
     for (int r = 0; r < R; ++r) {
       std::int64_t acc = 0;
       for (int c = 0; c < C; ++c) {
         const std::int32_t e = entry[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
-        acc = Dense ? multiply_add(acc, e, x[c]) : acc + std::int64_t{e} * x[c];
+        if (dense) {
+          acc = multiply_add(acc, e, x[c]);
+        } else {
+          acc += std::int64_t{e} * x[c];
+        }
       }
       y[r] = saturate_to_int32(round_shift(acc, shift[static_cast<std::size_t>(r)]));
     }

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <bit>
+#include <concepts>
 #include <cstdint>
 
 #include "kiwi/control/fixed_point.hpp"
@@ -146,8 +147,7 @@ inline FixedVector scale(const FixedVector& v, std::int32_t num, std::int32_t de
 // instructions on the M3, by a run-time amount a branch and some ten more).
 class RunTimeFixedGains {
  public:
-  // Implicit, so a controller is still made from a FixedGains.
-  RunTimeFixedGains(const FixedGains& gains) : gains_(gains) {}
+  explicit RunTimeFixedGains(const FixedGains& gains) : gains_(gains) {}
   [[nodiscard]] const FixedGains& get() const { return gains_; }
 
  private:
@@ -167,7 +167,12 @@ class BasicFixedPointDriveController {
   using Twist = FixedVector;  // ξ̇, η̇ m/s and ω rad/s, FixedFormat::twist_bits
   using Gains = FixedGains;
 
-  explicit BasicFixedPointDriveController(GainSource gains = GainSource{}) : source_(gains) { reset(); }
+  explicit BasicFixedPointDriveController(
+      const FixedGains& gains) requires std::constructible_from<GainSource, const FixedGains&>
+      : source_(gains) {
+    reset();
+  }
+  BasicFixedPointDriveController() requires std::default_initializable<GainSource> { reset(); }
 
   void reset() {
     angle_error_ = {};
