@@ -18,6 +18,9 @@ from hil_processes import Processes
 
 TIME_SCALE = 0.75
 PERTURBATION_SEED = 4
+# Lock-step runs slower than real time: a 600 ms run at 20 kHz is 12 000 exchanges,
+# 67 s at the 178 a second measured with a build beside it (identify's default wait is 60 s).
+RUN_WAIT_S = 300
 
 
 def read_parameters(path):
@@ -102,7 +105,7 @@ class Robot:
         argv = [sys.executable, "-m", "kiwidrive", "--can", IFACE, "--heartbeat-timeout", "30",
                 "--state-timeout", "30", "identify", "--base", PARAMS, "--out", out,
                 "--capture", self.work / "capture.csv", "--kiwi-ident", IDENT, "--time-scale", time_scale,
-                "--setup-command", self.setup, "--yes", *options]
+                "--setup-command", self.setup, "--yes", "--run-wait", RUN_WAIT_S, *options]
         env = {"PYTHONPATH": str(SOURCE / "tools" / "kiwidrive"), "PYTHONDONTWRITEBYTECODE": "1"}
         result = subprocess.run([str(a) for a in argv], capture_output=True, text=True, env=env)
         self.wall_s = time.monotonic() - started

@@ -10,6 +10,7 @@ import sys
 import tempfile
 import time
 import unittest
+import unittest.mock
 import uuid
 from pathlib import Path
 
@@ -636,6 +637,17 @@ class Identify(WithFake):
         self.assertEqual(["identifiable", "fit"], self.ident_calls)
         self.assertEqual(1, len(self.prompts))  # lifted only
         self.assertIn("does not check the wiring", "\n".join(self.log))
+
+    def test_a_drive_slower_than_real_time_gets_the_run_wait_it_is_given(self):
+        from kiwidrive import cli
+        argv = ["identify", "--base", "b.csv", "--out", str(self.work / "o.csv"), "--yes"]
+        self.assertEqual(60.0, cli.parser().parse_args(argv).run_wait)
+        args = cli.parser().parse_args(argv + ["--run-wait", "300"])
+        with unittest.mock.patch.object(self.identify, "Procedure") as procedure:
+            procedure.return_value.run.return_value = 0
+            self.assertEqual(0, self.identify.main(args, None, self.drive))
+        settings = procedure.call_args.args[1]
+        self.assertEqual(300.0, settings.run_wait_s)
 
     def test_an_unreachable_drive_says_what_to_check(self):
         from kiwidrive import cli

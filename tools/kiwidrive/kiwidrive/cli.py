@@ -317,6 +317,10 @@ def parser():
                    help="floor turn, the held-out turn at 1.15 x (default %(default)s)")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="F",
                    help="every run's duration but the commissioning pulses' times F (default %(default)s)")
+    p.add_argument("--run-wait", type=float, default=60.0, metavar="S",
+                   help="how long beyond a run's duration to wait for it to end, and for its download "
+                        "(default %(default)s): raise it for a drive slower than real time, such as kiwi-fw "
+                        "in lock-step with kiwi-plant")
     p.add_argument("--yes", action="store_true", help="do not wait for Enter when the robot must be lifted or "
                    "put down (print only): for a robot already placed, and for tests")
     p.add_argument("--setup-command", metavar="CMD", help="instead of asking, run `CMD lifted` or `CMD floor` "

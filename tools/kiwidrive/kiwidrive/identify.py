@@ -360,7 +360,8 @@ def main(args, network, drive):
                         plot_dir=args.plot_dir or "", tick_us=args.tick_us, capture_samples=args.capture_samples,
                         commissioning_v=args.commissioning_v, electrical_v=args.electrical_v,
                         blocks_v=args.blocks_v, floor_v=args.floor_v, turn_v=args.turn_v,
-                        time_scale=args.time_scale, yes=args.yes, setup_command=args.setup_command or "",
+                        time_scale=args.time_scale, run_wait_s=args.run_wait, yes=args.yes,
+                        setup_command=args.setup_command or "",
                         electrical_only=args.electrical_only, electrical_from=args.electrical_from or "",
                         skip_commissioning=args.skip_commissioning)
     procedure = Procedure(drive, settings)
