@@ -2,6 +2,7 @@
 
 #include <array>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <tuple>
 #include <utility>
@@ -95,6 +96,48 @@ std::string format_identified_parameters(const Identification& identification,
   return out.str();
 }
 
+namespace {
+
+// The estimate lines of a file written above, by name: what follows
+// "# identified,NAME," or "# not identified,NAME,", and the line's number.
+struct StatedLine {
+  bool identified = false;
+  std::string rest;
+  std::size_t number = 0;
+};
+
+std::map<std::string, StatedLine> stated_lines(std::istream& input) {
+  std::map<std::string, StatedLine> out;
+  std::string line;
+  for (std::size_t number = 1; std::getline(input, line); ++number) {
+    for (const bool identified : {true, false}) {
+      const std::string prefix = identified ? "# identified," : "# not identified,";
+      if (line.rfind(prefix, 0) == 0) {
+        const std::size_t comma = line.find(',', prefix.size());
+        if (comma != std::string::npos) {
+          out[line.substr(prefix.size(), comma - prefix.size())] = {identified, line.substr(comma + 1),
+                                                                    number};
+        }
+      }
+    }
+  }
+  return out;
+}
+
+// NAME's "VALUE,STANDARD_ERROR" from its "# identified" line.
+Estimate stated_estimate(const StatedLine& stated, const std::string& name, const std::string& file) {
+  Estimate estimate;
+  std::istringstream values(stated.rest);
+  char comma = 0;
+  if (!(values >> estimate.value >> comma >> estimate.standard_error) || comma != ',') {
+    throw model::ParameterError(file, stated.number,
+                                "expected VALUE,STANDARD_ERROR after '# identified," + name + ",'");
+  }
+  return estimate;
+}
+
+}  // namespace
+
 ElectricalConstants parse_electrical_constants(std::istream& input, const std::string& name,
                                                const model::Parameters& base) {
   std::stringstream text;
@@ -111,51 +154,35 @@ ElectricalConstants parse_electrical_constants(std::istream& input, const std::s
                                       "): identify both with the same base file");
     }
   }
-  ElectricalConstants out;
-  out.source = name;
-  std::array<std::array<bool, 3>, 3> found{};  // [motor][R, L, k_e]
   text.clear();
   text.seekg(0);
-  std::string line;
-  for (std::size_t number = 1; std::getline(text, line); ++number) {
-    for (std::size_t w = 0; w < 3; ++w) {
-      const std::string s = "_" + std::to_string(w + 1) + ",";
-      if (line.rfind("# not identified,L" + s, 0) == 0) {
-        throw model::ParameterError(name, number,
-                                    "L_" + std::to_string(w + 1) +
-                                        " is not identified (its electrical phase was recorded slower than "
-                                        "the PWM rate): record it with `kiwidrive identify --electrical-only "
-                                        "--tick-us 50` on a drive that ticks at 20 kHz");
-      }
-      auto& motor = out.motors[w];
-      const std::array<std::pair<std::string, Estimate*>, 3> fields{
-          {{"# identified,R" + s, &motor.resistance_ohm},
-           {"# identified,L" + s, &motor.inductance_h},
-           {"# identified,k_m_e" + s, &motor.speed_constant_v_s_per_rad}}};
-      for (std::size_t f = 0; f < fields.size(); ++f) {
-        if (line.rfind(fields[f].first, 0) != 0) {
-          continue;
-        }
-        std::istringstream values(line.substr(fields[f].first.size()));
-        char comma = 0;
-        if (!(values >> fields[f].second->value >> comma >> fields[f].second->standard_error) ||
-            comma != ',') {
-          throw model::ParameterError(name, number,
-                                      "expected VALUE,STANDARD_ERROR after '" + fields[f].first + "'");
-        }
-        found[w][f] = true;
-      }
+  const std::map<std::string, StatedLine> stated = stated_lines(text);
+  ElectricalConstants out;
+  out.source = name;
+  for (std::size_t w = 0; w < 3; ++w) {
+    const std::string s = "_" + std::to_string(w + 1);
+    if (const auto l = stated.find("L" + s); l != stated.end() && !l->second.identified) {
+      throw model::ParameterError(name, l->second.number,
+                                  "L" + s +
+                                      " is not identified (its electrical phase was recorded slower than "
+                                      "the PWM rate): record it with `kiwidrive identify --electrical-only "
+                                      "--tick-us 50` on a drive that ticks at 20 kHz");
     }
   }
   for (std::size_t w = 0; w < 3; ++w) {
-    for (std::size_t f = 0; f < 3; ++f) {
-      if (!found[w][f]) {
-        const char* names[] = {"R", "L", "k_m_e"};
-        throw model::ParameterError(name, 0,
-                                    std::string("no '# identified,") + names[f] + "_" +
-                                        std::to_string(w + 1) +
-                                        ",...' line: not a file written by kiwi-ident fit --electrical-only");
+    const std::string s = "_" + std::to_string(w + 1);
+    auto& motor = out.motors[w];
+    for (const auto& [field, estimate] :
+         {std::pair{"R", &motor.resistance_ohm}, std::pair{"L", &motor.inductance_h},
+          std::pair{"k_m_e", &motor.speed_constant_v_s_per_rad}}) {
+      const std::string key = field + s;
+      const auto found = stated.find(key);
+      if (found == stated.end() || !found->second.identified) {
+        throw model::ParameterError(
+            name, 0,
+            "no '# identified," + key + ",...' line: not a file written by kiwi-ident fit --electrical-only");
       }
+      *estimate = stated_estimate(found->second, key, name);
     }
   }
   return out;
@@ -173,24 +200,17 @@ IdentifiedModel load_identified_model(const std::string& path) {
   IdentifiedModel model;
   model.parameters = model::load_parameters(path);
   std::ifstream file(path);
-  std::string line;
-  std::array<bool, 3> found{};
-  while (std::getline(file, line)) {
-    for (std::size_t w = 0; w < 3; ++w) {
-      const std::string prefix = "# identified,coulomb_" + std::to_string(w + 1) + ",";
-      if (line.rfind(prefix, 0) == 0) {
-        model.coulomb_wheel_nm[w] = std::stod(line.substr(prefix.size()));
-        found[w] = true;
-      }
-    }
-  }
+  const std::map<std::string, StatedLine> stated = stated_lines(file);
   for (std::size_t w = 0; w < 3; ++w) {
-    if (!found[w]) {
+    const std::string key = "coulomb_" + std::to_string(w + 1);
+    const auto found = stated.find(key);
+    if (found == stated.end() || !found->second.identified) {
       throw model::ParameterError(path, 0,
-                                  "no '# identified,coulomb_" + std::to_string(w + 1) +
+                                  "no '# identified," + key +
                                       ",...' line: not a file written by kiwi-ident fit of the whole "
                                       "procedure (the Coulomb friction comes from its blocks phase)");
     }
+    model.coulomb_wheel_nm[w] = stated_estimate(found->second, key, path).value;
   }
   return model;
 }
