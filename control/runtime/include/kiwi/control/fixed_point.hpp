@@ -126,11 +126,7 @@ struct FixedMatrix {
   // y = M·x in 64 bits, not saturated to the output format.
   constexpr void apply_wide(const std::int32_t* x, std::int64_t* y) const {
     for (int r = 0; r < R; ++r) {
-      std::int64_t acc = 0;
-      for (int c = 0; c < C; ++c) {
-        acc = multiply_add(acc, entry[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)], x[c]);
-      }
-      y[r] = round_shift(acc, shift[static_cast<std::size_t>(r)]);
+      y[r] = round_shift(row_sum(r, x, true), shift[static_cast<std::size_t>(r)]);
     }
   }
 
@@ -147,17 +143,22 @@ struct FixedMatrix {
   // the M3 (observer 890 against 961 instructions, measured).
   [[gnu::always_inline]] constexpr void rows(const std::int32_t* x, std::int32_t* y, bool dense) const {
     for (int r = 0; r < R; ++r) {
-      std::int64_t acc = 0;
-      for (int c = 0; c < C; ++c) {
-        const std::int32_t e = entry[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
-        if (dense) {
-          acc = multiply_add(acc, e, x[c]);
-        } else {
-          acc += std::int64_t{e} * x[c];
-        }
-      }
-      y[r] = saturate_to_int32(round_shift(acc, shift[static_cast<std::size_t>(r)]));
+      y[r] = saturate_to_int32(round_shift(row_sum(r, x, dense), shift[static_cast<std::size_t>(r)]));
     }
+  }
+
+  // Row r of M·x in 64 bits, before its shift.
+  [[gnu::always_inline]] constexpr std::int64_t row_sum(int r, const std::int32_t* x, bool dense) const {
+    std::int64_t acc = 0;
+    for (int c = 0; c < C; ++c) {
+      const std::int32_t e = entry[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+      if (dense) {
+        acc = multiply_add(acc, e, x[c]);
+      } else {
+        acc += std::int64_t{e} * x[c];
+      }
+    }
+    return acc;
   }
 };
 

@@ -190,16 +190,16 @@ class BasicFixedPointDriveController {
   }
 
   void set_twist_command(const Twist& twist) {
-    FixedVector weighted{twist[0], twist[1], g().weighted_from_rad_s.apply(twist[2])};
+    FixedVector weighted{twist[0], twist[1], gains().weighted_from_rad_s.apply(twist[2])};
     FixedVector wheels;
-    g().wheel_speeds_from_twist.apply(weighted.data(), wheels.data());
+    gains().wheel_speeds_from_twist.apply(weighted.data(), wheels.data());
     std::int32_t fastest = 0;
     for (const auto w : wheels) {
       fastest = w > fastest ? w : (-w > fastest ? -w : fastest);
     }
     // fastest > 0 as well: a gain set with a negative limit must not divide by zero.
-    command_ = fastest > g().wheel_speed_limit && fastest > 0
-                   ? fixed::scale(weighted, g().wheel_speed_limit, fastest)
+    command_ = fastest > gains().wheel_speed_limit && fastest > 0
+                   ? fixed::scale(weighted, gains().wheel_speed_limit, fastest)
                    : weighted;
   }
 
@@ -226,9 +226,9 @@ class BasicFixedPointDriveController {
       model_in[6 + k] = last_voltage_[k];
     }
     std::array<std::int32_t, 6> predicted{};
-    g().predict.apply_dense(model_in.data(), predicted.data());
+    gains().predict.apply_dense(model_in.data(), predicted.data());
     FixedVector predicted_increment;
-    g().predict_angle.apply_dense(model_in.data(), predicted_increment.data());
+    gains().predict_angle.apply_dense(model_in.data(), predicted_increment.data());
     FixedVector predicted_error;
     std::array<std::int32_t, 6> innovation{};
     for (std::size_t k = 0; k < 3; ++k) {
@@ -239,9 +239,9 @@ class BasicFixedPointDriveController {
     }
     std::array<std::int32_t, 9> correction{};
     if (in.currents_valid) {
-      g().observer_gain.apply_dense(innovation.data(), correction.data());
+      gains().observer_gain.apply_dense(innovation.data(), correction.data());
     } else {
-      g().observer_gain_angles.apply_dense(innovation.data(), correction.data());
+      gains().observer_gain_angles.apply_dense(innovation.data(), correction.data());
     }
     for (std::size_t k = 0; k < 3; ++k) {
       angle_error_[k] = add_sat(predicted_error[k], correction[k]);
@@ -265,41 +265,41 @@ class BasicFixedPointDriveController {
     // --- reference and feedforward.
     shape();
     std::array<std::int32_t, 8> ref_in{};
-    g().wheel_speeds_from_twist.apply(twist_.data(), ref_in.data());  // ω_r
-    g().wheel_accels_from_twist.apply(accel_.data(), ref_in.data() + 3);
+    gains().wheel_speeds_from_twist.apply(twist_.data(), ref_in.data());  // ω_r
+    gains().wheel_accels_from_twist.apply(accel_.data(), ref_in.data() + 3);
     if (rotating_frame_feedforward_) {  // else the force inputs stay 0
       // F = m·ω×v from the estimated twist (see DriveController), ω·l weighted:
       // (−(ωl)·v_η, (ωl)·v_ξ)·m/l.
       FixedVector twist;
-      g().twist_from_wheel_speeds.apply(dynamics_.data(), twist.data());
-      ref_in[6] = g().force_from_twist_product.apply(
-          fixed::saturate_to_int32(-(std::int64_t{twist[2]} * twist[1]) >> g().format.twist_bits));
-      ref_in[7] = g().force_from_twist_product.apply(
-          fixed::saturate_to_int32((std::int64_t{twist[2]} * twist[0]) >> g().format.twist_bits));
+      gains().twist_from_wheel_speeds.apply(dynamics_.data(), twist.data());
+      ref_in[6] = gains().force_from_twist_product.apply(
+          fixed::saturate_to_int32(-(std::int64_t{twist[2]} * twist[1]) >> gains().format.twist_bits));
+      ref_in[7] = gains().force_from_twist_product.apply(
+          fixed::saturate_to_int32((std::int64_t{twist[2]} * twist[0]) >> gains().format.twist_bits));
     }
     FixedVector current_ref;
-    g().current_ref.apply(ref_in.data(), current_ref.data());
+    gains().current_ref.apply(ref_in.data(), current_ref.data());
     std::array<std::int32_t, 6> ff_in{current_ref[0], current_ref[1], current_ref[2],
                                       ref_in[0],      ref_in[1],      ref_in[2]};
     FixedVector voltage_ff;
-    g().voltage_ff.apply(ff_in.data(), voltage_ff.data());
+    gains().voltage_ff.apply(ff_in.data(), voltage_ff.data());
     // R·i_h of the rotating-frame current alone: the force columns of
     // current_ref, then the current columns of voltage_ff.
     FixedVector hold_drive{};
     if (rotating_frame_feedforward_) {
       FixedVector hold_current;
       for (std::size_t r = 0; r < 3; ++r) {
-        const auto& row = g().current_ref.entry[r];
+        const auto& row = gains().current_ref.entry[r];
         const std::int64_t acc = std::int64_t{row[6]} * ref_in[6] + std::int64_t{row[7]} * ref_in[7];
-        hold_current[r] = fixed::round_shift_to_int32(acc, g().current_ref.shift[r]);
+        hold_current[r] = fixed::round_shift_to_int32(acc, gains().current_ref.shift[r]);
       }
       for (std::size_t r = 0; r < 3; ++r) {
-        const auto& row = g().voltage_ff.entry[r];
+        const auto& row = gains().voltage_ff.entry[r];
         std::int64_t acc = 0;
         for (std::size_t c = 0; c < 3; ++c) {
           acc += std::int64_t{row[c]} * hold_current[c];
         }
-        hold_drive[r] = fixed::round_shift_to_int32(acc, g().voltage_ff.shift[r]);
+        hold_drive[r] = fixed::round_shift_to_int32(acc, gains().voltage_ff.shift[r]);
       }
     }
 
@@ -313,7 +313,7 @@ class BasicFixedPointDriveController {
     // In 64 bits: far from the command (a step) the demand exceeds the voltage
     // format, and saturating each wheel there would turn its direction.
     std::array<std::int64_t, 3> feedback{};
-    g().feedback.apply_wide(deviation.data(), feedback.data());
+    gains().feedback.apply_wide(deviation.data(), feedback.data());
     std::array<std::int64_t, 3> wide_demand{};
     for (std::size_t k = 0; k < 3; ++k) {
       wide_demand[k] = std::int64_t{voltage_ff[k]} - feedback[k];
@@ -333,13 +333,13 @@ class BasicFixedPointDriveController {
     if (saturation_mode_ == SaturationMode::keep_direction) {
       constexpr std::int64_t kOne = std::int64_t{1} << kUnitBits;
       FixedVector emf;
-      g().back_emf.apply(dynamics_.data(), emf.data());
+      gains().back_emf.apply(dynamics_.data(), emf.data());
       // A hold current beyond the limit is scaled down first.
       std::int64_t hold_scale = kOne;
       for (std::size_t k = 0; k < 3; ++k) {
         const std::int64_t magnitude = hold_drive[k] < 0 ? -std::int64_t{hold_drive[k]} : hold_drive[k];
-        if (((magnitude * hold_scale) >> kUnitBits) > g().drive_limit[k]) {
-          hold_scale = (std::int64_t{g().drive_limit[k]} << kUnitBits) / magnitude;
+        if (((magnitude * hold_scale) >> kUnitBits) > gains().drive_limit[k]) {
+          hold_scale = (std::int64_t{gains().drive_limit[k]} << kUnitBits) / magnitude;
         }
       }
       std::int64_t s = kOne;
@@ -361,7 +361,7 @@ class BasicFixedPointDriveController {
       FixedVector drive;
       for (std::size_t k = 0; k < 3; ++k) {
         drive[k] = static_cast<std::int32_t>(wide_drive[k] >> drive_shift);
-        shrink(hold_drive[k], drive[k], g().drive_limit[k]);
+        shrink(hold_drive[k], drive[k], gains().drive_limit[k]);
         shrink(hold[k], drive[k], bus);
       }
       s = s < 0 ? 0 : s;
@@ -388,11 +388,12 @@ class BasicFixedPointDriveController {
     if (!saturated) {
       for (std::size_t k = 0; k < 3; ++k) {
         const std::int32_t increment =
-            sub_sat(g().integrator_step.apply_carrying(ref_in[k], integrator_carry_[k]),
-                    g().integrator_from_angle.apply(measured_increment_[k]));
+            sub_sat(gains().integrator_step.apply_carrying(ref_in[k], integrator_carry_[k]),
+                    gains().integrator_from_angle.apply(measured_increment_[k]));
         const std::int32_t z = add_sat(integrator_[k], increment);
-        integrator_[k] = z > g().integrator_limit ? g().integrator_limit
-                                                  : (z < -g().integrator_limit ? -g().integrator_limit : z);
+        integrator_[k] = z > gains().integrator_limit
+                             ? gains().integrator_limit
+                             : (z < -gains().integrator_limit ? -gains().integrator_limit : z);
       }
     }
     return Output{voltage,
@@ -407,11 +408,9 @@ class BasicFixedPointDriveController {
   [[nodiscard]] const FixedGains& gains() const { return source_.get(); }
 
  private:
-  [[nodiscard]] const FixedGains& g() const { return source_.get(); }
-
   // ReferenceShaper::step in integers (weighted twist, so one format fits all three).
   void shape() {
-    if (!g().shaping) {
+    if (!gains().shaping) {
       twist_ = command_;
       accel_ = {};
       return;
@@ -424,9 +423,9 @@ class BasicFixedPointDriveController {
     FixedVector target{};
     if (distance > 0) {
       const std::uint64_t braking_sq =
-          static_cast<std::uint64_t>(2 * std::int64_t{g().jerk_limit} * distance);
+          static_cast<std::uint64_t>(2 * std::int64_t{gains().jerk_limit} * distance);
       const auto braking = static_cast<std::int32_t>(fixed::isqrt(braking_sq));
-      const std::int32_t magnitude = braking < g().accel_limit ? braking : g().accel_limit;
+      const std::int32_t magnitude = braking < gains().accel_limit ? braking : gains().accel_limit;
       target = fixed::scale(error, magnitude, distance);
     }
     FixedVector change;
@@ -434,13 +433,13 @@ class BasicFixedPointDriveController {
       change[k] = fixed::sub_sat(target[k], accel_[k]);
     }
     const std::int32_t change_norm = fixed::norm3(change);
-    if (change_norm > g().jerk_per_tick) {
-      change = fixed::scale(change, g().jerk_per_tick, change_norm);
+    if (change_norm > gains().jerk_per_tick) {
+      change = fixed::scale(change, gains().jerk_per_tick, change_norm);
     }
     FixedVector step;
     for (std::size_t k = 0; k < 3; ++k) {
       accel_[k] = fixed::add_sat(accel_[k], change[k]);
-      step[k] = g().twist_step.apply_carrying(accel_[k], twist_carry_[k]);
+      step[k] = gains().twist_step.apply_carrying(accel_[k], twist_carry_[k]);
     }
     if (fixed::norm3(step) >= distance) {
       twist_ = command_;
