@@ -274,6 +274,9 @@ class Procedure:
 
     def run(self):
         """The whole procedure; returns 0 with the parameter file written, else raises IdentifyError."""
+        if self.s.electrical_only and self.s.electrical_from:
+            raise IdentifyError("--electrical-only and --electrical-from exclude each other: the first records "
+                                "the electrical phase, the second takes it from a file; nothing run")
         self.drive.wait_heartbeat()
         self.check_no_faults("at the start")
         runs = plan(self.s)
@@ -282,9 +285,6 @@ class Procedure:
                  f"(tick {self.s.tick_us:g} us, capture buffer {self.s.capture_samples} samples)")
         if self.s.skip_commissioning:
             self.say("commissioning skipped (--skip-commissioning): this run does not check the wiring")
-        if self.s.electrical_only and self.s.electrical_from:
-            raise IdentifyError("--electrical-only and --electrical-from exclude each other: the first records "
-                                "the electrical phase, the second takes it from a file; nothing run")
         if self.s.electrical_from:
             if not os.path.isfile(self.s.electrical_from):
                 raise IdentifyError(f"--electrical-from {self.s.electrical_from}: no such file (write it with "
