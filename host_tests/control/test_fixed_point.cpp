@@ -88,6 +88,57 @@ TEST(FixedPoint, IntegerSquareRootIsTheFloorOfTheRoot) {
   STRCMP_EQUAL("", first_wrong.c_str());
 }
 
+// Beyond int32 the norm saturates, not wraps.
+TEST(FixedPoint, NormBeyondInt32Saturates) {
+  LONGS_EQUAL(INT32_MAX, fixed::norm3({INT32_MIN, INT32_MIN, INT32_MIN}));
+  LONGS_EQUAL(INT32_MAX, fixed::norm3({INT32_MAX, INT32_MAX, 0}));
+}
+
+// The shaper's comparisons without the root agree with norm3 itself: at n,
+// either side of it, and at the end of the range where the norm fits int32.
+TEST(FixedPoint, NormComparisonsWithoutTheRootAreThoseOfTheRoot) {
+  std::mt19937_64 random(5);
+  std::string first_wrong;
+  for (int k = 0; k < 100000; ++k) {
+    const int bits = 1 + k % 31;
+    const auto component = [&random, bits]() {
+      return static_cast<std::int32_t>(static_cast<std::int64_t>(random() >> 33U) >> (31 - bits)) -
+             (std::int32_t{1} << (bits - 1));
+    };
+    constexpr std::int32_t kEnd = -(std::int32_t{1} << 30);  // |v| = 2^30·√3 still within int32
+    const kiwi::control::FixedVector v =
+        k == 0 ? kiwi::control::FixedVector{kEnd, kEnd, kEnd}
+               : kiwi::control::FixedVector{component(), component(), component()};
+    const std::int32_t norm = fixed::norm3(v);
+    for (const std::int32_t n : {norm - 1, norm, norm + 1, 0, INT32_MAX}) {
+      if ((fixed::norm3_at_least(v, n) != (norm >= n) || fixed::norm3_above(v, n) != (norm > n)) &&
+          first_wrong.empty()) {
+        first_wrong = std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]) +
+                      " against " + std::to_string(n);
+      }
+    }
+  }
+  STRCMP_EQUAL("", first_wrong.c_str());
+}
+
+// fitting_shift is the smallest right shift that brings the largest
+// magnitude into int32, for magnitudes of every bit width.
+TEST(FixedPoint, FittingShiftIsTheSmallestThatFits) {
+  std::mt19937_64 random(23);
+  std::string first_wrong;
+  for (int k = 0; k < 20000; ++k) {
+    const auto magnitude = static_cast<std::int64_t>(random() >> (1 + k % 63));
+    const std::array<std::int64_t, 3> v{k % 2 == 0 ? magnitude : -magnitude, magnitude / 3, -(magnitude / 7)};
+    const int shift = fixed::fitting_shift(v);
+    const bool fits = (magnitude >> shift) <= INT32_MAX;
+    const bool smallest = shift == 0 || (magnitude >> (shift - 1)) > INT32_MAX;
+    if (!(fits && smallest) && first_wrong.empty()) {
+      first_wrong = std::to_string(magnitude) + " shifted by " + std::to_string(shift);
+    }
+  }
+  STRCMP_EQUAL("", first_wrong.c_str());
+}
+
 TEST(FixedPoint, GainsAreQuantisedToWithinAPartPerMillion) {
   // Measured worst case: 3.9e-7 of the row maximum (ethon-realistic, 20 kHz).
   const auto& g = kiwi::test::realistic_gains_20khz();
