@@ -315,14 +315,19 @@ class DriveTick {
       // One division, not one a wheel: a soft-float division is ~100
       // instructions on the M3, and vdiv takes 14 cycles on the M4F.
       const float per_bus_volt = 1.0F / sensors.bus_voltage_v;
+      // Unsaturated, the bridge applies the demanded voltage (d·u_bus is it
+      // again, to rounding); saturated, the whole bus.
       for (int w = 0; w < 3; ++w) {
         float d = voltage_v(w) * per_bus_volt;
+        float applied_v = voltage_v(w);
         if (magnitude_above(d, 1.0F)) {
-          d = above(d, 0.0F) ? 1.0F : -1.0F;
+          const bool forward = above(d, 0.0F);
+          d = forward ? 1.0F : -1.0F;
+          applied_v = forward ? sensors.bus_voltage_v : -sensors.bus_voltage_v;
           saturated = true;
         }
         duty[static_cast<std::size_t>(w)] = d;
-        sample.motor_voltage_v[static_cast<std::size_t>(w)] = d * sensors.bus_voltage_v;
+        sample.motor_voltage_v[static_cast<std::size_t>(w)] = applied_v;
       }
     } else {
       sample.motor_voltage_v = {};
@@ -382,6 +387,10 @@ class DriveTick {
     sample.motor_constants_under_test = excitation_.running();
     const bool coasted = last_bridge_ == hal::BridgeMode::coast;
     const float standstill_speed = parameters_.limits().standstill_speed;
+    // Half the bus as a limit: the compare on the bits needs it finite and
+    // ≥ 0 (else no wheel is currentless), as the float compare gives.
+    const float half_bus_v = 0.5F * sensors.bus_voltage_v;
+    const float diode_limit_v = !kSoftFloat || above(sensors.bus_voltage_v, 0.0F) ? half_bus_v : 0.0F;
     for (std::size_t w = 0; w < 3; ++w) {
       const auto i = static_cast<Eigen::Index>(w);
       sample.motor_current_a[w] = sensors.currents_valid ? sensors.current_a(i) : estimated_current_a(i);
@@ -390,7 +399,7 @@ class DriveTick {
       sample.winding_drop_v[w] = winding_.resistance_ohm[w] * sensors.current_a(i);
       // Without motor constants only a wheel at rest is known to be currentless.
       const bool diodes_block = have_motor_constants_
-                                    ? std::fabs(back_emf_v) < 0.5F * sensors.bus_voltage_v
+                                    ? magnitude_below(back_emf_v, diode_limit_v)
                                     : magnitude_below(sample.encoder_speed_rad_s[w], standstill_speed);
       sample.currentless[w] = coasted && diodes_block;
     }
