@@ -27,17 +27,12 @@ import sys
 import unittest
 
 from hil_env import PARAMS
-from identify_robot import Robot, assert_within, hidden_truth, read_results, truth_value
+from identify_robot import (TOLERANCE_PERCENT, Robot, assert_validated, assert_within, hidden_truth,
+                            mechanical_errors, read_results, truth_value)
 
-PLANT_COULOMB_NM = 0.15  # kiwi-plant's realistic Coulomb friction at the wheel (PlantEffects)
-PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's B_Σ holds too
-# Tolerances at the HIL's 1 kHz tick, in %: the (R, k_e 2 %; Θ_Σ, B_Σ,
-# mass, yaw inertia 5 %; Coulomb 10 %). L is not identifiable at 1 kHz (the
-# electrical time constant is about 0.1 ms): the file keeps the base file's L
-# and says so. The fast wheel (motor 3 of seed 4 settles lifted in 5 ticks)
-# is held to the same tolerances.
-TOLERANCE_PERCENT = {"R": 2.0, "k_m_e": 2.0, "Theta_Sigma": 5.0, "B_Sigma": 5.0, "m_r": 5.0, "Theta_z": 5.0,
-                     "coulomb": 10.0}
+# The tolerances (identify_robot.py) are the issue's. L is not identifiable at
+# 1 kHz (the electrical time constant is about 0.1 ms): the file keeps the base
+# file's L and says so.
 
 
 class IdentifyOverCan(unittest.TestCase):
@@ -52,28 +47,14 @@ class IdentifyOverCan(unittest.TestCase):
         identified, header, truth, base = read_results(out, truth_path)
         errors = []
         for wheel in (1, 2, 3):
-            for name in ("R", "k_m_e", "Theta_Sigma", "B_Sigma", "coulomb"):
+            for name in ("R", "k_m_e"):
                 key = f"{name}_{wheel}"
-                estimate = header[key][1] if name == "coulomb" else identified[key]
-                if name == "coulomb":
-                    expected = PLANT_COULOMB_NM
-                elif name == "B_Sigma":
-                    expected = truth_value(truth, name, wheel) + truth["n_1"] * PLANT_VISCOUS_WHEEL
-                else:
-                    expected = truth_value(truth, name, wheel)
-                errors.append((key, estimate, expected, TOLERANCE_PERCENT[name]))
+                errors.append((key, identified[key], truth_value(truth, name, wheel), TOLERANCE_PERCENT[name]))
             # L: not identifiable at 1 kHz, kept from the base file and labelled so.
             self.assertEqual("not identified", header[f"L_{wheel}"][0], header[f"L_{wheel}"][2])
             self.assertAlmostEqual(truth_value(base, "L", wheel), identified[f"L_{wheel}"], delta=1e-9)
-        errors.append(("m_r", identified["m_r"], truth["m_r"], TOLERANCE_PERCENT["m_r"]))
-        errors.append(("Theta_z", header["Theta_z"][1], 0.5 * truth["m_r"] * truth["R_r"] ** 2,
-                       TOLERANCE_PERCENT["Theta_z"]))
-        assert_within(self, errors)
-        # kiwi-ident validate accepted the held-out motion (every output at or above 90 %).
-        fits = [float(line.split()[-2]) for line in result.stdout.splitlines() if line.strip().endswith(" %")
-                and ("wheel" in line or "current" in line)]
-        self.assertTrue(fits, result.stdout)
-        self.assertGreaterEqual(min(fits), 90.0)
+        assert_within(self, errors + mechanical_errors(identified, header, truth))
+        assert_validated(self, result)
 
     def test_a_wiring_fault_stops_the_procedure_after_commissioning(self):
         robot = Robot("miswired", PARAMS, "--reverse-motor", 3)

@@ -2,7 +2,8 @@
 identify_electrical_hil.py; run under scripts/with-vcan): a robot kiwi-ident
 never sees, kiwi-fw + kiwi-plant in lock-step at a given tick with the user's
 hands as identify's --setup-command, identify run as a user runs it, and the
-identified file read back and compared with the truth.
+identified file read back and compared with the truth (the mechanics' checks
+and the held-out fit too).
 
 The drive runs the nominal file, as a user's drive would before
 identification: kiwi-ident sees only the nominal one too. Shortened for the
@@ -21,6 +22,13 @@ PERTURBATION_SEED = 4
 # Lock-step runs slower than real time: a 600 ms run at 20 kHz is 12 000 exchanges,
 # 67 s at the 178 a second measured with a build beside it (identify's default wait is 60 s).
 RUN_WAIT_S = 300
+PLANT_COULOMB_NM = 0.15  # kiwi-plant's realistic Coulomb friction at the wheel (PlantEffects)
+PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's B_Σ holds too
+# Tolerances at the HIL's 1 kHz tick, in %: the issue's (R, k_e 2 %; Θ_Σ, B_Σ,
+# mass, yaw inertia 5 %; Coulomb 10 %). The fast wheel (motor 3 of seed 4
+# settles lifted in 5 ticks) is held to the same tolerances.
+TOLERANCE_PERCENT = {"R": 2.0, "k_m_e": 2.0, "Theta_Sigma": 5.0, "B_Sigma": 5.0, "m_r": 5.0, "Theta_z": 5.0,
+                     "coulomb": 10.0}
 
 
 def read_parameters(path):
@@ -62,6 +70,35 @@ def hidden_truth(test):
                     truth_path, "--ideal", "--out", hidden.work / "unused.csv"], check=True,
                    stdout=subprocess.DEVNULL)
     return truth_path
+
+
+def mechanical_errors(identified, header, truth):
+    """(name, estimate, expected, tolerance %) of what the blocks and floor phases give: Θ_Σ, B_Σ
+    (kiwi-plant's viscous wheel friction included) and the Coulomb friction of every wheel, m_r, Θ_z."""
+    errors = []
+    for wheel in (1, 2, 3):
+        for name in ("Theta_Sigma", "B_Sigma", "coulomb"):
+            key = f"{name}_{wheel}"
+            estimate = header[key][1] if name == "coulomb" else identified[key]
+            if name == "coulomb":
+                expected = PLANT_COULOMB_NM
+            elif name == "B_Sigma":
+                expected = truth_value(truth, name, wheel) + truth["n_1"] * PLANT_VISCOUS_WHEEL
+            else:
+                expected = truth_value(truth, name, wheel)
+            errors.append((key, estimate, expected, TOLERANCE_PERCENT[name]))
+    errors.append(("m_r", identified["m_r"], truth["m_r"], TOLERANCE_PERCENT["m_r"]))
+    errors.append(("Theta_z", header["Theta_z"][1], 0.5 * truth["m_r"] * truth["R_r"] ** 2,
+                   TOLERANCE_PERCENT["Theta_z"]))
+    return errors
+
+
+def assert_validated(test, result):
+    """kiwi-ident validate accepted the held-out motion (every output at or above 90 %)."""
+    fits = [float(line.split()[-2]) for line in result.stdout.splitlines() if line.strip().endswith(" %")
+            and ("wheel" in line or "current" in line)]
+    test.assertTrue(fits, result.stdout)
+    test.assertGreaterEqual(min(fits), 90.0)
 
 
 def assert_within(test, errors):
