@@ -66,13 +66,14 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND EXISTS /usr/bin/python3)
 endif()
 
 # The identification over CAN, each a Python script under with-vcan against
-# kiwi-fw and kiwi-plant (BUILD_DIR SOURCE_DIR), with its timeout in s.
+# kiwi-fw and kiwi-plant (BUILD_DIR SOURCE_DIR), with its timeout in s and
+# any further test properties (PROPERTY VALUE ...).
 function(kiwi_add_ident_hil_test name script timeout)
   add_test(NAME ${name}
            COMMAND ${KIWI_WITH_VCAN} /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/${script}
                    ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES LABELS "hil;python;ident" TIMEOUT ${timeout}
-                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1" ${ARGN})
 endfunction()
 
 if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
@@ -88,8 +89,16 @@ if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bi
   # The electrical identification alone at the PWM rate: kiwi-fw and
   # kiwi-plant at 20 kHz, `kiwidrive identify --electrical-only
   # --skip-commissioning` on the same hidden perturbed set, R, L and k_e of
-  # every motor within 2 %, the rest the base file's and labelled so.
-  kiwi_add_ident_hil_test(hil.identify-electrical identify_electrical_hil.py 600)
+  # every motor within 2 %, the rest the base file's and labelled so. Once it
+  # passed, its file is kept as hil-ident/electrical.csv in the build tree.
+  kiwi_add_ident_hil_test(hil.identify-electrical identify_electrical_hil.py 600
+                          FIXTURES_SETUP hil-ident-electrical)
+  # The mechanics at 1 kHz with that file, the user's second step: `kiwidrive
+  # identify --electrical-from hil-ident/electrical.csv --skip-commissioning`
+  # on the same hidden set, no electrical run, R, L and k_e exactly the file's,
+  # the mechanics within hil.identify's tolerances, the held-out fit >= 90 %.
+  kiwi_add_ident_hil_test(hil.identify-from-electrical identify_from_electrical_hil.py 600
+                          FIXTURES_REQUIRED hil-ident-electrical)
 endif()
 
 # Retuning over CAN: kiwi-gains designs from a perturbed file, `kiwidrive gains

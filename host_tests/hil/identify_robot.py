@@ -1,9 +1,10 @@
 """What the HIL tests of `kiwidrive identify` share (identify_hil.py,
-identify_electrical_hil.py; run under scripts/with-vcan): a robot kiwi-ident
-never sees, kiwi-fw + kiwi-plant in lock-step at a given tick with the user's
-hands as identify's --setup-command, identify run as a user runs it, and the
-identified file read back and compared with the truth (the mechanics' checks
-and the held-out fit too).
+identify_electrical_hil.py, identify_from_electrical_hil.py; run under
+scripts/with-vcan): a robot kiwi-ident never sees, kiwi-fw + kiwi-plant in
+lock-step at a given tick with the user's hands as identify's
+--setup-command, identify run as a user runs it, the identified file read
+back and compared with the truth (the mechanics' checks, the held-out fit),
+and where the electrical test leaves its file for the next one.
 
 The drive runs the nominal file, as a user's drive would before
 identification: kiwi-ident sees only the nominal one too. Shortened for the
@@ -14,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from hil_env import FW, IDENT, IFACE, PARAMS, PLANT, SOURCE
+from hil_env import BUILD, FW, IDENT, IFACE, PARAMS, PLANT, SOURCE
 from hil_processes import Processes
 
 TIME_SCALE = 0.75
@@ -22,6 +23,9 @@ PERTURBATION_SEED = 4
 # Lock-step runs slower than real time: a 600 ms run at 20 kHz is 12 000 exchanges,
 # 67 s at the 178 a second measured with a build beside it (identify's default wait is 60 s).
 RUN_WAIT_S = 300
+# hil.identify-electrical's file, once it passed (CTest fixture hil-ident-electrical): the
+# --electrical-from file of hil.identify-from-electrical.
+ELECTRICAL_FILE = BUILD / "hil-ident" / "electrical.csv"
 PLANT_COULOMB_NM = 0.15  # kiwi-plant's realistic Coulomb friction at the wheel (PlantEffects)
 PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's B_Σ holds too
 # Tolerances at the HIL's 1 kHz tick, in %: the issue's (R, k_e 2 %; Θ_Σ, B_Σ,
