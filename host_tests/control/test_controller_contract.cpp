@@ -34,6 +34,11 @@ static_assert(DriveControllerContract<kiwi::control::FixedPointAdapter<float>>);
 static_assert(DriveControllerContract<kiwi::fakes::FakeController>);
 // Q-format integers in and out: the application needs the adapter in front.
 static_assert(!DriveControllerContract<kiwi::control::FixedPointDriveController>);
+// Only the adapter's outputs skip the application's finiteness checks.
+static_assert(kiwi::control::FiniteOutputs<kiwi::control::FixedPointAdapter<float>>);
+static_assert(!kiwi::control::FiniteOutputs<kiwi::control::DriveController<float>>);
+static_assert(!kiwi::control::FiniteOutputs<kiwi::control::PerWheelPiController<float>>);
+static_assert(!kiwi::control::FiniteOutputs<kiwi::fakes::FakeController>);
 
 namespace {
 

@@ -123,6 +123,7 @@ class MeasuredController {
   using Input = typename Controller::Input;
   using Output = typename Controller::Output;
   static constexpr std::uint32_t kClockReadsPerStep = 3;
+  static constexpr bool kOutputsAlwaysFinite = control::FiniteOutputs<Controller>;
 
   MeasuredController(Controller& inner, const hal::MonotonicClock& clock, std::uint32_t read_cost)
       : inner_(inner), clock_(clock), read_cost_(read_cost) {}

@@ -42,4 +42,13 @@ concept DriveControllerContract = requires {
   { out.voltage_saturated } -> std::convertible_to<bool>;
 };
 
+// A controller whose outputs are finite by construction declares it
+// (kOutputsAlwaysFinite: the fixed-point adapter, whose outputs are int32
+// converted to float); the application skips only those controllers' output
+// finiteness checks, every other controller's outputs are checked.
+template <typename C>
+concept FiniteOutputs = requires {
+  requires C::kOutputsAlwaysFinite;
+};
+
 }  // namespace kiwi::control

@@ -164,6 +164,8 @@ class FixedPointAdapter {
   using Vector = Eigen::Matrix<Scalar, 3, 1>;
   using Input = ControlInput<Scalar>;
   using Output = ControlOutput<Scalar>;
+  // Every output is an int32 in a Q format, converted: never NaN or ±inf.
+  static constexpr bool kOutputsAlwaysFinite = true;
 
   explicit FixedPointAdapter(const FixedGains& gains) : core_(gains) {}
   // A core whose gains are built into the image (BuiltInFixedGains).

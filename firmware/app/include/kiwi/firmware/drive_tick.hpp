@@ -296,12 +296,14 @@ class DriveTick {
       }
       saturated = output.voltage_saturated;
       stepped = true;
-      speed_finite = all_finite(Eigen::Map<const Vector3f>(sample.wheel_speed_rad_s.data()));
-      estimates_finite =
-          speed_finite && all_finite(voltage_v, estimated_current_a,
-                                     Eigen::Map<const Vector3f>(sample.angle_innovation_rad.data()));
-      if (!estimates_finite) {
-        tripped |= protocol::fault::non_finite;
+      if constexpr (!control::FiniteOutputs<Controller>) {
+        speed_finite = all_finite(Eigen::Map<const Vector3f>(sample.wheel_speed_rad_s.data()));
+        estimates_finite =
+            speed_finite && all_finite(voltage_v, estimated_current_a,
+                                       Eigen::Map<const Vector3f>(sample.angle_innovation_rad.data()));
+        if (!estimates_finite) {
+          tripped |= protocol::fault::non_finite;
+        }
       }
     }
     if (!stepped) {
