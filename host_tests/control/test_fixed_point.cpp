@@ -88,6 +88,50 @@ TEST(FixedPoint, IntegerSquareRootIsTheFloorOfTheRoot) {
   STRCMP_EQUAL("", first_wrong.c_str());
 }
 
+// The 64-by-32-bit division in 32-bit steps is the exact quotient whenever
+// it fits 32 bits, and refuses when not: divisors and dividends of every bit
+// width, the normalisation's edges (a divisor with its top bit set, or 1).
+TEST(FixedPoint, DivisionToThirtyTwoBitsIsTheExactQuotient) {
+  std::mt19937_64 random(41);
+  std::string first_wrong;
+  for (int k = 0; k < 400000; ++k) {
+    const std::uint64_t n = k == 0 ? UINT64_MAX : random() >> (k % 64);
+    auto d = static_cast<std::uint32_t>(random() >> (32 + (k / 64) % 32));
+    d = k % 7 == 0 ? 0x80000000U | d : (k % 11 == 0 ? 1U : d);
+    std::uint32_t q = 0;
+    const bool fits = d != 0U && n / d <= UINT32_MAX;
+    const bool divided = fixed::divide_to_uint32(n, d, q);
+    if ((divided != fits || (fits && q != n / d)) && first_wrong.empty()) {
+      first_wrong = std::to_string(n) + " / " + std::to_string(d);
+    }
+  }
+  STRCMP_EQUAL("", first_wrong.c_str());
+}
+
+// scale() is v·num/den truncated towards zero, saturated to int32, for
+// components, numerators and divisors of every sign and size it is given.
+TEST(FixedPoint, ScaleIsTheTruncatedQuotientSaturated) {
+  std::mt19937_64 random(43);
+  std::string first_wrong;
+  for (int k = 0; k < 100000; ++k) {
+    const auto value = [&random, k](int offset) {
+      return static_cast<std::int32_t>(static_cast<std::int64_t>(random()) >> (32 + (k + offset) % 32));
+    };
+    const kiwi::control::FixedVector v = k == 0 ? kiwi::control::FixedVector{INT32_MIN, INT32_MAX, -1}
+                                                : kiwi::control::FixedVector{value(0), value(5), value(11)};
+    const std::int32_t num = k == 0 ? INT32_MIN : value(17);
+    const std::int32_t magnitude = value(23) & INT32_MAX;
+    const std::int32_t den = magnitude == 0 ? 1 : magnitude;
+    const kiwi::control::FixedVector out = fixed::scale(v, num, den);
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (out[c] != fixed::saturate_to_int32(std::int64_t{v[c]} * num / den) && first_wrong.empty()) {
+        first_wrong = std::to_string(v[c]) + "*" + std::to_string(num) + "/" + std::to_string(den);
+      }
+    }
+  }
+  STRCMP_EQUAL("", first_wrong.c_str());
+}
+
 // Beyond int32 the norm saturates, not wraps.
 TEST(FixedPoint, NormBeyondInt32Saturates) {
   LONGS_EQUAL(INT32_MAX, fixed::norm3({INT32_MIN, INT32_MIN, INT32_MIN}));

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <type_traits>
 
@@ -98,6 +99,49 @@ constexpr std::int64_t multiply_add(std::int64_t acc, std::int32_t a, std::int32
   }
 #endif
   return acc + std::int64_t{a} * b;
+}
+
+// ⌊n / d⌋ for d > 0, when it fits 32 bits (n's high word below d), else
+// false. Two 32-bit hardware divisions of 16-bit digits on the normalised
+// divisor (Hacker's Delight, divlu), not the ~120-instruction 64-bit
+// library division of the M3.
+constexpr bool divide_to_uint32(std::uint64_t n, std::uint32_t d, std::uint32_t& quotient) {
+  const auto high = static_cast<std::uint32_t>(n >> 32U);
+  const auto low = static_cast<std::uint32_t>(n);
+  if (d == 0U || high >= d) {
+    return false;
+  }
+  if (high == 0U) {
+    quotient = low / d;
+    return true;
+  }
+  constexpr std::uint32_t kDigit = 1U << 16U;
+  const auto s = static_cast<unsigned>(std::countl_zero(d));
+  const std::uint32_t v = d << s;
+  const std::uint32_t v1 = v >> 16U;
+  const std::uint32_t v0 = v & 0xFFFFU;
+  const std::uint32_t n32 = s == 0U ? high : (high << s) | (low >> (32U - s));
+  const std::uint32_t n10 = low << s;
+  const std::uint32_t n1 = n10 >> 16U;
+  const std::uint32_t n0 = n10 & 0xFFFFU;
+  // Each digit estimated from the top digits, then corrected (at most twice).
+  const auto digit = [v1, v0](std::uint32_t top, std::uint32_t next) {
+    std::uint32_t q = top / v1;
+    std::uint32_t r = top - q * v1;
+    while (q >= kDigit || q * v0 > ((r << 16U) | next)) {
+      --q;
+      r += v1;
+      if (r >= kDigit) {
+        break;
+      }
+    }
+    return q;
+  };
+  const std::uint32_t q1 = digit(n32, n1);
+  const std::uint32_t n21 = (n32 << 16U) + n1 - q1 * v;
+  const std::uint32_t q0 = digit(n21, n0);
+  quotient = (q1 << 16U) + q0;
+  return true;
 }
 
 // A scalar gain in the same scheme: y = x·value >> shift.

@@ -163,11 +163,23 @@ inline int fitting_shift(const std::array<std::int64_t, 3>& v) {
   return width > 31 ? width - 31 : 0;
 }
 
-// v·num/den for each component, den > 0.
+// v·num/den for each component, den > 0, truncated towards zero and saturated.
 inline FixedVector scale(const FixedVector& v, std::int32_t num, std::int32_t den) {
   FixedVector out;
   for (std::size_t k = 0; k < 3; ++k) {
-    out[k] = saturate_to_int32(std::int64_t{v[k]} * num / den);
+    const std::int64_t product = std::int64_t{v[k]} * num;
+    const bool negative = product < 0;
+    const std::uint64_t magnitude =
+        negative ? 0U - static_cast<std::uint64_t>(product) : static_cast<std::uint64_t>(product);
+    std::uint32_t q = 0;
+    if (!divide_to_uint32(magnitude, static_cast<std::uint32_t>(den), q)) {
+      q = UINT32_MAX;  // beyond 32 bits: saturates either way
+    }
+    if (negative) {
+      out[k] = q >= 0x80000000U ? INT32_MIN : -static_cast<std::int32_t>(q);
+    } else {
+      out[k] = q > static_cast<std::uint32_t>(INT32_MAX) ? INT32_MAX : static_cast<std::int32_t>(q);
+    }
   }
   return out;
 }
