@@ -14,11 +14,11 @@
 # so a regression fails ...closed-loop.instruction_ceiling, measured with every
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
-set(KIWI_TICK_CEILING_float 1858 1783)  # measured: worst 1689, mean 1621 (+10 %)
-set(KIWI_TICK_CEILING_fixed 9064 7230)  # measured: worst 8240, mean 6573 (+10 %)
+set(KIWI_TICK_CEILING_float 1851 1777)  # measured: worst 1683, mean 1615 (+10 %)
+set(KIWI_TICK_CEILING_fixed 8228 6483)  # measured: worst 7480, mean 5894 (+10 %)
 # The worst CAN poll (frames in, telemetry out), the same way: measured + 10 %,
 # at most the 2 000 a CAN poll may take beside the tick.
-set(KIWI_CAN_POLL_CEILING_float 1565)  # measured: worst 1423
+set(KIWI_CAN_POLL_CEILING_float 1569)  # measured: worst 1426
 set(KIWI_CAN_POLL_CEILING_fixed 1963)  # measured: worst 1785
 
 function(kiwi_emulated_images controller)
