@@ -154,8 +154,10 @@ TEST(FixedPoint, NormComparisonsWithoutTheRootAreThoseOfTheRoot) {
         k == 0 ? kiwi::control::FixedVector{kEnd, kEnd, kEnd}
                : kiwi::control::FixedVector{component(), component(), component()};
     const std::int32_t norm = fixed::norm3(v);
+    const std::uint64_t squared = fixed::norm3_squared(v);
     for (const std::int32_t n : {norm - 1, norm, norm + 1, 0, INT32_MAX}) {
-      if ((fixed::norm3_at_least(v, n) != (norm >= n) || fixed::norm3_above(v, n) != (norm > n)) &&
+      if ((fixed::root_at_least(squared, n) != (norm >= n) ||
+           fixed::root_at_least(squared, std::int64_t{n} + 1) != (norm > n)) &&
           first_wrong.empty()) {
         first_wrong = std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]) +
                       " against " + std::to_string(n);

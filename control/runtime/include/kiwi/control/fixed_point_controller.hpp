@@ -128,27 +128,24 @@ constexpr std::uint64_t norm3_squared(const FixedVector& v) {
   return sum;
 }
 
-// Saturated: three components near the ends of int32 have a norm beyond it.
-inline std::int32_t norm3(const FixedVector& v) {
-  const std::uint32_t root = isqrt(norm3_squared(v));
+// ⌊√squared⌋, saturated: three components near the ends of int32 have a norm beyond it.
+constexpr std::int32_t root_of_squared(std::uint64_t squared) {
+  const std::uint32_t root = isqrt(squared);
   return root > INT32_MAX ? INT32_MAX : static_cast<std::int32_t>(root);
 }
 
-// norm3(v) ≥ n and norm3(v) > n without the root: ⌊|v|⌋ ≥ n ⇔ |v|² ≥ n²
-// for an integer n ≥ 0.
-constexpr bool norm3_at_least(const FixedVector& v, std::int32_t n) {
+inline std::int32_t norm3(const FixedVector& v) {
+  return root_of_squared(norm3_squared(v));
+}
+
+// root_of_squared(squared) ≥ n without the root: ⌊√s⌋ ≥ n ⇔ s ≥ n² for an
+// integer n ≥ 0 (n + 1 asks for "above n").
+constexpr bool root_at_least(std::uint64_t squared, std::int64_t n) {
   if (n <= 0) {
     return true;
   }
   const auto bound = static_cast<std::uint64_t>(n);
-  return norm3_squared(v) >= bound * bound;
-}
-constexpr bool norm3_above(const FixedVector& v, std::int32_t n) {
-  if (n < 0) {
-    return true;
-  }
-  const std::uint64_t bound = static_cast<std::uint64_t>(n) + 1U;
-  return norm3_squared(v) >= bound * bound;
+  return squared >= bound * bound;
 }
 
 // Smallest right shift that brings every component into int32 (0 when they fit).
@@ -479,15 +476,16 @@ class BasicFixedPointDriveController {
       change[k] = fixed::sub_sat(target[k], accel_[k]);
     }
     // The root only when the jerk limit acts.
-    if (fixed::norm3_above(change, gains().jerk_per_tick)) {
-      change = fixed::scale(change, gains().jerk_per_tick, fixed::norm3(change));
+    const std::uint64_t change_squared = fixed::norm3_squared(change);
+    if (fixed::root_at_least(change_squared, std::int64_t{gains().jerk_per_tick} + 1)) {
+      change = fixed::scale(change, gains().jerk_per_tick, fixed::root_of_squared(change_squared));
     }
     FixedVector step;
     for (std::size_t k = 0; k < 3; ++k) {
       accel_[k] = fixed::add_sat(accel_[k], change[k]);
       step[k] = gains().twist_step.apply_carrying(accel_[k], twist_carry_[k]);
     }
-    if (fixed::norm3_at_least(step, distance)) {
+    if (fixed::root_at_least(fixed::norm3_squared(step), distance)) {
       twist_ = command_;
       accel_ = {};
       twist_carry_ = {};

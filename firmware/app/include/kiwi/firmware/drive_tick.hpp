@@ -391,8 +391,8 @@ class DriveTick {
     const float standstill_speed = parameters_.limits().standstill_speed;
     // Half the bus as a limit: the compare on the bits needs it finite and
     // ≥ 0 (else no wheel is currentless), as the float compare gives.
-    const float half_bus_v = 0.5F * sensors.bus_voltage_v;
-    const float diode_limit_v = !kSoftFloat || above(sensors.bus_voltage_v, 0.0F) ? half_bus_v : 0.0F;
+    const float diode_limit_v =
+        !kSoftFloat || above(sensors.bus_voltage_v, 0.0F) ? 0.5F * sensors.bus_voltage_v : 0.0F;
     for (std::size_t w = 0; w < 3; ++w) {
       const auto i = static_cast<Eigen::Index>(w);
       sample.motor_current_a[w] = sensors.currents_valid ? sensors.current_a(i) : estimated_current_a(i);
