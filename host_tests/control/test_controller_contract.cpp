@@ -32,6 +32,14 @@ static_assert(DriveControllerContract<kiwi::control::DriveController<double>>);
 static_assert(DriveControllerContract<kiwi::control::PerWheelPiController<float>>);
 static_assert(DriveControllerContract<kiwi::control::FixedPointAdapter<float>>);
 static_assert(DriveControllerContract<kiwi::fakes::FakeController>);
+// The M3 image's adapter takes the increments as counted; every other controller in radians.
+using CountingAdapter = kiwi::control::FixedPointAdapter<float, kiwi::control::FixedPointDriveController,
+                                                         kiwi::control::EncoderIncrements::counts>;
+static_assert(DriveControllerContract<CountingAdapter>);
+static_assert(kiwi::control::TakesEncoderCounts<CountingAdapter>);
+static_assert(kiwi::control::TakesEncoderCounts<kiwi::fakes::FakeCountingController>);
+static_assert(!kiwi::control::TakesEncoderCounts<kiwi::control::FixedPointAdapter<float>>);
+static_assert(!kiwi::control::TakesEncoderCounts<kiwi::control::DriveController<float>>);
 // Q-format integers in and out: the application needs the adapter in front.
 static_assert(!DriveControllerContract<kiwi::control::FixedPointDriveController>);
 // Only the adapter's outputs skip the application's finiteness checks.
@@ -160,4 +168,34 @@ TEST(FixedPointAdapter, FloatAndDoubleGiveTheSameIntegersForTheSameSignals) {
   LONGS_EQUAL(b.bus_voltage, a.bus_voltage);
   DOUBLES_EQUAL(23.5, from_q<double>(a.bus_voltage, format.voltage_bits), 0.0);
   DOUBLES_EQUAL(1.75F, from_q<float>(a.motor_current[0], format.current_bits), 0.0);
+}
+
+// Counted increments reach the angle format as counts · radians_per_count
+// (the float's 24 bits, held exactly) rounded once, half up; the ends of
+// int16 saturate in a format too fine for them, never wrap.
+TEST(FixedPointAdapter, CountedIncrementsAreTheExactProductRoundedOnce) {
+  const kiwi::control::FixedFormat format;
+  for (const float per_count : {6.2831853F / 15748.0F, 6.2831853F / 2048.0F, 1e-5F, 0.7F}) {
+    const auto scale = kiwi::control::fixed::scalar_to_q(per_count, format.angle_bits);
+    CHECK(scale.shift == 0 || (scale.value >= (1 << 26) && scale.value < (1 << 27)));
+    kiwi::control::CountedControlInput<float> in{};
+    for (int counts = -3000; counts <= 3000; ++counts) {
+      in.wheel_increment_counts = {static_cast<std::int16_t>(counts), 0, 0};
+      const auto q = kiwi::control::to_fixed_input(format, in, scale).wheel_angle_increment[0];
+      const double exact =
+          std::floor(counts * static_cast<double>(per_count) * std::ldexp(1.0, format.angle_bits) + 0.5);
+      if (exact > INT32_MAX || exact < INT32_MIN) {
+        LONGS_EQUAL(exact > 0 ? INT32_MAX : INT32_MIN, q);
+      } else if (static_cast<double>(q) != exact) {
+        FAIL_TEST(("counts " + std::to_string(counts) + " at " + std::to_string(per_count)).c_str());
+      }
+    }
+  }
+  const auto coarse = kiwi::control::fixed::scalar_to_q(1.0F, format.angle_bits);
+  kiwi::control::CountedControlInput<float> ends{};
+  ends.wheel_increment_counts = {INT16_MAX, INT16_MIN, 1};
+  const auto q = kiwi::control::to_fixed_input(format, ends, coarse).wheel_angle_increment;
+  LONGS_EQUAL(INT32_MAX, q[0]);
+  LONGS_EQUAL(INT32_MIN, q[1]);
+  LONGS_EQUAL(1 << format.angle_bits, q[2]);
 }

@@ -112,6 +112,24 @@ TEST(DriveTick, EncoderCountersWrapWithoutAJump) {
   DOUBLES_EQUAL(-12 * rad_per_count, h.controller.last_input.wheel_angle_increment_rad(1), 1e-6);
 }
 
+TEST(DriveTick, AControllerTakingCountsGetsThemWiredAndTheConfiguredScale) {
+  AppHarness<kiwi::fakes::FakeCountingController> counting;
+  const float rad_per_count =
+      6.2831853F / static_cast<float>(kiwi::test::test_config().encoder_counts_per_wheel_rev);
+  DOUBLES_EQUAL(rad_per_count, counting.controller.radians_per_count, 1e-9);
+  CHECK_EQUAL(static_cast<int>(Status::ok),
+              static_cast<int>(
+                  counting.parameter(Operation::write, ParameterIndex::encoder_3_direction, -1000).status));
+  counting.enable();
+  counting.fake.encoders.advance({100, -50, 40});
+  counting.tick();
+  CHECK_TRUE((std::array<std::int16_t, 3>{100, -50, -40}) ==
+             counting.controller.last_input.wheel_increment_counts);
+  // Its speeds from the counts are the tick's wheel speeds, as any controller's.
+  DOUBLES_EQUAL(-40 * rad_per_count / counting.controller.tick_s,
+                counting.app().tick().report().wheel_speed_rad_s(2), 1e-3);
+}
+
 TEST(DriveTick, OpenLoopVoltageModeBypassesTheController) {
   h.enable(protocol::DriveMode::open_loop_voltage);
   h.voltages(Vector3f(6.0F, 0.0F, -12.0F));

@@ -5,7 +5,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 
 namespace kiwi::fakes {
@@ -18,6 +20,15 @@ struct FakeControlInput {
   Scalar bus_voltage_v{};
 };
 
+// The Input of a controller that takes the increments as counted
+// (kiwi::control::TakesEncoderCounts).
+struct FakeCountedInput {
+  std::array<std::int16_t, 3> wheel_increment_counts{};
+  Eigen::Matrix<float, 3, 1> motor_current_a;
+  bool currents_valid = false;
+  float bus_voltage_v{};
+};
+
 template <typename Scalar>
 struct FakeControlOutput {
   Eigen::Matrix<Scalar, 3, 1> voltage_v;
@@ -27,20 +38,31 @@ struct FakeControlOutput {
   bool voltage_saturated = false;
 };
 
-class FakeController {
+template <typename In>
+class BasicFakeController {
  public:
   using Vector = Eigen::Matrix<float, 3, 1>;
-  using Input = FakeControlInput<float>;
+  using Input = In;
   using Output = FakeControlOutput<float>;
+  static constexpr bool kTakesCounts = requires(const In& in) { in.wheel_increment_counts; };
 
   void reset() { ++resets; }
   void set_twist_command(const Vector& twist) { last_twist = twist; }
-  FakeControlOutput<float> step(const FakeControlInput<float>& in) {
+  void set_radians_per_count(float scale) requires kTakesCounts { radians_per_count = scale; }
+  FakeControlOutput<float> step(const In& in) {
     ++steps;
     last_input = in;
     FakeControlOutput<float> out;
     out.voltage_v = volts_per_twist * last_twist + voltage_offset_v;
-    out.estimated_wheel_speed_rad_s = in.wheel_angle_increment_rad / tick_s;
+    if constexpr (kTakesCounts) {
+      for (Eigen::Index w = 0; w < 3; ++w) {
+        out.estimated_wheel_speed_rad_s(w) =
+            static_cast<float>(in.wheel_increment_counts[static_cast<std::size_t>(w)]) * radians_per_count /
+            tick_s;
+      }
+    } else {
+      out.estimated_wheel_speed_rad_s = in.wheel_angle_increment_rad / tick_s;
+    }
     out.estimated_current_a = estimated_current_a;
     out.angle_innovation_rad = innovation_rad;
     out.voltage_saturated = saturated;
@@ -63,8 +85,12 @@ class FakeController {
   int resets = 0;
   int steps = 0;
   Vector last_twist = Vector::Zero();
-  FakeControlInput<float> last_input{};
+  In last_input{};
+  float radians_per_count = 0.0F;  // kTakesCounts: what the drive set
 };
+
+using FakeController = BasicFakeController<FakeControlInput<float>>;
+using FakeCountingController = BasicFakeController<FakeCountedInput>;
 
 // The same with gain sets: select_gain_set accepts 0..gain_sets-1.
 class FakeGainSetController : public FakeController {

@@ -66,8 +66,10 @@ class CountedFixedPointCore {
   std::uint32_t last_control_ = 0;
 };
 
-// What the closed loop runs: the adapter, and the counts of its integer halves.
-class FixedPointFirmwareController : public control::FixedPointAdapter<float, CountedFixedPointCore> {
+// What the closed loop runs: the adapter, taking the encoder increments as
+// counted, and the counts of its integer halves.
+class FixedPointFirmwareController
+    : public control::FixedPointAdapter<float, CountedFixedPointCore, control::EncoderIncrements::counts> {
  public:
   using FixedPointAdapter::FixedPointAdapter;
 

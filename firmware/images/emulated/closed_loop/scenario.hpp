@@ -133,6 +133,9 @@ class MeasuredController {
   void set_twist_command(const Twist& twist) {
     inner_.set_twist_command(twist);
   }
+  void set_radians_per_count(float radians_per_count) requires control::TakesEncoderCounts<Controller> {
+    inner_.set_radians_per_count(radians_per_count);
+  }
   Output step(const Input& in) {
     const std::uint32_t start = clock_.cycle_count();
     inner_.observe(in);

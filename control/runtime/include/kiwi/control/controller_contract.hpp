@@ -6,7 +6,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <concepts>
+#include <cstdint>
 #include <type_traits>
 #include <utility>
 
@@ -18,6 +20,16 @@ using ControllerScalar =
     std::remove_cvref_t<decltype(std::declval<typename Controller::Input&>().bus_voltage_v)>;
 template <typename Controller>
 using ControllerVector = Eigen::Matrix<ControllerScalar<Controller>, 3, 1>;
+
+// A controller that takes the encoder increments as the encoders counted them
+// (wheel_increment_counts) and scales them itself, by the radians per count
+// its drive sets: the fixed-point adapter, into its angle format with no float
+// between. Every other controller takes them in radians (wheel_angle_increment_rad).
+template <typename C>
+concept TakesEncoderCounts = requires(C& controller, const typename C::Input& in) {
+  { in.wheel_increment_counts } -> std::convertible_to<std::array<std::int16_t, 3>>;
+  controller.set_radians_per_count(1.0F);
+};
 
 template <typename C>
 concept DriveControllerContract = requires {
@@ -31,7 +43,9 @@ concept DriveControllerContract = requires {
   controller.set_twist_command(twist);  // ξ̇, η̇ m/s, ω rad/s
   { controller.step(in) } -> std::same_as<typename C::Output>;
   // Input: since the last tick, per wheel.
-  { in.wheel_angle_increment_rad } -> std::convertible_to<ControllerVector<C>>;
+  requires TakesEncoderCounts<C> || requires {
+    { in.wheel_angle_increment_rad } -> std::convertible_to<ControllerVector<C>>;
+  };
   { in.motor_current_a } -> std::convertible_to<ControllerVector<C>>;
   { in.currents_valid } -> std::convertible_to<bool>;
   // Output: what the bridges apply, and the observer's estimates.

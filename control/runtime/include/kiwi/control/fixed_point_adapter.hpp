@@ -5,9 +5,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <concepts>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -133,16 +135,51 @@ template <std::floating_point Scalar>
           from_q<Scalar>(raw[2], fraction_bits)};
 }
 
+// A positive finite factor as a FixedScalar into out_bits, holding the float's
+// 24 bits exactly: y = x·value >> shift is x·factor in out_bits, rounded once.
+// value lies in [2^26, 2^27), or, for a factor too coarse for a shift
+// (factor·2^out_bits ≥ 2^26, an integer then), is that integer, saturated.
+// Made where the configuration is, not in the tick.
+inline FixedScalar scalar_to_q(float factor, int out_bits) {
+  const auto biased = static_cast<int>((std::bit_cast<std::uint32_t>(factor) >> 23U) & 0xFFU);
+  const int fitting = 26 - (biased - 127) - out_bits;
+  const int shift = fitting > 0 ? fitting : 0;
+  return {float_to_q(factor, out_bits + shift), static_cast<std::int8_t>(shift)};
+}
+
 }  // namespace fixed
 
+// The Input of a controller that takes the encoder increments as counted
+// (TakesEncoderCounts): the adapter scales them into its angle format.
 template <std::floating_point Scalar>
-FixedControlInput to_fixed_input(const FixedFormat& f, const ControlInput<Scalar>& in) {
+struct CountedControlInput {
+  std::array<std::int16_t, 3> wheel_increment_counts{};  // since the last tick
+  Eigen::Matrix<Scalar, 3, 1> motor_current_a;
+  bool currents_valid = false;
+  Scalar bus_voltage_v{};
+};
+
+enum class EncoderIncrements { radians, counts };
+
+// The increments as `In` carries them; `per_count` scales counts.
+template <typename In>
+FixedControlInput to_fixed_input(const FixedFormat& f, const In& in, const fixed::FixedScalar& per_count) {
   FixedControlInput out;
-  out.wheel_angle_increment = fixed::to_q(in.wheel_angle_increment_rad, f.angle_bits);
+  if constexpr (requires { in.wheel_increment_counts; }) {
+    for (std::size_t w = 0; w < 3; ++w) {
+      out.wheel_angle_increment[w] = per_count.apply(in.wheel_increment_counts[w]);
+    }
+  } else {
+    out.wheel_angle_increment = fixed::to_q(in.wheel_angle_increment_rad, f.angle_bits);
+  }
   out.motor_current = fixed::to_q(in.motor_current_a, f.current_bits);
   out.currents_valid = in.currents_valid;
   out.bus_voltage = fixed::to_q(in.bus_voltage_v, f.voltage_bits);
   return out;
+}
+template <std::floating_point Scalar>
+FixedControlInput to_fixed_input(const FixedFormat& f, const ControlInput<Scalar>& in) {
+  return to_fixed_input(f, in, fixed::FixedScalar{});
 }
 
 template <std::floating_point Scalar>
@@ -158,11 +195,15 @@ ControlOutput<Scalar> from_fixed_output(const FixedFormat& f, const FixedControl
 
 // The adapter. Core is the integer controller, or a wrapper of it with the
 // same members (the emulated M3 image counts the instructions of its halves).
-template <std::floating_point Scalar, typename Core = FixedPointDriveController>
+// With EncoderIncrements::counts its Input carries the increments as counted,
+// scaled by what set_radians_per_count was given (the drive's parameter set).
+template <std::floating_point Scalar, typename Core = FixedPointDriveController,
+          EncoderIncrements kIncrements = EncoderIncrements::radians>
 class FixedPointAdapter {
  public:
   using Vector = Eigen::Matrix<Scalar, 3, 1>;
-  using Input = ControlInput<Scalar>;
+  using Input = std::conditional_t<kIncrements == EncoderIncrements::counts, CountedControlInput<Scalar>,
+                                   ControlInput<Scalar>>;
   using Output = ControlOutput<Scalar>;
   // Every output is an int32 in a Q format, converted: never NaN or ±inf.
   static constexpr bool kOutputsAlwaysFinite = true;
@@ -181,7 +222,14 @@ class FixedPointAdapter {
     return control();
   }
   // The two halves of the tick, as in the controller.
-  void observe(const Input& in) { core_.observe(to_fixed_input(format(), in)); }
+  void observe(const Input& in) { core_.observe(to_fixed_input(format(), in, angle_per_count_)); }
+
+  // The encoder's scale for counted increments: the drive tick sets it from
+  // its configuration when it is built.
+  void set_radians_per_count(float radians_per_count) requires(kIncrements == EncoderIncrements::counts) {
+    angle_per_count_ = radians_per_count > 0.0F ? fixed::scalar_to_q(radians_per_count, format().angle_bits)
+                                                : fixed::FixedScalar{};
+  }
   Output control() { return from_fixed_output<Scalar>(format(), core_.control()); }
 
   [[nodiscard]] Core& core() { return core_; }
@@ -191,6 +239,7 @@ class FixedPointAdapter {
 
  private:
   Core core_;
+  fixed::FixedScalar angle_per_count_;  // angle_bits ← one count
 };
 
 }  // namespace kiwi::control

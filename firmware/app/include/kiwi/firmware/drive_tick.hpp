@@ -122,7 +122,11 @@ class DriveTick {
                            : 0.0F),
         rad_s_per_count_(rad_per_count_ / tick_period_s_),
         winding_(config.motor_constants),
-        have_motor_constants_(winding_.complete()) {}
+        have_motor_constants_(winding_.complete()) {
+    if constexpr (control::TakesEncoderCounts<Controller>) {
+      controller_.set_radians_per_count(rad_per_count_);
+    }
+  }
 
   // Outputs in a safe state; on pins, the first counts are the reference.
   void begin() {
@@ -224,7 +228,6 @@ class DriveTick {
     // Encoder increments from wrapping counters (int16 difference); the
     // period's mean speed from them.
     std::array<std::int16_t, 3> delta_counts{};
-    Vector3f increment_rad;
     const bool have_counts_before = have_previous_counts_;
     for (std::size_t w = 0; w < 3; ++w) {
       if (have_counts_before) {
@@ -232,8 +235,6 @@ class DriveTick {
             w,
             static_cast<std::int16_t>(static_cast<std::uint16_t>(sensors.counts[w] - previous_counts_[w])));
       }
-      const auto i = static_cast<Eigen::Index>(w);
-      increment_rad(i) = static_cast<float>(delta_counts[w]) * rad_per_count_;
       sample.encoder_speed_rad_s[w] = static_cast<float>(delta_counts[w]) * rad_s_per_count_;
     }
     previous_counts_ = sensors.counts;
@@ -282,7 +283,14 @@ class DriveTick {
       } else {
         controller_.set_twist_command(reference.template cast<Scalar>());
       }
-      input_.wheel_angle_increment_rad = increment_rad.template cast<Scalar>();
+      if constexpr (control::TakesEncoderCounts<Controller>) {
+        input_.wheel_increment_counts = delta_counts;
+      } else {
+        for (std::size_t w = 0; w < 3; ++w) {
+          input_.wheel_angle_increment_rad(static_cast<Eigen::Index>(w)) =
+              static_cast<Scalar>(static_cast<float>(delta_counts[w]) * rad_per_count_);
+        }
+      }
       input_.motor_current_a = current_a.template cast<Scalar>();
       input_.currents_valid = sensors.currents_valid;
       input_.bus_voltage_v = static_cast<Scalar>(sensors.bus_voltage_v);
