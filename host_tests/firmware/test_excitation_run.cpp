@@ -129,6 +129,46 @@ TEST(ExcitationRun, PrbsIsPlusOrMinusTheAmplitudeHeldTwoSamples) {
   CHECK(changes > 30);  // a PRBS changes on about half its bits
 }
 
+TEST(ExcitationRun, AllThreeMotorsStepAThirdOfALevelApart) {
+  enable();
+  deliver(start(Waveform::steps, 3, 4.0F, 500));  // 480 active samples: levels of 60
+  run_excitation(robot, 2000);
+  LONGS_EQUAL(static_cast<int>(Result::done), static_cast<int>(robot.h.app().excitation_result()));
+  DOUBLES_EQUAL(4.0, voltage_v(kQuietSamples + 10, 0), 0.01);
+  DOUBLES_EQUAL(0.0, voltage_v(kQuietSamples + 10, 1), 0.0);  // its lead-in 20 samples longer
+  DOUBLES_EQUAL(4.0, voltage_v(kQuietSamples + 30, 1), 0.01);
+  DOUBLES_EQUAL(0.0, voltage_v(kQuietSamples + 30, 2), 0.0);
+  DOUBLES_EQUAL(4.0, voltage_v(kQuietSamples + 50, 2), 0.01);
+  DOUBLES_EQUAL(2.0, voltage_v(kQuietSamples + 65, 0), 0.01);
+  DOUBLES_EQUAL(4.0, voltage_v(kQuietSamples + 65, 1), 0.01);
+  DOUBLES_EQUAL(2.0, voltage_v(kQuietSamples + 85, 1), 0.01);
+  // No two motors change their voltage in the same sample.
+  for (std::size_t k = 1; k < 500; ++k) {
+    int changing = 0;
+    for (std::size_t m = 0; m < 3; ++m) {
+      changing += voltage_v(k, m) != voltage_v(k - 1, m) ? 1 : 0;
+    }
+    CHECK(changing <= 1);
+  }
+}
+
+TEST(ExcitationRun, AllThreeMotorsRunTheirOwnPartOfThePrbs) {
+  enable();
+  deliver(start(Waveform::prbs, 3, 1.5F, 300));
+  run_excitation(robot, 1000);
+  for (std::size_t m = 0; m < 3; ++m) {
+    auto sequence = kiwi::firmware::kMotorPrbsStart[m];
+    for (std::size_t k = kQuietSamples; k < 300; k += kiwi::firmware::kPrbsSamplesPerBit) {
+      DOUBLES_EQUAL(sequence.next_bit() ? 1.5 : -1.5, voltage_v(k, m), 0.01);
+    }
+  }
+  int same = 0;
+  for (std::size_t k = kQuietSamples; k < 300; ++k) {
+    same += voltage_v(k, 0) == voltage_v(k, 1) ? 1 : 0;
+  }
+  CHECK(same > 70 && same < 210);  // about half of 280: two independent sequences
+}
+
 TEST(ExcitationRun, AChirpSweepsWithinTheAmplitude) {
   enable();
   deliver(start(Waveform::chirp, 0, 3.0F, 400));

@@ -5,12 +5,15 @@
 // the commissioning pulses (each motor in turn +U, rest, -U, rest, in the
 // proportions of ident's commissioning_voltages: 250, 350, 250, 350 ms). Each
 // starts with kQuietSamples at 0 V (the host takes the current-sense offsets
-// from them, ident/capture.hpp). Pure functions of the sample index, so the
-// runner needs no tables and the host can compute the same sequence.
+// from them, ident/capture.hpp). Pure functions of the sample index (the
+// PRBS: an LFSR from a constant state), so the runner needs no tables and the
+// host can compute the same sequence.
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 #include "kiwi/protocol/frames.hpp"
@@ -47,15 +50,35 @@ inline constexpr std::uint32_t kPrbsSamplesPerBit = 2;
 // state is the caller's).
 class Prbs15 {
  public:
-  bool next_bit() {
+  constexpr bool next_bit() {
     const auto bit = static_cast<std::uint16_t>(((state_ >> 14U) ^ (state_ >> 13U)) & 1U);
     state_ = static_cast<std::uint16_t>(((state_ << 1U) | bit) & 0x7FFFU);
     return bit != 0U;
+  }
+  // The sequence from bit n on.
+  static constexpr Prbs15 from_bit(std::uint32_t n) {
+    Prbs15 sequence;
+    for (std::uint32_t k = 0; k < n; ++k) {
+      sequence.next_bit();
+    }
+    return sequence;
   }
 
  private:
   std::uint16_t state_ = 0x7FFFU;
 };
+
+// When all three motors run an electrical waveform, each runs its own phase
+// of it: through the bus's sag, in-phase transients tie each motor's voltage
+// to the others' current changes, for which the fit has no regressor
+// (docs/identification.md, "L over CAN at the PWM rate"). Motor m's steps come
+// m thirds of a level late; its PRBS is the sequence from bit
+// m·kPrbsMotorOffsetBits on (a third of its period: disjoint for the
+// 10 922 bits of any run a capture buffer holds, and any two shifts of an
+// m-sequence are all but uncorrelated).
+inline constexpr std::uint32_t kPrbsMotorOffsetBits = 10922;
+inline constexpr std::array<Prbs15, 3> kMotorPrbsStart{Prbs15{}, Prbs15::from_bit(kPrbsMotorOffsetBits),
+                                                       Prbs15::from_bit(2 * kPrbsMotorOffsetBits)};
 
 // The wheel-voltage pattern of a body axis: the wheel speeds of the unit twist
 // along it, scaled so the largest is 1.
@@ -114,6 +137,17 @@ inline float excitation_value(const ExcitationShape& shape, std::uint32_t n) {
       break;
   }
   return 0.0F;
+}
+
+// The sample of the shape motor m plays at sample n: of all three motors'
+// steps, m thirds of a level later (its quiet lead-in as much longer, its
+// last level as much shorter); otherwise n.
+inline std::uint32_t motor_sample(const ExcitationShape& shape, std::size_t motor, std::uint32_t n) {
+  if (shape.waveform != ExcitationWaveform::steps || shape.target != 3 || shape.samples <= kQuietSamples) {
+    return n;
+  }
+  const std::uint32_t delay = static_cast<std::uint32_t>(motor) * (shape.samples - kQuietSamples) / 24U;
+  return n >= delay ? n - delay : 0U;
 }
 
 // The motor the pulses drive at sample n (0..2).

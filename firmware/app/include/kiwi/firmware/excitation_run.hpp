@@ -94,8 +94,10 @@ class ExcitationRun {
     pattern_ = motion_pattern(wheel_from_twist_, shape.target);
     on_floor_ = shape.waveform == ExcitationWaveform::motion ||
                 shape.waveform == ExcitationWaveform::pulses || shape.waveform == ExcitationWaveform::host;
-    prbs_ = Prbs15{};
-    prbs_level_ = 0.0F;
+    for (std::size_t m = 0; m < 3; ++m) {
+      prbs_[m] = shape.target == 3 ? kMotorPrbsStart[m] : Prbs15{};
+    }
+    prbs_level_ = {};
     ticks_per_sample_ = message.ticks_per_sample;
     over_current_a_ = limits.safety.over_current_a;
     next_tick_ = 0;
@@ -174,17 +176,19 @@ class ExcitationRun {
     } else if (shape_.waveform == ExcitationWaveform::pulses) {
       voltage_v(pulse_motor(shape_, sample)) = shape_.amplitude_v * excitation_value(shape_, sample);
     } else {
-      float value = excitation_value(shape_, sample);
-      if (shape_.waveform == ExcitationWaveform::prbs && sample >= kQuietSamples) {
-        if ((sample - kQuietSamples) % kPrbsSamplesPerBit == 0) {
-          prbs_level_ = prbs_.next_bit() ? 1.0F : -1.0F;
+      const bool next_bit = shape_.waveform == ExcitationWaveform::prbs && sample >= kQuietSamples &&
+                            (sample - kQuietSamples) % kPrbsSamplesPerBit == 0;
+      for (std::size_t m = 0; m < 3; ++m) {
+        if (shape_.target != 3 && shape_.target != m) {
+          continue;
         }
-        value = prbs_level_;
-      }
-      for (Eigen::Index c = 0; c < 3; ++c) {
-        if (shape_.target == 3 || shape_.target == c) {
-          voltage_v(c) = shape_.amplitude_v * value;
+        if (next_bit) {
+          prbs_level_[m] = prbs_[m].next_bit() ? 1.0F : -1.0F;
         }
+        const float value = shape_.waveform == ExcitationWaveform::prbs
+                                ? prbs_level_[m]
+                                : excitation_value(shape_, motor_sample(shape_, m, sample));
+        voltage_v(static_cast<Eigen::Index>(m)) = shape_.amplitude_v * value;
       }
     }
     motion_.excite(voltage_v);
@@ -204,8 +208,8 @@ class ExcitationRun {
   std::uint32_t tick_period_us_;
   ExcitationShape shape_;
   Eigen::Vector3f pattern_ = Eigen::Vector3f::Zero();
-  Prbs15 prbs_;
-  float prbs_level_ = 0.0F;
+  std::array<Prbs15, 3> prbs_{};
+  std::array<float, 3> prbs_level_{};  // 0 V in the quiet lead-in
   float over_current_a_ = 0.0F;
   std::uint32_t ticks_per_sample_ = 1;
   std::uint32_t next_tick_ = 0;
