@@ -1,8 +1,13 @@
 // The wheel-symmetric form of the observer and feedback: which form runs, that
-// it computes what the dense blocks compute, and its multiply-add count.
+// it computes what the dense blocks compute, and its multiply-add count; in
+// float and in the fixed-point controller's integers.
+#include <cstdint>
+#include <random>
+
 #include "control_test_support.hpp"
 #include "eigen_checks.hpp"
 #include "kiwi/control/drive_controller.hpp"
+#include "kiwi/control/fixed_point_design.hpp"
 #include "kiwi/control/plant_simulator.hpp"
 
 using kiwi::control::TickCost;
@@ -61,4 +66,62 @@ TEST(TickCost, BothFormsComputeTheSameTick) {
   // Only the rounding differs (and the design's off-structure roundoff, < 1e-9 relative).
   CHECK(worst_voltage < 1e-6);
   CHECK(worst_speed < 1e-6);
+}
+
+TEST(TickCost, IdenticalMotorsRunTheWheelSymmetricFormInFixedPointToo) {
+  const auto& p = kiwi::test::realistic_parameters();
+  const auto fixed = kiwi::control::make_fixed_gains(kiwi::test::realistic_gains_20khz().mimo, p);
+  CHECK(kiwi::control::FixedPointDriveController(fixed).wheel_symmetric());
+  auto differing = p;
+  differing.motors[0].resistance_ohm *= 1.1;
+  const auto g = kiwi::control::design_controller_gains(differing, 1e-3);
+  CHECK_FALSE(kiwi::control::FixedPointDriveController(kiwi::control::make_fixed_gains(g.mimo, differing))
+                  .wheel_symmetric());
+}
+
+// In integers the symmetric rows are the dense ones exactly, over the whole
+// range of entries (|e| < 2^27) and inputs; one entry off the form, or one
+// row's shift, and the matrix is not symmetric.
+TEST(TickCost, FixedPointSymmetricRowsAreTheDenseRowsExactly) {
+  std::mt19937 random(75);
+  std::uniform_int_distribution<std::int32_t> entry(-(1 << 27) + 1, (1 << 27) - 1);
+  std::uniform_int_distribution<std::int32_t> input(INT32_MIN, INT32_MAX);
+  for (int trial = 0; trial < 2000; ++trial) {
+    kiwi::control::fixed::FixedMatrix<6, 9> m;
+    for (std::size_t i = 0; i < 6; i += 3) {
+      m.shift[i] = m.shift[i + 1] = m.shift[i + 2] = static_cast<std::int8_t>(trial % 40 + i);
+      for (std::size_t j = 0; j < 9; j += 3) {
+        const std::int32_t a = entry(random);
+        const std::int32_t b = trial % 7 == 0 ? -a : entry(random);
+        for (std::size_t r = 0; r < 3; ++r) {
+          for (std::size_t c = 0; c < 3; ++c) {
+            m.entry[i + r][j + c] = r == c ? a : b;
+          }
+        }
+      }
+    }
+    CHECK(m.wheel_symmetric());
+    std::array<std::int32_t, 9> x{};
+    for (auto& v : x) {
+      v = trial % 5 == 0 ? INT32_MIN : input(random) >> (trial % 31);
+    }
+    std::array<std::int32_t, 6> dense{};
+    std::array<std::int32_t, 6> symmetric{};
+    m.apply_dense(x.data(), dense.data());
+    m.apply_symmetric(x.data(), symmetric.data());
+    CHECK(dense == symmetric);
+    std::array<std::int64_t, 6> dense_wide{};
+    std::array<std::int64_t, 6> symmetric_wide{};
+    m.apply_wide(x.data(), dense_wide.data());
+    m.apply_symmetric_wide(x.data(), symmetric_wide.data());
+    CHECK(dense_wide == symmetric_wide);
+    if (trial == 0) {
+      auto off = m;
+      off.entry[4][2] += 1;
+      CHECK_FALSE(off.wheel_symmetric());
+      auto shifted = m;
+      shifted.shift[5] = static_cast<std::int8_t>(shifted.shift[5] + 1);
+      CHECK_FALSE(shifted.wheel_symmetric());
+    }
+  }
 }

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <bit>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -164,6 +165,8 @@ struct FixedScalar {
 
 template <int R, int C>
 struct FixedMatrix {
+  static constexpr auto kRows = static_cast<std::size_t>(R);
+  static constexpr auto kCols = static_cast<std::size_t>(C);
   std::array<std::array<std::int32_t, C>, R> entry{};
   std::array<std::int8_t, R> shift{};
 
@@ -181,7 +184,61 @@ struct FixedMatrix {
   constexpr void apply(const std::int32_t* x, std::int32_t* y) const { rows(x, y, false); }
   constexpr void apply_dense(const std::int32_t* x, std::int32_t* y) const { rows(x, y, true); }
 
+  // Whether every 3×3 block is a·I + b·(11ᵀ − I) entry for entry and the three
+  // rows of each block row share one shift: the wheel-symmetric form
+  // (WheelSymmetricBlock, drive_controller.hpp), which identical motors give.
+  [[nodiscard]] constexpr bool wheel_symmetric() const {
+    if constexpr (R % 3 != 0 || C % 3 != 0) {
+      return false;
+    }
+    for (std::size_t r = 0; r < kRows; ++r) {
+      const std::size_t top = r - r % 3;
+      if (shift[r] != shift[top]) {
+        return false;
+      }
+      for (std::size_t c = 0; c < kCols; ++c) {
+        const std::size_t left = c - c % 3;
+        const bool diagonal = r % 3 == c % 3;
+        if (entry[r][c] != entry[top][diagonal ? left : left + 1]) {
+          return false;
+        }
+      }
+    }
+    return true;
+  }
+
+  // apply_dense() and apply_wide() of a wheel_symmetric() matrix. Row w of
+  // block row I is Σ_J b_IJ·ΣX_J + Σ_J (a_IJ − b_IJ)·X_J,w, the dense row sum
+  // exactly (the same integers, summed in another order within int64): the
+  // b·ΣX part is the three rows' common one, so each 3×3 block costs six
+  // products, not nine.
+  constexpr void apply_symmetric(const std::int32_t* x, std::int32_t* y) const {
+    symmetric_rows(x, [y](std::size_t r, std::int64_t v) { y[r] = saturate_to_int32(v); });
+  }
+  constexpr void apply_symmetric_wide(const std::int32_t* x, std::int64_t* y) const {
+    symmetric_rows(x, [y](std::size_t r, std::int64_t v) { y[r] = v; });
+  }
+
  private:
+  template <typename Store>
+  [[gnu::always_inline]] constexpr void symmetric_rows(const std::int32_t* x, Store store) const {
+    for (std::size_t i = 0; i < kRows; i += 3) {
+      std::int64_t common = 0;
+      for (std::size_t j = 0; j < kCols; j += 3) {
+        for (std::size_t k = 0; k < 3; ++k) {
+          common = multiply_add(common, entry[i][j + 1], x[j + k]);
+        }
+      }
+      for (std::size_t k = 0; k < 3; ++k) {
+        std::int64_t acc = common;
+        for (std::size_t j = 0; j < kCols; j += 3) {
+          acc = multiply_add(acc, entry[i][j] - entry[i][j + 1], x[j + k]);
+        }
+        store(i + k, round_shift(acc, shift[i]));
+      }
+    }
+  }
+
   // Always inlined, so `dense` is a constant in each caller. The 64-bit shift
   // here, not round_shift_to_int32: inlined into the rows it is shorter on
   // the M3 (observer 890 against 961 instructions, measured).

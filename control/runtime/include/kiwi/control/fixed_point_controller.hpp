@@ -212,10 +212,13 @@ class BasicFixedPointDriveController {
 
   explicit BasicFixedPointDriveController(
       const FixedGains& gains) requires std::constructible_from<GainSource, const FixedGains&>
-      : source_(gains) {
+      : source_(gains), wheel_symmetric_(symmetric(source_.get())) {
     reset();
   }
-  BasicFixedPointDriveController() requires std::default_initializable<GainSource> { reset(); }
+  BasicFixedPointDriveController() requires std::default_initializable<GainSource>
+      : wheel_symmetric_(symmetric(source_.get())) {
+    reset();
+  }
 
   void reset() {
     angle_error_ = {};
@@ -269,9 +272,14 @@ class BasicFixedPointDriveController {
       model_in[6 + k] = last_voltage_[k];
     }
     std::array<std::int32_t, 6> predicted{};
-    gains().predict.apply_dense(model_in.data(), predicted.data());
     FixedVector predicted_increment;
-    gains().predict_angle.apply_dense(model_in.data(), predicted_increment.data());
+    if (wheel_symmetric_) {
+      gains().predict.apply_symmetric(model_in.data(), predicted.data());
+      gains().predict_angle.apply_symmetric(model_in.data(), predicted_increment.data());
+    } else {
+      gains().predict.apply_dense(model_in.data(), predicted.data());
+      gains().predict_angle.apply_dense(model_in.data(), predicted_increment.data());
+    }
     FixedVector predicted_error;
     std::array<std::int32_t, 6> innovation{};
     for (std::size_t k = 0; k < 3; ++k) {
@@ -282,7 +290,13 @@ class BasicFixedPointDriveController {
     }
     std::array<std::int32_t, 9> correction{};
     if (in.currents_valid) {
-      gains().observer_gain.apply_dense(innovation.data(), correction.data());
+      if (wheel_symmetric_) {
+        gains().observer_gain.apply_symmetric(innovation.data(), correction.data());
+      } else {
+        gains().observer_gain.apply_dense(innovation.data(), correction.data());
+      }
+    } else if (wheel_symmetric_) {
+      gains().observer_gain_angles.apply_symmetric(innovation.data(), correction.data());
     } else {
       gains().observer_gain_angles.apply_dense(innovation.data(), correction.data());
     }
@@ -356,7 +370,11 @@ class BasicFixedPointDriveController {
     // In 64 bits: far from the command (a step) the demand exceeds the voltage
     // format, and saturating each wheel there would turn its direction.
     std::array<std::int64_t, 3> feedback{};
-    gains().feedback.apply_wide(deviation.data(), feedback.data());
+    if (wheel_symmetric_) {
+      gains().feedback.apply_symmetric_wide(deviation.data(), feedback.data());
+    } else {
+      gains().feedback.apply_wide(deviation.data(), feedback.data());
+    }
     std::array<std::int64_t, 3> wide_demand{};
     for (std::size_t k = 0; k < 3; ++k) {
       wide_demand[k] = std::int64_t{voltage_ff[k]} - feedback[k];
@@ -446,6 +464,10 @@ class BasicFixedPointDriveController {
                   saturated};
   }
 
+  // True when the wheel-symmetric blocks run (the gains' every observer and
+  // feedback block is of that form, as identical motors give), false for
+  // differing motors (the dense rows): the same integers either way.
+  [[nodiscard]] bool wheel_symmetric() const { return wheel_symmetric_; }
   [[nodiscard]] const FixedVector& integrator() const { return integrator_; }
   [[nodiscard]] const FixedVector& weighted_twist_reference() const { return twist_; }
   [[nodiscard]] const FixedGains& gains() const { return source_.get(); }
@@ -496,7 +518,14 @@ class BasicFixedPointDriveController {
     }
   }
 
+  static constexpr bool symmetric(const FixedGains& g) {
+    return g.predict.wheel_symmetric() && g.predict_angle.wheel_symmetric() &&
+           g.observer_gain.wheel_symmetric() && g.observer_gain_angles.wheel_symmetric() &&
+           g.feedback.wheel_symmetric();
+  }
+
   [[no_unique_address]] GainSource source_;
+  bool wheel_symmetric_ = false;
   FixedVector angle_error_{};
   std::array<std::int32_t, 6> dynamics_{};  // [ω̂ î]
   FixedVector integrator_{};
