@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -106,6 +107,33 @@ TEST(FixedPoint, DivisionToThirtyTwoBitsIsTheExactQuotient) {
     }
   }
   STRCMP_EQUAL("", first_wrong.c_str());
+}
+
+// The saturation's scale factor without the 64-bit library division: the
+// wide quotient ⌊bound·2^30 / d⌋ it replaces, clamped at 0 as the limit
+// clamps it, wherever that quotient lies below 2^32 (the bound below s·d).
+TEST(FixedPoint, LimitFractionIsTheWideDivisionClampedAtZero) {
+  std::mt19937_64 random(43);
+  std::string first_wrong;
+  int compared = 0;
+  for (int k = 0; k < 400000; ++k) {
+    const auto bound = static_cast<std::int64_t>(random()) >> (30 + k % 34);  // |bound| < 2^33
+    auto d = static_cast<std::int64_t>(static_cast<std::int32_t>(random() >> 32)) >> (k / 7 % 31);
+    if (d == 0) {
+      d = k % 2 == 0 ? 1 : -1;
+    }
+    const std::int64_t wide = (bound * (std::int64_t{1} << kiwi::control::kUnitBits)) / d;
+    if (wide >= (std::int64_t{1} << 32)) {
+      continue;  // outside its domain: the bound is never that far beyond s·d
+    }
+    ++compared;
+    if (kiwi::control::fixed::unit_fraction(bound, d) != std::max<std::int64_t>(wide, 0) &&
+        first_wrong.empty()) {
+      first_wrong = std::to_string(bound) + " / " + std::to_string(d);
+    }
+  }
+  STRCMP_EQUAL("", first_wrong.c_str());
+  CHECK(compared > 100000);
 }
 
 // scale() is v·num/den truncated towards zero, saturated to int32, for

@@ -181,6 +181,21 @@ inline FixedVector scale(const FixedVector& v, std::int32_t num, std::int32_t de
   return out;
 }
 
+// The limit's scale factor s' = ⌊bound·2^kUnitBits / d⌋ where the bound
+// lies below s·d/2^kUnitBits for the present s in [0, 2^kUnitBits]: then
+// 0 ≤ s' < s when bound and d share their sign, and s' ≤ 0 (0, as the
+// limit's final clamp gives) when they do not. In two 32-bit hardware
+// divisions (divide_to_uint32), not the 64-bit library division; |bound| < 2^33.
+[[gnu::noinline]] inline std::int64_t unit_fraction(std::int64_t bound, std::int64_t d) {
+  if (bound == 0 || (bound > 0) != (d > 0)) {
+    return 0;
+  }
+  const auto numerator = static_cast<std::uint64_t>(bound > 0 ? bound : -bound) << kUnitBits;
+  const auto denominator = static_cast<std::uint32_t>(d > 0 ? d : -d);
+  std::uint32_t q = 0;
+  return divide_to_uint32(numerator, denominator, q) ? std::int64_t{q} : std::int64_t{1} << kUnitBits;
+}
+
 }  // namespace fixed
 
 // Where the integer controller's gains live. A copy made at run time (sets
@@ -400,15 +415,16 @@ class BasicFixedPointDriveController {
       for (std::size_t k = 0; k < 3; ++k) {
         const std::int64_t magnitude = hold_drive[k] < 0 ? -std::int64_t{hold_drive[k]} : hold_drive[k];
         if (((magnitude * hold_scale) >> kUnitBits) > gains().drive_limit[k]) {
-          hold_scale = (std::int64_t{gains().drive_limit[k]} << kUnitBits) / magnitude;
+          hold_scale = fixed::unit_fraction(gains().drive_limit[k], magnitude);
         }
       }
       std::int64_t s = kOne;
-      // Largest s with (a + s·d) not beyond ±limit on d's side.
+      // Largest s with (a + s·d) not beyond ±limit on d's side; s only falls,
+      // so one below 0 is 0 at once.
       auto shrink = [&s](std::int64_t a, std::int64_t d, std::int64_t limit) {
         const std::int64_t side = d > 0 ? limit : -limit;
         if (d != 0 && (a + ((d * s) >> kUnitBits) - side) * (d > 0 ? 1 : -1) > 0) {
-          s = ((side - a) << kUnitBits) / d;
+          s = fixed::unit_fraction(side - a, d);
         }
       };
       FixedVector hold;
