@@ -110,21 +110,22 @@ TEST(FixedPoint, DivisionToThirtyTwoBitsIsTheExactQuotient) {
 }
 
 // The saturation's scale factor without the 64-bit library division: the
-// wide quotient ⌊bound·2^30 / d⌋ it replaces, clamped at 0 as the limit
-// clamps it, wherever that quotient lies below 2^32 (the bound below s·d).
+// wide quotient ⌊bound·2^30 / d⌋ it replaces, clamped at 0, wherever that
+// quotient is at most 1 (the bound below s·d); 0 for d = 0.
 TEST(FixedPoint, LimitFractionIsTheWideDivisionClampedAtZero) {
   std::mt19937_64 random(43);
   std::string first_wrong;
   int compared = 0;
   for (int k = 0; k < 400000; ++k) {
     const auto bound = static_cast<std::int64_t>(random()) >> (30 + k % 34);  // |bound| < 2^33
-    auto d = static_cast<std::int64_t>(static_cast<std::int32_t>(random() >> 32)) >> (k / 7 % 31);
+    const auto d = static_cast<std::int64_t>(static_cast<std::int32_t>(random() >> 32)) >> (k / 7 % 31);
     if (d == 0) {
-      d = k % 2 == 0 ? 1 : -1;
+      LONGS_EQUAL(0, kiwi::control::fixed::unit_fraction(bound, d));  // nothing to scale by: no drive
+      continue;
     }
     const std::int64_t wide = (bound * (std::int64_t{1} << kiwi::control::kUnitBits)) / d;
-    if (wide >= (std::int64_t{1} << 32)) {
-      continue;  // outside its domain: the bound is never that far beyond s·d
+    if (wide > (std::int64_t{1} << kiwi::control::kUnitBits)) {
+      continue;  // outside its domain: the bound lies below s·d, s ≤ 1
     }
     ++compared;
     if (kiwi::control::fixed::unit_fraction(bound, d) != std::max<std::int64_t>(wide, 0) &&

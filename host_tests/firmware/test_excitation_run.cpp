@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 
 #include "gain_upload_over_can.hpp"
 #include "simulated_robot.hpp"
@@ -162,11 +163,14 @@ TEST(ExcitationRun, AllThreeMotorsRunTheirOwnPartOfThePrbs) {
       DOUBLES_EQUAL(sequence.next_bit() ? 1.5 : -1.5, voltage_v(k, m), 0.01);
     }
   }
-  int same = 0;
-  for (std::size_t k = kQuietSamples; k < 300; ++k) {
-    same += voltage_v(k, 0) == voltage_v(k, 1) ? 1 : 0;
+  // About half of 280 samples alike between any two motors: independent sequences.
+  for (const auto& [a, b] : {std::pair<std::size_t, std::size_t>{0, 1}, {0, 2}, {1, 2}}) {
+    int same = 0;
+    for (std::size_t k = kQuietSamples; k < 300; ++k) {
+      same += voltage_v(k, a) == voltage_v(k, b) ? 1 : 0;
+    }
+    CHECK(same > 70 && same < 210);
   }
-  CHECK(same > 70 && same < 210);  // about half of 280: two independent sequences
 }
 
 TEST(ExcitationRun, AChirpSweepsWithinTheAmplitude) {

@@ -26,8 +26,9 @@ using ControllerVector = Eigen::Matrix<ControllerScalar<Controller>, 3, 1>;
 // its drive sets: the fixed-point adapter, into its angle format with no float
 // between. Every other controller takes them in radians (wheel_angle_increment_rad).
 template <typename C>
-concept TakesEncoderCounts = requires(C& controller, const typename C::Input& in) {
-  { in.wheel_increment_counts } -> std::convertible_to<std::array<std::int16_t, 3>>;
+concept TakesEncoderCounts = requires(C& controller, typename C::Input& in,
+                                      const std::array<std::int16_t, 3>& counts) {
+  in.wheel_increment_counts = counts;
   controller.set_radians_per_count(1.0F);
 };
 

@@ -7,7 +7,7 @@
 // that every product of a row lands in one accumulator format; one shift per
 // row then gives the output format:
 //   entry(r, c) = round(M(r, c) · 2^(acc_bits(r) − in_bits(c))),   out(r) = Σ entry·x >> shift(r)
-// with |entry| < 2^27 and |x| < 2^31, a row of up to 12 products stays below 2^62.
+// with |entry| ≤ 2^27 and |x| ≤ 2^31, a row of up to 12 products stays below 2^62.
 #pragma once
 
 #include <array>
@@ -207,7 +207,8 @@ struct FixedMatrix {
     return true;
   }
 
-  // apply_dense() and apply_wide() of a wheel_symmetric() matrix. Row w of
+  // apply_dense() and apply_wide() of a wheel_symmetric() matrix (of any
+  // other, a wrong result: the caller checks the form once). Row w of
   // block row I is Σ_J b_IJ·ΣX_J + Σ_J (a_IJ − b_IJ)·X_J,w, the dense row sum
   // exactly (the same integers, summed in another order within int64): the
   // b·ΣX part is the three rows' common one, so each 3×3 block costs six

@@ -135,15 +135,16 @@ template <std::floating_point Scalar>
           from_q<Scalar>(raw[2], fraction_bits)};
 }
 
-// A positive finite factor as a FixedScalar into out_bits, holding the float's
-// 24 bits exactly: y = x·value >> shift is x·factor in out_bits, rounded once.
-// value lies in [2^26, 2^27), or, for a factor too coarse for a shift
-// (factor·2^out_bits ≥ 2^26, an integer then), is that integer, saturated.
-// Made where the configuration is, not in the tick.
+// A positive finite factor as a FixedScalar into out_bits, holding a normal
+// float's 24 bits exactly: y = x·value >> shift is x·factor in out_bits,
+// rounded once. value lies in [2^26, 2^27); for a factor too coarse for a
+// shift (factor·2^out_bits ≥ 2^26, an integer then) it is that integer,
+// saturated; for one so fine that an int16 count rounds to 0 either way,
+// the shift stops at 62. Made where the configuration is, not in the tick.
 inline FixedScalar scalar_to_q(float factor, int out_bits) {
   const auto biased = static_cast<int>((std::bit_cast<std::uint32_t>(factor) >> 23U) & 0xFFU);
   const int fitting = 26 - (biased - 127) - out_bits;
-  const int shift = fitting > 0 ? fitting : 0;
+  const int shift = fitting < 0 ? 0 : (fitting > 62 ? 62 : fitting);
   return {float_to_q(factor, out_bits + shift), static_cast<std::int8_t>(shift)};
 }
 
@@ -224,8 +225,10 @@ class FixedPointAdapter {
   // The two halves of the tick, as in the controller.
   void observe(const Input& in) { core_.observe(to_fixed_input(format(), in, angle_per_count_)); }
 
-  // The encoder's scale for counted increments: the drive tick sets it from
-  // its configuration when it is built.
+  // The encoder's scale for counted increments: the design's
+  // (FixedGains::radians_per_count) until the drive tick sets its
+  // configuration's, when it is built (the parameter set in flash may count
+  // otherwise than the file the gains were designed from).
   void set_radians_per_count(float radians_per_count) requires(kIncrements == EncoderIncrements::counts) {
     angle_per_count_ = radians_per_count > 0.0F ? fixed::scalar_to_q(radians_per_count, format().angle_bits)
                                                 : fixed::FixedScalar{};
@@ -239,7 +242,7 @@ class FixedPointAdapter {
 
  private:
   Core core_;
-  fixed::FixedScalar angle_per_count_;  // angle_bits ← one count
+  fixed::FixedScalar angle_per_count_ = core_.gains().radians_per_count;  // angle_bits ← one count
 };
 
 }  // namespace kiwi::control

@@ -181,19 +181,21 @@ inline FixedVector scale(const FixedVector& v, std::int32_t num, std::int32_t de
   return out;
 }
 
-// The limit's scale factor s' = ⌊bound·2^kUnitBits / d⌋ where the bound
-// lies below s·d/2^kUnitBits for the present s in [0, 2^kUnitBits]: then
-// 0 ≤ s' < s when bound and d share their sign, and s' ≤ 0 (0, as the
-// limit's final clamp gives) when they do not. In two 32-bit hardware
-// divisions (divide_to_uint32), not the 64-bit library division; |bound| < 2^33.
+// A limit's scale factor max(0, ⌊bound·2^kUnitBits / d⌋), within [0, 1]
+// (2^kUnitBits), where the bound lies below s·d/2^kUnitBits for the present
+// factor s ≤ 1: then the quotient is below s when bound and d share their
+// sign, and 0 when they do not or d is 0 (no factor lets a bound of the
+// other sign hold). In two 32-bit hardware divisions (divide_to_uint32),
+// not the 64-bit library division; |bound| < 2^33, |d| ≤ 2^31.
 [[gnu::noinline]] inline std::int64_t unit_fraction(std::int64_t bound, std::int64_t d) {
-  if (bound == 0 || (bound > 0) != (d > 0)) {
+  constexpr std::int64_t kOne = std::int64_t{1} << kUnitBits;
+  if (d == 0 || bound == 0 || (bound > 0) != (d > 0)) {
     return 0;
   }
   const auto numerator = static_cast<std::uint64_t>(bound > 0 ? bound : -bound) << kUnitBits;
   const auto denominator = static_cast<std::uint32_t>(d > 0 ? d : -d);
   std::uint32_t q = 0;
-  return divide_to_uint32(numerator, denominator, q) ? std::int64_t{q} : std::int64_t{1} << kUnitBits;
+  return divide_to_uint32(numerator, denominator, q) && q < kOne ? std::int64_t{q} : kOne;
 }
 
 }  // namespace fixed
@@ -288,7 +290,7 @@ class BasicFixedPointDriveController {
     }
     std::array<std::int32_t, 6> predicted{};
     FixedVector predicted_increment;
-    if (wheel_symmetric_) {
+    if (symmetric_rows()) {
       gains().predict.apply_symmetric(model_in.data(), predicted.data());
       gains().predict_angle.apply_symmetric(model_in.data(), predicted_increment.data());
     } else {
@@ -305,12 +307,12 @@ class BasicFixedPointDriveController {
     }
     std::array<std::int32_t, 9> correction{};
     if (in.currents_valid) {
-      if (wheel_symmetric_) {
+      if (symmetric_rows()) {
         gains().observer_gain.apply_symmetric(innovation.data(), correction.data());
       } else {
         gains().observer_gain.apply_dense(innovation.data(), correction.data());
       }
-    } else if (wheel_symmetric_) {
+    } else if (symmetric_rows()) {
       gains().observer_gain_angles.apply_symmetric(innovation.data(), correction.data());
     } else {
       gains().observer_gain_angles.apply_dense(innovation.data(), correction.data());
@@ -385,7 +387,7 @@ class BasicFixedPointDriveController {
     // In 64 bits: far from the command (a step) the demand exceeds the voltage
     // format, and saturating each wheel there would turn its direction.
     std::array<std::int64_t, 3> feedback{};
-    if (wheel_symmetric_) {
+    if (symmetric_rows()) {
       gains().feedback.apply_symmetric_wide(deviation.data(), feedback.data());
     } else {
       gains().feedback.apply_wide(deviation.data(), feedback.data());
@@ -483,7 +485,7 @@ class BasicFixedPointDriveController {
   // True when the wheel-symmetric blocks run (the gains' every observer and
   // feedback block is of that form, as identical motors give), false for
   // differing motors (the dense rows): the same integers either way.
-  [[nodiscard]] bool wheel_symmetric() const { return wheel_symmetric_; }
+  [[nodiscard]] bool wheel_symmetric() const { return symmetric_rows(); }
   [[nodiscard]] const FixedVector& integrator() const { return integrator_; }
   [[nodiscard]] const FixedVector& weighted_twist_reference() const { return twist_; }
   [[nodiscard]] const FixedGains& gains() const { return source_.get(); }
@@ -534,6 +536,16 @@ class BasicFixedPointDriveController {
     }
   }
 
+  // Gains built into the image decide the form at compile time, so only
+  // one is in it; gains copied at run time, at construction.
+  [[nodiscard]] bool symmetric_rows() const {
+    if constexpr (requires { GainSource::get(); }) {
+      constexpr bool kSymmetric = symmetric(GainSource::get());
+      return kSymmetric;
+    } else {
+      return wheel_symmetric_;
+    }
+  }
   static constexpr bool symmetric(const FixedGains& g) {
     return g.predict.wheel_symmetric() && g.predict_angle.wheel_symmetric() &&
            g.observer_gain.wheel_symmetric() && g.observer_gain_angles.wheel_symmetric() &&

@@ -6,8 +6,8 @@
 // proportions of ident's commissioning_voltages: 250, 350, 250, 350 ms). Each
 // starts with kQuietSamples at 0 V (the host takes the current-sense offsets
 // from them, ident/capture.hpp). Pure functions of the sample index (the
-// PRBS: an LFSR from a constant state), so the runner needs no tables and the
-// host can compute the same sequence.
+// PRBS: an LFSR from one of three constant states), so the host can compute
+// the same sequence.
 #pragma once
 
 #include <Eigen/Core>
@@ -141,7 +141,8 @@ inline float excitation_value(const ExcitationShape& shape, std::uint32_t n) {
 
 // The sample of the shape motor m plays at sample n: of all three motors'
 // steps, m thirds of a level later (its quiet lead-in as much longer, its
-// last level as much shorter); otherwise n.
+// last level as much shorter; a run of fewer than 24 active samples has no
+// whole sample to stagger by, and its motors step together); otherwise n.
 inline std::uint32_t motor_sample(const ExcitationShape& shape, std::size_t motor, std::uint32_t n) {
   if (shape.waveform != ExcitationWaveform::steps || shape.target != 3 || shape.samples <= kQuietSamples) {
     return n;
