@@ -290,13 +290,8 @@ class BasicFixedPointDriveController {
     }
     std::array<std::int32_t, 6> predicted{};
     FixedVector predicted_increment;
-    if (symmetric_rows()) {
-      gains().predict.apply_symmetric(model_in.data(), predicted.data());
-      gains().predict_angle.apply_symmetric(model_in.data(), predicted_increment.data());
-    } else {
-      gains().predict.apply_dense(model_in.data(), predicted.data());
-      gains().predict_angle.apply_dense(model_in.data(), predicted_increment.data());
-    }
+    block_rows(gains().predict, model_in.data(), predicted.data());
+    block_rows(gains().predict_angle, model_in.data(), predicted_increment.data());
     FixedVector predicted_error;
     std::array<std::int32_t, 6> innovation{};
     for (std::size_t k = 0; k < 3; ++k) {
@@ -307,15 +302,9 @@ class BasicFixedPointDriveController {
     }
     std::array<std::int32_t, 9> correction{};
     if (in.currents_valid) {
-      if (symmetric_rows()) {
-        gains().observer_gain.apply_symmetric(innovation.data(), correction.data());
-      } else {
-        gains().observer_gain.apply_dense(innovation.data(), correction.data());
-      }
-    } else if (symmetric_rows()) {
-      gains().observer_gain_angles.apply_symmetric(innovation.data(), correction.data());
+      block_rows(gains().observer_gain, innovation.data(), correction.data());
     } else {
-      gains().observer_gain_angles.apply_dense(innovation.data(), correction.data());
+      block_rows(gains().observer_gain_angles, innovation.data(), correction.data());
     }
     for (std::size_t k = 0; k < 3; ++k) {
       angle_error_[k] = add_sat(predicted_error[k], correction[k]);
@@ -387,11 +376,7 @@ class BasicFixedPointDriveController {
     // In 64 bits: far from the command (a step) the demand exceeds the voltage
     // format, and saturating each wheel there would turn its direction.
     std::array<std::int64_t, 3> feedback{};
-    if (symmetric_rows()) {
-      gains().feedback.apply_symmetric_wide(deviation.data(), feedback.data());
-    } else {
-      gains().feedback.apply_wide(deviation.data(), feedback.data());
-    }
+    block_rows(gains().feedback, deviation.data(), feedback.data());
     std::array<std::int64_t, 3> wide_demand{};
     for (std::size_t k = 0; k < 3; ++k) {
       wide_demand[k] = std::int64_t{voltage_ff[k]} - feedback[k];
@@ -544,6 +529,26 @@ class BasicFixedPointDriveController {
       return kSymmetric;
     } else {
       return wheel_symmetric_;
+    }
+  }
+  // M·x of an observer or feedback matrix in the form its gains have:
+  // saturated to int32, or wide (int64).
+  template <int R, int C>
+  [[gnu::always_inline]] void block_rows(const fixed::FixedMatrix<R, C>& m, const std::int32_t* x,
+                                         std::int32_t* y) const {
+    if (symmetric_rows()) {
+      m.apply_symmetric(x, y);
+    } else {
+      m.apply_dense(x, y);
+    }
+  }
+  template <int R, int C>
+  [[gnu::always_inline]] void block_rows(const fixed::FixedMatrix<R, C>& m, const std::int32_t* x,
+                                         std::int64_t* y) const {
+    if (symmetric_rows()) {
+      m.apply_symmetric_wide(x, y);
+    } else {
+      m.apply_wide(x, y);
     }
   }
   static constexpr bool symmetric(const FixedGains& g) {
