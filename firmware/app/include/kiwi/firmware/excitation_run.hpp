@@ -176,8 +176,11 @@ class ExcitationRun {
     } else if (shape_.waveform == ExcitationWaveform::pulses) {
       voltage_v(pulse_motor(shape_, sample)) = shape_.amplitude_v * excitation_value(shape_, sample);
     } else {
-      const bool next_bit = shape_.waveform == ExcitationWaveform::prbs && sample >= kQuietSamples &&
-                            (sample - kQuietSamples) % kPrbsSamplesPerBit == 0;
+      const bool prbs = shape_.waveform == ExcitationWaveform::prbs;
+      const bool next_bit =
+          prbs && sample >= kQuietSamples && (sample - kQuietSamples) % kPrbsSamplesPerBit == 0;
+      // One evaluation for every motor that plays this sample (a chirp's sine once).
+      const float in_phase = prbs ? 0.0F : excitation_value(shape_, sample);
       for (std::size_t m = 0; m < 3; ++m) {
         if (shape_.target != 3 && shape_.target != m) {
           continue;
@@ -185,9 +188,9 @@ class ExcitationRun {
         if (next_bit) {
           prbs_level_[m] = prbs_[m].next_bit() ? 1.0F : -1.0F;
         }
-        const float value = shape_.waveform == ExcitationWaveform::prbs
-                                ? prbs_level_[m]
-                                : excitation_value(shape_, motor_sample(shape_, m, sample));
+        const std::uint32_t played = motor_sample(shape_, m, sample);
+        const float value =
+            prbs ? prbs_level_[m] : (played == sample ? in_phase : excitation_value(shape_, played));
         voltage_v(static_cast<Eigen::Index>(m)) = shape_.amplitude_v * value;
       }
     }
