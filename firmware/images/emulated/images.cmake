@@ -15,7 +15,7 @@
 # safety check on (the motor constants from the composition root). A change
 # that costs instructions on purpose updates these and that table (scripts/figures).
 set(KIWI_TICK_CEILING_float 1851 1777)  # measured: worst 1683, mean 1615 (+10 %)
-set(KIWI_TICK_CEILING_fixed 7876 6249)  # measured: worst 7160, mean 5681 (+10 %)
+set(KIWI_TICK_CEILING_fixed 7832 6205)  # measured: worst 7120, mean 5641 (+10 %)
 # The worst CAN poll (frames in, telemetry out), the same way: measured + 10 %,
 # at most the 2 000 a CAN poll may take beside the tick.
 set(KIWI_CAN_POLL_CEILING_float 1569)  # measured: worst 1426
