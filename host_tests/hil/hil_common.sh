@@ -10,6 +10,9 @@ dbc="${source_dir}/firmware/protocol/kiwidrive.dbc"
 fw="${build_dir}/tools/kiwi-fw/kiwi-fw"
 plant="${build_dir}/tools/kiwi-plant/kiwi-plant"
 ctl="${build_dir}/tools/kiwi-ctl/kiwi-ctl"
+# Lock-step HIL on a loaded shared machine may run at 2 % of real time, with
+# stalls of seconds: kiwi-ctl waits this long (wall) for a silent drive.
+export KIWI_CTL_SILENT_DRIVE_S="${KIWI_CTL_SILENT_DRIVE_S:-30}"
 as_hardware="${source_dir}/host_tests/hil/as-hardware"
 work="$(mktemp -d "${TMPDIR:-/tmp}/kiwi-hil.XXXXXX")"
 pids=()
@@ -81,8 +84,8 @@ start_plant() {  # start_plant [extra kiwi-plant options]: sets plant_pid, retur
   "$as_hardware" "$plant" --can "$iface" --params "$params" "$@" >"$work/plant.log" 2>&1 &
   plant_pid=$!
   pids+=("$plant_pid")
-  # Ready once 0.1 s of drive time has been reported (kiwi-ctl gives up after
-  # 6 s wall): on a loaded machine the first heartbeat can take longer than
+  # Ready once 0.1 s of drive time has been reported (kiwi-ctl gives up once
+  # the drive has been silent for KIWI_CTL_SILENT_DRIVE_S): on a loaded machine the first heartbeat can take longer than
   # a commander's own start-up wait.
   "$ctl" --can "$iface" monitor 0.1 >"$work/ctl-ready.log" 2>&1 ||
     fail "the drive and the plant did not start exchanging"

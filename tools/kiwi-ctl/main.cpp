@@ -54,10 +54,11 @@ namespace {
 
 using kiwi::protocol::DriveState;
 
-// How long a drive may stay silent before a commander gives up on it. The
-// drive answers state commands and parameter requests at once; this bounds
-// only the wait for a drive that is gone (or a machine that stalls).
-constexpr double kSilentDriveS = 5.0;
+// How long a drive may stay silent before a commander gives up on it, by
+// default. The drive answers state commands and parameter requests at once
+// and reports telemetry every few ms; this bounds only the wait for a drive
+// that is gone. Lock-step HIL on a loaded machine may stall far longer.
+constexpr double kDefaultSilentDriveS = 5.0;
 
 const char* state_name(std::uint8_t state) {
   const std::string_view name = kiwi::protocol::name_of(static_cast<DriveState>(state));
@@ -201,15 +202,13 @@ class Session {
   // (one EstimatedTwist per telemetry period of the drive's clock): in
   // lock-step HIL the drive's simulated time may run slower or faster than
   // the wall clock, and a scripted motion must follow the drive's time to be
-  // the motion asked for. Gives up after 10x the time in wall-clock terms
-  // (plus 5 s) when the drive stops reporting.
+  // the motion asked for. Gives up only when the drive stops reporting.
   template <typename TwistOfTime>
   bool stream(double seconds, TwistOfTime twist_of_time) {
     const bool was_streaming = streaming_;
     streaming_ = false;  // this loop sends
     const std::size_t first_sample = samples_.size();
-    const std::uint64_t wall_limit =
-        clock_.now_us() + static_cast<std::uint64_t>((10.0 * seconds + 5.0) * 1e6);
+    ReportWatch watch = watch_reports();
     std::uint64_t next = clock_.now_us();
     bool complete = true;
     for (;;) {
@@ -217,12 +216,13 @@ class Session {
       if (t >= seconds) {
         break;
       }
-      if (next >= wall_limit) {
+      if (!still_reporting(watch)) {
         complete = false;
         break;
       }
       send_twist(twist_of_time(t));
-      next += period_us_;
+      // A stalled commander resumes at the command period, not with a burst.
+      next = std::max(next + period_us_, clock_.now_us());
       pump_until(next);
     }
     streaming_ = was_streaming;
@@ -230,14 +230,13 @@ class Session {
     return complete;
   }
 
-  // Receives (and, while streaming, sends) for `seconds` of drive time, with
-  // the same wall-clock limit as stream().
+  // Receives (and, while streaming, sends) for `seconds` of drive time; gives
+  // up, as stream() does, only when the drive stops reporting.
   bool pump_drive_time(double seconds) {
     const std::size_t first_sample = samples_.size();
-    const std::uint64_t wall_limit =
-        clock_.now_us() + static_cast<std::uint64_t>((10.0 * seconds + 5.0) * 1e6);
+    ReportWatch watch = watch_reports();
     while (static_cast<double>(samples_.size() - first_sample) * telemetry_period_s_ < seconds) {
-      if (clock_.now_us() >= wall_limit) {
+      if (!still_reporting(watch)) {
         return false;
       }
       pump_for(0.01);
@@ -269,8 +268,26 @@ class Session {
   }
   void set_live(bool live) { live_ = live; }
   void set_telemetry_period_s(double period_s) { telemetry_period_s_ = period_s; }
+  void set_silent_drive_s(double seconds) { silent_drive_s_ = seconds; }
 
  private:
+  // A timed motion ends early only on a drive gone silent: under lock-step on
+  // a loaded machine the drive's time may run at a few percent of the wall
+  // clock's, so no bound on the total wall time is right for every machine.
+  struct ReportWatch {
+    std::size_t samples_seen;
+    std::uint64_t last_report_us;
+  };
+  ReportWatch watch_reports() const { return {samples_.size(), clock_.now_us()}; }
+  bool still_reporting(ReportWatch& watch) const {
+    const std::uint64_t now = clock_.now_us();
+    if (samples_.size() != watch.samples_seen) {
+      watch = {samples_.size(), now};
+      return true;
+    }
+    return now - watch.last_report_us < static_cast<std::uint64_t>(silent_drive_s_ * 1e6);
+  }
+
   void handle(const kiwi::hal::CanFrame& frame) {
     const std::uint16_t base = frame.id & kiwi::protocol::kBaseIdMask;
     using namespace kiwi::protocol;
@@ -336,6 +353,7 @@ class Session {
   std::uint64_t heartbeats_received_ = 0;
   std::uint64_t diagnostics_received_ = 0;
   double telemetry_period_s_ = 0.01;
+  double silent_drive_s_ = kDefaultSilentDriveS;
   double peak_current_a_ = 0.0;
   std::vector<Sample> samples_;
   Twist commanded_;
@@ -513,6 +531,7 @@ int run_main(int argc, char** argv) {
   unsigned node_id = kiwi::protocol::kDefaultNodeId;
   double rate_hz = 50.0;
   double telemetry_period_ms = 10.0;  // the drive's twist_period_ms parameter (default)
+  double silent_drive_s = kDefaultSilentDriveS;
   // Options first, then the command sequence: the first argument that is not
   // an option starts it, and the rest (negative numbers included) belong to it.
   CLI::App app{"kiwi-ctl: the commander for a kiwidrive on a SocketCAN bus", "kiwi-ctl"};
@@ -529,6 +548,10 @@ int run_main(int argc, char** argv) {
   app.add_option("--rate-hz", rate_hz, "command rate (1..1000)")->option_text("HZ");
   app.add_option("--telemetry-period-ms", telemetry_period_ms, "the drive's twist_period_ms")
       ->option_text("MS");
+  app.add_option("--silent-drive-s", silent_drive_s,
+                 "give up on a drive silent this long (wall time; default 5)")
+      ->option_text("S")
+      ->envname("KIWI_CTL_SILENT_DRIVE_S");
   kiwi::tools::parse_or_exit(app, argc, argv, usage);
   if (node_id > kiwi::protocol::kNodeIdMax) {
     usage("--node-id must be 0..15");
@@ -538,6 +561,9 @@ int run_main(int argc, char** argv) {
   }
   if (!(telemetry_period_ms > 0.0)) {
     usage("--telemetry-period-ms must be positive");
+  }
+  if (!(silent_drive_s > 0.0)) {
+    usage("--silent-drive-s must be positive");
   }
   const std::vector<std::string> commands = app.remaining();
   if (interface_name.empty() || commands.empty()) {
@@ -552,17 +578,18 @@ int run_main(int argc, char** argv) {
   Session session{bus, static_cast<std::uint8_t>(node_id), rate_hz};
   session.set_live(live);
   session.set_telemetry_period_s(telemetry_period_ms * 1e-3);
+  session.set_silent_drive_s(silent_drive_s);
   using kiwi::protocol::StateCommandCode;
   bool ok = true;
   std::size_t mark = 0;
   for (std::size_t i = 0; i < commands.size() && ok;) {
     const std::string& command = commands[i++];
     if (command == "enable") {
-      if (!session.wait_for_fresh_heartbeat(kSilentDriveS)) {
+      if (!session.wait_for_fresh_heartbeat(silent_drive_s)) {
         std::fprintf(stderr,
                      "kiwi-ctl: no Heartbeat from node %u on %s within %.0f s: is the drive powered and on "
                      "this bus, is its node id %u, is %s up?\n",
-                     node_id, interface_name.c_str(), kSilentDriveS, node_id, interface_name.c_str());
+                     node_id, interface_name.c_str(), silent_drive_s, node_id, interface_name.c_str());
         ok = false;
         break;
       }
@@ -576,7 +603,7 @@ int run_main(int argc, char** argv) {
           session.send_twist({});
           session.set_streaming(true);  // zero twist until told otherwise
         }
-        if (!session.wait_for_state(wanted, kSilentDriveS)) {
+        if (!session.wait_for_state(wanted, silent_drive_s)) {
           std::fprintf(stderr, "kiwi-ctl: enable: drive stayed in %s (faults %s), wanted %s\n",
                        state_name(session.heartbeat().state),
                        fault_names(session.heartbeat().fault_bits).c_str(),
@@ -592,13 +619,13 @@ int run_main(int argc, char** argv) {
       session.set_streaming(false);
       session.send_twist({});
       session.send_state_command(StateCommandCode::disable_operation);
-      session.wait_for_state(DriveState::switched_on, kSilentDriveS);
+      session.wait_for_state(DriveState::switched_on, silent_drive_s);
       session.send_state_command(StateCommandCode::shutdown);
-      ok = session.wait_for_state(DriveState::ready_to_switch_on, kSilentDriveS);
+      ok = session.wait_for_state(DriveState::ready_to_switch_on, silent_drive_s);
       std::printf("kiwi-ctl: disabled: %s\n", state_name(session.heartbeat().state));
     } else if (command == "fault-reset") {
       session.send_state_command(StateCommandCode::fault_reset);
-      ok = session.wait_for_state(DriveState::switch_on_disabled, kSilentDriveS);
+      ok = session.wait_for_state(DriveState::switch_on_disabled, silent_drive_s);
     } else if (command == "estop") {
       kiwi::protocol::EmergencyStop stop;
       stop.source = 1;
@@ -640,7 +667,7 @@ int run_main(int argc, char** argv) {
       if (state_of(name) < 0) {
         usage("unknown state " + name);
       }
-      ok = session.wait_for_fresh_heartbeat(kSilentDriveS) && session.heartbeat().state == state_of(name);
+      ok = session.wait_for_fresh_heartbeat(silent_drive_s) && session.heartbeat().state == state_of(name);
       std::printf("kiwi-ctl: expect state %s: %s (is %s)\n", name.c_str(), ok ? "yes" : "NO",
                   state_name(session.heartbeat().state));
     } else if (command == "expect-fault") {
@@ -652,7 +679,7 @@ int run_main(int argc, char** argv) {
       if (bit < 0) {
         usage("unknown fault " + name);
       }
-      ok = session.wait_for_fresh_heartbeat(kSilentDriveS) &&
+      ok = session.wait_for_fresh_heartbeat(silent_drive_s) &&
            (session.heartbeat().fault_bits & (1U << bit)) != 0;
       std::printf("kiwi-ctl: expect fault %s latched: %s (faults %s)\n", name.c_str(), ok ? "yes" : "NO",
                   fault_names(session.heartbeat().fault_bits).c_str());
@@ -702,7 +729,7 @@ int run_main(int argc, char** argv) {
       const double at_least = number_arg(commands, i, "COUNT");
       // Diagnostics come once a second of drive time, which in lock-step HIL may run slower than the wall
       // clock.
-      session.wait_for_fresh_diagnostics(10.0 + kSilentDriveS);
+      session.wait_for_fresh_diagnostics(10.0 + silent_drive_s);
       const auto& in = session.diagnostics_input();
       const auto& pr = session.diagnostics_protocol();
       const double counted = static_cast<double>(in.wrong_length_count) + in.unknown_id_count +
@@ -735,7 +762,7 @@ int run_main(int argc, char** argv) {
       session.send(request);
       kiwi::protocol::ParameterResponse response;
       bool answered = false;
-      const std::uint64_t give_up_us = static_cast<std::uint64_t>(kSilentDriveS * 1e6);
+      const std::uint64_t give_up_us = static_cast<std::uint64_t>(silent_drive_s * 1e6);
       for (std::uint64_t waited_us = 0; waited_us < give_up_us && !answered; waited_us += 20'000) {
         session.pump_for(0.02);
         answered = session.parameter_answered(response);
