@@ -36,7 +36,23 @@ done
 cmp -s "$work/validate.txt" "$work/validate2.txt" || grep -v "^plot:" "$work/validate.txt" | cmp -s - "$work/validate2.txt" \
   || fail "validate is not repeatable"
 
-# Validating against the wrong robot's parameters fails its threshold (exit 3).
+# A held-out phase the model does not explain (wheel 1's current sense at half
+# its gain there): validate falls below its threshold and fit refuses, exit 3,
+# nothing written, though the fitting phases are the good capture's.
+awk -F, 'BEGIN { OFS = "," } $1 == "validation" { $6 = $6 * 0.5 } { print }' "$work/capture.csv" > "$work/halved.csv"
+status=0
+"$tool" validate "$work/halved.csv" --params "$work/identified.csv" > "$work/halved-validate.txt" || status=$?
+[ "$status" -eq 3 ] || fail "validate of a held-out phase the model misses: status $status, wanted 3"
+grep -q "^validate: worst fit .* is below 90.00 %" "$work/halved-validate.txt" || fail "$(cat "$work/halved-validate.txt")"
+status=0
+"$tool" fit "$work/halved.csv" --base "$params" --out "$work/never.csv" > "$work/halved-fit.txt" || status=$?
+[ "$status" -eq 3 ] || fail "fit with a held-out phase the model misses: status $status, wanted 3"
+grep -q "^refused: held-out fit [0-9.]* % is below 90.00 %: the model does not explain the data; nothing written" \
+  "$work/halved-fit.txt" || fail "$(cat "$work/halved-fit.txt")"
+grep -Eq "^  current_1 +[0-9.]+ %" "$work/halved-fit.txt" || fail "the refused fit shows no fit per output"
+[ ! -e "$work/never.csv" ] || fail "a refused fit wrote its file"
+
+# A file that is not kiwi-ident's (the hidden truth has no Coulomb lines): exit 1, with why.
 status=0
 "$tool" validate "$work/capture.csv" --params "$work/truth.csv" > "$work/wrong.txt" 2>&1 || status=$?
 [ "$status" -eq 1 ] || fail "validate with a file without Coulomb lines: status $status, wanted 1"

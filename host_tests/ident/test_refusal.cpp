@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -227,4 +229,57 @@ TEST(Refusal, AnElectricalFileOfAnotherGearIsNotTaken) {
 TEST(Refusal, AParameterFileIsNotAnElectricalFile) {
   STRCMP_CONTAINS("not a file written by kiwi-ident fit --electrical-only",
                   electrical_refusal(model::format_parameters(ident_test::realistic())).c_str());
+}
+
+// The identifiability rule itself, on regressors made to break it: two
+// columns that move together (viscous and Coulomb friction of a wheel that
+// never changes speed), and a column that is only noise.
+TEST(Refusal, CollinearRegressorIsRefusedWithItsConditionNumber) {
+  Eigen::MatrixXd regressor(200, 2);
+  Eigen::VectorXd torque_nm(200);
+  for (Eigen::Index k = 0; k < 200; ++k) {
+    const double speed_rad_s = 10.0 + 1e-6 * static_cast<double>(k % 7);
+    regressor(k, 0) = speed_rad_s;
+    regressor(k, 1) = 1.0;  // sign(speed)
+    torque_nm(k) = 0.01 * speed_rad_s + 0.05;
+  }
+  const ident::LeastSquaresResult fit = ident::least_squares(regressor, torque_nm);
+  CHECK(fit.condition_number > ident::FitSettings{}.max_condition_number);
+  try {
+    ident::require_identifiable(fit, "blocks wheel 2", {});
+    FAIL("a collinear regressor was taken");
+  } catch (const ident::Refusal& refusal) {
+    const std::string reason = refusal.what();
+    CHECK_TEXT(reason.rfind(
+                   "blocks wheel 2: not identifiable from this capture: the regressor's condition number is ",
+                   0) == 0,
+               reason.c_str());
+    CHECK_TEXT(reason.find("(limit 1e+04)") != std::string::npos, reason.c_str());
+  }
+}
+
+TEST(Refusal, EstimateOfNoiseIsRefusedWithItsStandardError) {
+  Eigen::MatrixXd regressor(200, 2);
+  Eigen::VectorXd target(200);
+  std::uint32_t state = 12345U;
+  for (Eigen::Index k = 0; k < 200; ++k) {
+    state = state * 1664525U + 1013904223U;
+    const double noise = static_cast<double>(state >> 8) / 16777216.0 - 0.5;
+    regressor(k, 0) = std::sin(0.1 * static_cast<double>(k));
+    regressor(k, 1) = std::cos(0.37 * static_cast<double>(k));
+    target(k) = 2.0 * regressor(k, 0) + 0.001 * regressor(k, 1) + 0.1 * noise;
+  }
+  const ident::LeastSquaresResult fit = ident::least_squares(regressor, target);
+  CHECK(fit.condition_number <= ident::FitSettings{}.max_condition_number);
+  try {
+    ident::require_identifiable(fit, "electrical motor 1", {});
+    FAIL("an estimate lost in the noise was taken");
+  } catch (const ident::Refusal& refusal) {
+    const std::string reason = refusal.what();
+    CHECK_TEXT(
+        reason.find("electrical motor 1: not identifiable from this capture: estimate 2 of 2 has a standard "
+                    "error of ") == 0,
+        reason.c_str());
+  }
+  ident::require_identifiable(ident::least_squares(regressor.leftCols(1), target), "one column", {});
 }

@@ -57,26 +57,6 @@ double propagated_error(const LeastSquaresResult& fit,
   return std::sqrt(std::max(0.0, gradient.dot(fit.covariance * gradient)));
 }
 
-void check_conditioning(const LeastSquaresResult& fit, const std::string& name, const FitSettings& settings) {
-  if (!(fit.condition_number <= settings.max_condition_number)) {
-    throw Refusal(name + ": not identifiable from this capture: the regressor's condition number is " +
-                  format(fit.condition_number) + " (limit " + format(settings.max_condition_number) +
-                  "); excite more (other speeds and accelerations)");
-  }
-  // A regressor column that is only noise is not collinear with the others
-  // (the normalised condition number stays small) but leaves its estimate
-  // undetermined: its standard error says so.
-  for (Eigen::Index k = 0; k < fit.theta.size(); ++k) {
-    const double relative = fit.standard_error(k) / std::fabs(fit.theta(k));
-    if (!(relative <= settings.max_relative_standard_error)) {
-      throw Refusal(name + ": not identifiable from this capture: estimate " + std::to_string(k + 1) +
-                    " of " + std::to_string(fit.theta.size()) + " has a standard error of " +
-                    format(100.0 * relative) + " % (condition number " + format(fit.condition_number) +
-                    "); excite more (other speeds, accelerations and turns)");
-    }
-  }
-}
-
 void check_excitation(const std::vector<CaptureSample>& samples, const model::Parameters& base,
                       const FitSettings& settings, const char* phase) {
   for (std::size_t w = 0; w < 3; ++w) {
@@ -266,7 +246,7 @@ void fit_electrical_quasi_static(const std::vector<CaptureSample>& samples, cons
     }
     const LeastSquaresResult fit = least_squares(x, y);
     const std::string name = "electrical " + motor_label(w);
-    check_conditioning(fit, name, settings);
+    require_identifiable(fit, name, settings);
     if (!(fit.theta(0) > 0.0) || !(fit.theta(1) > 0.0)) {
       throw Refusal(name + ": non-physical estimate (R " + format(fit.theta(0)) + " Ohm, k_e/n1 " +
                     format(fit.theta(1)) +
@@ -344,7 +324,7 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
     }
     const LeastSquaresResult fit = least_squares(x, y);
     const std::string name = "electrical " + motor_label(w);
-    check_conditioning(fit, name, settings);
+    require_identifiable(fit, name, settings);
     a_checked(fit, name);
     const auto back_emf = [](const Eigen::VectorXd& t) { return -t(2) / t(1); };
     const double back_emf_v_per_wheel_rad_s = back_emf(fit.theta);
@@ -359,7 +339,7 @@ void fit_electrical(const std::vector<CaptureSample>& samples, const model::Para
     }
     const LeastSquaresResult lag_fit = least_squares(lag_x, y);
     const std::string lag_name = name + ", R and L";
-    check_conditioning(lag_fit, lag_name, settings);
+    require_identifiable(lag_fit, lag_name, settings);
     const double a = a_checked(lag_fit, lag_name);
     const auto resistance = [](const Eigen::VectorXd& t) { return (1.0 - t(0)) / t(1); };
     const auto inductance = [period, resistance](const Eigen::VectorXd& t) {
@@ -415,7 +395,7 @@ void fit_blocks(const std::vector<CaptureSample>& samples, const model::Paramete
     }
     const LeastSquaresResult fit = least_squares(x, y);
     const std::string name = "blocks wheel " + std::to_string(w + 1);
-    check_conditioning(fit, name, settings);
+    require_identifiable(fit, name, settings);
     // k_t's own uncertainty scales every estimate of this row alike.
     const double kt_rel = out.motors[w].speed_constant_v_s_per_rad.standard_error / k_t;
     const auto with_kt = [&](Eigen::Index k) {
@@ -641,7 +621,7 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
   const LeastSquaresResult fit = least_squares(x, y);
   // Before the turning fractions: a motion without turns leaves a wheel idle
   // but is wrong for want of yaw, which is what the user must change.
-  check_conditioning(fit, "floor body", settings);
+  require_identifiable(fit, "floor body", settings);
   check_torque_shares(x, y, fit, settings);
   if (!stalled.empty()) {
     throw Refusal(stalled);
@@ -669,6 +649,27 @@ void fit_floor(const std::vector<CaptureSample>& samples, const model::Parameter
 }
 
 }  // namespace
+
+void require_identifiable(const LeastSquaresResult& fit, const std::string& name,
+                          const FitSettings& settings) {
+  if (!(fit.condition_number <= settings.max_condition_number)) {
+    throw Refusal(name + ": not identifiable from this capture: the regressor's condition number is " +
+                  format(fit.condition_number) + " (limit " + format(settings.max_condition_number) +
+                  "); excite more (other speeds and accelerations)");
+  }
+  // A regressor column that is only noise is not collinear with the others
+  // (the normalised condition number stays small) but leaves its estimate
+  // undetermined: its standard error says so.
+  for (Eigen::Index k = 0; k < fit.theta.size(); ++k) {
+    const double relative = fit.standard_error(k) / std::fabs(fit.theta(k));
+    if (!(relative <= settings.max_relative_standard_error)) {
+      throw Refusal(name + ": not identifiable from this capture: estimate " + std::to_string(k + 1) +
+                    " of " + std::to_string(fit.theta.size()) + " has a standard error of " +
+                    format(100.0 * relative) + " % (condition number " + format(fit.condition_number) +
+                    "); excite more (other speeds, accelerations and turns)");
+    }
+  }
+}
 
 std::array<double, 3> quiet_offsets(const std::vector<CaptureSample>& samples, const char* phase) {
   std::array<double, 3> sum{};

@@ -11,6 +11,7 @@
 // Exit status: 0 done, 1 I/O or file error, 2 usage, 3 fit refused or
 // validation below its threshold, 4 wiring faults found (nothing identified).
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -349,9 +350,11 @@ int run_main(int argc, char** argv) {
         const auto result = ident::validate(capture, ident::Phase::validation, identification.model);
         print_validation(result);
         if (result.worst_fit_percent() < settings.min_fit_percent) {
-          throw ident::Refusal("held-out fit " + std::to_string(result.worst_fit_percent()) + " % is below " +
-                               std::to_string(settings.min_fit_percent) +
-                               " %: the model does not explain the data");
+          std::array<char, 96> reason{};
+          std::snprintf(reason.data(), reason.size(),
+                        "held-out fit %.2f %% is below %.2f %%: the model does not explain the data",
+                        result.worst_fit_percent(), settings.min_fit_percent);
+          throw ident::Refusal(reason.data());
         }
       }
       std::ofstream out(out_path);

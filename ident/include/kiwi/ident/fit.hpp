@@ -13,9 +13,11 @@
 #pragma once
 
 #include <stdexcept>
+#include <string>
 
 #include "kiwi/ident/capture.hpp"
 #include "kiwi/ident/identification.hpp"
+#include "kiwi/ident/least_squares.hpp"
 #include "kiwi/model/parameters.hpp"
 
 namespace kiwi::ident {
@@ -69,6 +71,12 @@ Identification identify_electrical(const Capture& capture, const model::Paramete
 // first. The capture's electrical phase, if any, is not read.
 Identification identify_mechanics(const Capture& capture, const model::Parameters& base,
                                   const ElectricalConstants& electrical, const FitSettings& settings);
+
+// Refuses a regression whose estimates the capture does not determine: the
+// column-normalised regressor's condition number above its limit, or an
+// estimate's standard error above its share of the estimate. `name` leads the reason.
+void require_identifiable(const LeastSquaresResult& fit, const std::string& name,
+                          const FitSettings& settings);
 
 // Current-sense offsets from a phase's quiet lead-in; throws Refusal without one.
 std::array<double, 3> quiet_offsets(const std::vector<CaptureSample>& samples, const char* phase);
