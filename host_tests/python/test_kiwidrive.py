@@ -572,6 +572,22 @@ class Identify(WithFake):
         floor = [e for e in self.fake.excitations if e[0] == "motion"]
         self.assertEqual([8.0, 4.8, 8.0, 3.0, 3.45], [e[2] for e in floor])
 
+    def test_the_drive_moves_at_most_60_s_in_the_whole_procedure_even_with_every_retry(self):
+        # The bound on robot motion: what the drive was asked to run, and the worst case
+        # in which every floor motion goes beyond its excursion bound as often as retried.
+        self.assertEqual(0, self.procedure().run())
+        asked_s = sum(e[3] for e in self.fake.excitations) / 1000.0
+        self.assertIn(f"{asked_s:.1f} s of motion", "\n".join(self.log))
+        for tick_us in (1000.0, 50.0):
+            settings = self.identify.Settings(base="b", out="o", tick_us=tick_us)
+            runs = [run for _, run in self.identify.plan(settings)]
+            motion_s = sum(r.duration_ms for r in runs) / 1000.0
+            retried_s = settings.retries * sum(r.duration_ms for r in runs if r.waveform == "motion") / 1000.0
+            self.assertGreater(motion_s, 10.0)  # the procedure, not an empty plan
+            self.assertLessEqual(motion_s + retried_s, 60.0, f"tick {tick_us} us")
+            if tick_us == 1000.0:
+                self.assertAlmostEqual(asked_s, motion_s, places=6)
+
     def test_phases_are_split_to_fit_a_small_capture_buffer_at_one_period_each(self):
         runs = self.identify.plan(self.identify.Settings(base="b", out="o", tick_us=50, capture_samples=2048))
         for placement, run in runs:
