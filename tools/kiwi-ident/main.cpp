@@ -48,6 +48,12 @@ void print_validation(const ident::ValidationResult& result) {
   }
 }
 
+std::string predicted_title(double fit_percent) {
+  std::array<char, 40> title{};
+  std::snprintf(title.data(), title.size(), "predicted (fit %.1f %%)", fit_percent);
+  return title.data();
+}
+
 // Measured against predicted, one panel per output, through gnuplot.
 void plot(const ident::ValidationResult& result, const std::string& directory) {
   std::filesystem::create_directories(directory);
@@ -72,7 +78,8 @@ void plot(const ident::ValidationResult& result, const std::string& directory) {
     const std::string png = directory + (speeds ? "/wheel_speeds.png" : "/currents.png");
     const std::string script = directory + (speeds ? "/wheel_speeds.gp" : "/currents.gp");
     std::ofstream gp(script);
-    gp << "set terminal pngcairo size 1200,900 font ',10'\nset output '" << png << "'\n"
+    // noenhanced: the outputs' names are shown as written (no "_" subscripts).
+    gp << "set terminal pngcairo noenhanced size 1200,900 font ',10'\nset output '" << png << "'\n"
        << "set multiplot layout 3,1 title 'kiwi-ident validate: measured vs predicted ("
        << ident::phase_name(result.phase) << " phase)'\nset grid\nset key top right\nset xlabel 't [s]'\n";
     int column = 2;
@@ -81,9 +88,8 @@ void plot(const ident::ValidationResult& result, const std::string& directory) {
         gp << "set ylabel '" << o.name << " [" << o.unit << "]'\n"
            << "plot '" << data << "' using 1:" << column
            << " with lines lw 1 lc rgb '#888888' title 'measured', "
-           << "'' using 1:" << column + 1
-           << " with lines lw 1.5 lc rgb '#d62728' title sprintf('predicted (fit %.1f %%%%)', "
-           << o.fit_percent << ")\n";
+           << "'' using 1:" << column + 1 << " with lines lw 1.5 lc rgb '#d62728' title '"
+           << predicted_title(o.fit_percent) << "'\n";
       }
       column += 2;
     }
