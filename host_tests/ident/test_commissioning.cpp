@@ -42,8 +42,11 @@ std::string all(const ident::CommissioningReport& report) {
   return text;
 }
 
+// Two robots the check never saw: seed 4 is the HIL tests' hidden set.
+constexpr std::array<std::uint32_t, 2> kFaultyRobotSeeds{4U, 11U};
+
 void check_finds_only(const hil::WiringFaults& faults, ident::WiringFault fault, std::size_t channel) {
-  for (std::uint32_t seed : {11U}) {
+  for (std::uint32_t seed : kFaultyRobotSeeds) {
     const auto report = commission(ident::perturbed_parameters(ident_test::realistic(), seed), faults);
     CHECK_TEXT(report.has(fault, channel), all(report).c_str());
     CHECK_EQUAL_TEXT(1U, report.findings.size(), all(report).c_str());
@@ -55,7 +58,7 @@ void check_finds_only(const hil::WiringFaults& faults, ident::WiringFault fault,
 TEST_GROUP(Commissioning){};
 
 TEST(Commissioning, ReportsNothingOnCorrectWiring) {
-  for (std::uint32_t seed : {1U, 2U}) {
+  for (std::uint32_t seed : {1U, 2U, kFaultyRobotSeeds[0], kFaultyRobotSeeds[1]}) {
     const auto report = commission(ident::perturbed_parameters(ident_test::realistic(), seed), {});
     CHECK_TEXT(report.wiring_ok(), all(report).c_str());
   }
@@ -105,6 +108,19 @@ TEST(Commissioning, FindsAnOpenLead) {
     hil::WiringFaults faults;
     faults.open_lead[c] = true;
     check_finds_only(faults, ident::WiringFault::open_lead, c);
+  }
+}
+
+// Two faults at once, on different channels: each found, on its channel, and nothing else.
+TEST(Commissioning, FindsAReversedMotorAndADeadEncoderTogether) {
+  hil::WiringFaults faults;
+  faults.motor_reversed[0] = true;
+  faults.dead_encoder[2] = true;
+  for (std::uint32_t seed : kFaultyRobotSeeds) {
+    const auto report = commission(ident::perturbed_parameters(ident_test::realistic(), seed), faults);
+    CHECK_TEXT(report.has(ident::WiringFault::motor_reversed, 0), all(report).c_str());
+    CHECK_TEXT(report.has(ident::WiringFault::dead_encoder, 2), all(report).c_str());
+    CHECK_EQUAL_TEXT(2U, report.findings.size(), all(report).c_str());
   }
 }
 
