@@ -79,8 +79,9 @@ endfunction()
 if(TARGET kiwi-fw AND TARGET kiwi-plant AND TARGET kiwi-ident AND EXISTS /usr/bin/python3)
   # Commissioning: the drive runs the pulses and records, the kiwidrive
   # library downloads the capture, kiwi-ident commission finds the plant's
-  # reversed motor; motor_3_polarity = -1 corrects it.
-  kiwi_add_ident_hil_test(hil.ident-commissioning ident_hil.py 300)
+  # reversed motor; motor_3_polarity = -1 corrects it. Then a reversed
+  # encoder, two swapped motors, a dead encoder and an open lead, each alone.
+  kiwi_add_ident_hil_test(hil.ident-commissioning ident_hil.py 600)
   # The whole procedure, as a user runs it: `kiwidrive identify` against
   # kiwi-plant running a perturbed set kiwi-ident never sees (values within the
   # stated tolerances, held-out fit, the file written), and against a miswired

@@ -24,11 +24,23 @@ class Processes:
         self._started.append((name, process, log))
         return process, log
 
+    def stop(self, *names):
+        """Stops the named processes (their logs printed), keeping the work directory."""
+        for entry in [e for e in self._started if e[0] in names]:
+            self._started.remove(entry)
+            self._end([entry])
+
     def close(self):
-        for _, process, _ in self._started:
+        self._end(self._started)
+        self._started.clear()
+        shutil.rmtree(self.work, ignore_errors=True)
+
+    @staticmethod
+    def _end(started):
+        for _, process, _ in started:
             if process.poll() is None:
                 process.terminate()
-        for name, process, log in self._started:
+        for name, process, log in started:
             try:
                 process.wait(10)
             except subprocess.TimeoutExpired:
@@ -36,5 +48,3 @@ class Processes:
             log.seek(0)
             print(f"--- {name}\n{log.read()}", file=sys.stderr)
             log.close()
-        self._started.clear()
-        shutil.rmtree(self.work, ignore_errors=True)

@@ -1,6 +1,7 @@
 // Commissioning finds every injected wiring fault, and reports none that is not there.
 // Eigen and the standard headers before CppUTest (its leak checker redefines new).
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "CppUTest/TestHarness.h"
 #include "ident_fixture.hpp"
 #include "kiwi/ident/commissioning.hpp"
+#include "kiwi/ident/fit.hpp"
 
 using namespace kiwi;
 
@@ -108,6 +110,48 @@ TEST(Commissioning, FindsAnOpenLead) {
     hil::WiringFaults faults;
     faults.open_lead[c] = true;
     check_finds_only(faults, ident::WiringFault::open_lead, c);
+  }
+}
+
+// The capture of a run the drive stopped: cut `ticks` samples into channel c's
+// first pulse, as the drive's open-circuit check (20 ms) cuts it, and the
+// tick it stopped in, at 0 V, recorded after them (as over CAN).
+ident::Capture cut_into_pulse(ident::Capture capture, std::size_t c, std::size_t ticks) {
+  auto& samples = capture.samples;
+  const auto first = std::find_if(samples.begin(), samples.end(), [c](const ident::CaptureSample& s) {
+    return std::fabs(s.voltage_v[c]) > 3.0;
+  });
+  CHECK(first != samples.end());
+  samples.erase(first + static_cast<std::ptrdiff_t>(ticks), samples.end());
+  ident::CaptureSample stopped = samples.back();
+  stopped.voltage_v = {0.0, 0.0, 0.0};
+  samples.push_back(stopped);
+  return capture;
+}
+
+TEST(Commissioning, FindsAnOpenLeadInAPulseTheDriveStopped) {
+  for (std::size_t c = 0; c < 3; ++c) {
+    hil::WiringFaults faults;
+    faults.open_lead[c] = true;
+    const ident::Capture capture = cut_into_pulse(
+        commissioning_capture({ident_test::realistic(), hil::realistic_effects(3), faults}), c, 20);
+    const auto report = ident::analyse_commissioning(capture, ident_test::realistic(),
+                                                     ident::ProcedureSettings{}.commissioning);
+    CHECK_TEXT(report.has(ident::WiringFault::open_lead, c), all(report).c_str());
+    CHECK_EQUAL_TEXT(1U, report.findings.size(), all(report).c_str());
+  }
+}
+
+// A connected motor's pulse cut short is no finding: the schedule is incomplete, and the check says so.
+TEST(Commissioning, APulseCutShortOnAConnectedMotorIsRefusedNotBlamed) {
+  const ident::Capture capture =
+      cut_into_pulse(commissioning_capture({ident_test::realistic(), hil::realistic_effects(3), {}}), 2, 20);
+  try {
+    ident::analyse_commissioning(capture, ident_test::realistic(), ident::ProcedureSettings{}.commissioning);
+    FAIL("an incomplete schedule was analysed");
+  } catch (const ident::Refusal& refusal) {
+    CHECK_TEXT(std::string(refusal.what()).find("channel 3 has no +U then -U pulse") != std::string::npos,
+               refusal.what());
   }
 }
 

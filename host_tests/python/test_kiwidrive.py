@@ -566,6 +566,26 @@ class Identify(WithFake):
         with self.assertRaisesRegex(self.identify.IdentifyError, "over_current.*kiwidrive status"):
             self.procedure(yes=True).run()
 
+    def test_wiring_pulses_the_drive_stopped_are_checked_for_the_motor_that_stopped_them(self):
+        # The drive's open-circuit check stops a pulse into an open winding; kiwi-ident commission
+        # names the motor from what was recorded up to then.
+        self.fake.excite_results = ["fault"]
+        self.answers["commission"] = (4, "  - motor 3 draws no current at 6 V: a motor lead is open")
+        with self.assertRaises(self.identify.IdentifyError) as caught:
+            self.procedure(yes=True).run()
+        self.assertEqual(self.identify.EXIT_WIRING, caught.exception.exit_code)
+        self.assertEqual(["commission"], self.ident_calls)
+        text = "\n".join(self.log)
+        self.assertIn("the drive stopped the pulses on over_current: checking the 30 samples it recorded", text)
+        self.assertIn("motor 3 draws no current", text)
+        self.assertEqual([], self.drive.faults)  # reset: the pulses' stop was the finding
+
+    def test_a_fault_after_the_wiring_check_ends_the_procedure_by_its_name(self):
+        self.fake.excite_results = ["done", "fault"]
+        with self.assertRaisesRegex(self.identify.IdentifyError, "electrical run 'steps'.*ended on over_current"):
+            self.procedure(yes=True).run()
+        self.assertEqual(["commission"], self.ident_calls)
+
     def test_a_motion_beyond_its_bound_runs_again_smaller(self):
         self.fake.excite_results = ["done"] * 4 + ["excursion"]
         self.assertEqual(0, self.procedure(yes=True).run())

@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "kiwi/ident/fit.hpp"
 #include "kiwi/ident/least_squares.hpp"
@@ -15,6 +19,11 @@ namespace kiwi::ident {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// Samples of a pulse cut short, after its rise, that tell an open winding:
+// the drive's own check stops it after 20 ms.
+constexpr std::size_t kOpenLeadMinTicks = 5;
+// Samples at 0 V a capture may end with after a pulse the drive stopped.
+constexpr std::size_t kStopTicks = 3;
 
 // The drive's parameter that corrects a channel's wiring, by its name in the
 // drive's own table (a renamed parameter fails the build here).
@@ -189,6 +198,61 @@ CountsPerRevolution counts_regression(const std::vector<CaptureSample>& samples,
   return out;
 }
 
+std::string open_lead_message(std::size_t channel, double pulse_v) {
+  return "motor " + std::to_string(channel + 1) + " draws no current at " + number(pulse_v) +
+         " V: a motor lead is open or the motor is unplugged; check the connector of motor " +
+         std::to_string(channel + 1);
+}
+
+// Mean |i - offset| of channel c over samples [begin, end) against the share
+// of U/R a connected winding draws at least.
+bool draws_current(const std::vector<CaptureSample>& samples, const std::array<double, 3>& offsets,
+                   std::size_t c, std::size_t begin, std::size_t end, double pulse_v,
+                   const model::Parameters& nominal, const CommissioningSettings& settings) {
+  double mean_abs = 0.0;
+  for (std::size_t k = begin; k < end; ++k) {
+    mean_abs += std::fabs(samples[k].current_a[c] - offsets[c]);
+  }
+  mean_abs /= static_cast<double>(std::max<std::size_t>(1, end - begin));
+  return mean_abs > settings.open_lead_fraction * std::fabs(pulse_v) / nominal.motors[c].resistance_ohm;
+}
+
+// A capture that ends in a pulse cut short: the drive stopped the run. Its
+// own open-circuit check stops a pulse into an open winding within 20 ms,
+// before the schedule is complete; the pulse recorded so far says which motor.
+// The drive records the tick it stopped in, at 0 V, as well.
+std::optional<WiringFinding> open_lead_at_the_end(const std::vector<CaptureSample>& samples,
+                                                  const std::array<double, 3>& offsets,
+                                                  const model::Parameters& nominal,
+                                                  const CommissioningSettings& settings) {
+  const double driven_v = 0.5 * settings.pulse_v;
+  const auto whole_pulse = static_cast<std::size_t>(std::lround(settings.pulse_s / samples.front().period_s));
+  for (std::size_t c = 0; c < 3; ++c) {
+    std::size_t end = samples.size();
+    while (end > 0 && samples.size() - end < kStopTicks &&
+           std::fabs(samples[end - 1].voltage_v[c]) < driven_v) {
+      --end;
+    }
+    if (end == 0 || std::fabs(samples[end - 1].voltage_v[c]) < driven_v) {
+      continue;  // channel c was not driven when the capture ended
+    }
+    std::size_t begin = end - 1;
+    while (begin > 0 && std::fabs(samples[begin - 1].voltage_v[c]) >= driven_v) {
+      --begin;
+    }
+    if (end - begin + 1 >= whole_pulse) {
+      continue;  // a whole pulse: the schedule's end, not a stop
+    }
+    const double pulse_v = samples[end - 1].voltage_v[c];
+    begin += 2;  // after the electrical rise, as for a whole pulse
+    if (begin + kOpenLeadMinTicks <= end &&
+        !draws_current(samples, offsets, c, begin, end, pulse_v, nominal, settings)) {
+      return WiringFinding{WiringFault::open_lead, c, open_lead_message(c, std::fabs(pulse_v))};
+    }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 bool CommissioningReport::has(WiringFault fault, std::size_t channel) const {
@@ -219,8 +283,12 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   }
   const std::array<double, 3> offsets = quiet_offsets(samples, "commissioning");
   const double period = samples.front().period_s;
-  const std::array<Span, 3> spans = find_spans(samples);
   CommissioningReport report;
+  if (auto open = open_lead_at_the_end(samples, offsets, nominal, settings)) {
+    report.findings.push_back(std::move(*open));
+    return report;  // the rest of the schedule was not run
+  }
+  const std::array<Span, 3> spans = find_spans(samples);
   const auto add = [&report](WiringFault fault, std::size_t channel, const std::string& message) {
     report.findings.push_back({fault, channel, message});
   };
@@ -251,22 +319,13 @@ CommissioningReport analyse_commissioning(const Capture& capture, const model::P
   // Current per channel, over the + pulse after the electrical rise.
   std::array<bool, 3> has_current{};
   for (std::size_t c = 0; c < 3; ++c) {
-    const auto& motor = nominal.motors[c];
     const double pulse_v = samples[spans[c].positive_begin].voltage_v[c];  // as applied, whatever was asked
     const std::size_t begin = spans[c].positive_begin + 2;
     // Before negative_begin no voltage on c is negative (find_spans), so 0 V ends the + pulse.
     const std::size_t end = pulse_end(samples, c, begin, spans[c].negative_begin);
-    double mean_abs = 0.0;
-    for (std::size_t k = begin; k < end; ++k) {
-      mean_abs += std::fabs(samples[k].current_a[c] - offsets[c]);
-    }
-    mean_abs /= static_cast<double>(std::max<std::size_t>(1, end - begin));
-    has_current[c] = mean_abs > settings.open_lead_fraction * pulse_v / motor.resistance_ohm;
+    has_current[c] = draws_current(samples, offsets, c, begin, end, pulse_v, nominal, settings);
     if (!has_current[c]) {
-      add(WiringFault::open_lead, c,
-          "motor " + std::to_string(c + 1) + " draws no current at " + number(pulse_v) +
-              " V: a motor lead is open or the motor is unplugged; check the connector of motor " +
-              std::to_string(c + 1));
+      add(WiringFault::open_lead, c, open_lead_message(c, pulse_v));
     }
   }
 

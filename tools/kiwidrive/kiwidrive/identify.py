@@ -168,6 +168,7 @@ class Procedure:
         self.prompt = prompt
         self.run_program = run_program
         self.placement = None
+        self.commissioning_stopped = ""  # why the drive stopped the wiring check, if it did
 
     def say(self, text):
         print(text, file=self.s.log, flush=True)
@@ -225,6 +226,15 @@ class Procedure:
         finally:
             self.stop()
         result = status["excitation"]
+        if result == "fault" and run.phase == "commissioning":
+            # The drive's own open-circuit check stops a pulse into an open winding: what it recorded
+            # up to then tells kiwi-ident commission which motor.
+            self.commissioning_stopped = self.why_ended(run, result)
+            capture = self.drive.capture.download(timeout_s=self.s.run_wait_s)
+            self.say(f"  the drive stopped the pulses on {', '.join(self.drive.faults) or 'a stop'}: "
+                     f"checking the {len(capture)} samples it recorded; fault reset")
+            self.drive.fault_reset()
+            return capture
         if result != "done":
             raise IdentifyError(self.why_ended(run, result))
         return self.drive.capture.download(timeout_s=self.s.run_wait_s)
@@ -309,6 +319,8 @@ class Procedure:
                 if status == 4:
                     raise IdentifyError("wiring faults found (above): fix them as suggested, then run "
                                         "`kiwidrive identify` again; nothing identified", EXIT_WIRING)
+                if self.commissioning_stopped:
+                    raise IdentifyError(self.commissioning_stopped)
                 if status != 0:
                     raise IdentifyError(f"kiwi-ident commission failed (exit {status}); nothing identified")
         self.say("fit (kiwi-ident fit):")
