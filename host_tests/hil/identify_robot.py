@@ -26,7 +26,9 @@ RUN_WAIT_S = 300
 # hil.identify-electrical's file, once it passed (CTest fixture hil-ident-electrical): the
 # --electrical-from file of hil.identify-from-electrical.
 ELECTRICAL_FILE = BUILD / "hil-ident" / "electrical.csv"
-PLANT_COULOMB_NM = 0.15  # kiwi-plant's realistic Coulomb friction at the wheel (PlantEffects)
+# The Coulomb friction kiwi-plant is given at every wheel (--coulomb), other than its realistic
+# default (0.15 N*m), so the fit cannot have learnt the default.
+PLANT_COULOMB_NM = 0.12
 PLANT_VISCOUS_WHEEL = 0.002  # and its viscous wheel friction, which the model's B_Σ holds too
 # Tolerances at the HIL's 1 kHz tick, in %: the (R, k_e 2 %; Θ_Σ, B_Σ,
 # mass, yaw inertia 5 %; Coulomb 10 %). The fast wheel (motor 3 of seed 4
@@ -131,7 +133,7 @@ class Robot:
         self.hil.start("fw", FW, "--can", IFACE, "--plant", "hil", "--params", fw_params, "--rate-hz", rate_hz,
                        "--gains", self.work / "gains.txt", "--flash", self.work / "fw.flash")
         self.plant, _ = self.hil.start("plant", PLANT, "--can", IFACE, "--params", plant_params,
-                                       "--rate-hz", rate_hz, *plant_options)
+                                       "--rate-hz", rate_hz, "--coulomb", PLANT_COULOMB_NM, *plant_options)
         # The user's hands: kiwi-plant lifts on SIGUSR1 and sets down on SIGUSR2.
         self.setup = self.work / "place-robot"
         self.setup.write_text("#!/bin/sh\n"

@@ -2,7 +2,7 @@
 //
 //   kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz 1000]
 //              [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms 1000]
-//              [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]
+//              [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--coulomb NM] [--ideal]
 //              [--drop-answer-at STEP]
 //              [misbehaviour options: wiring faults, asymmetric wheels; misbehaviour.hpp]
 //
@@ -14,6 +14,7 @@
 //   commander sending at wall-clock rates sees simulated time pass no faster
 //   than its own); 0 runs as fast as the drive answers.
 // --ideal: the linear model only (no friction, PWM steps, bus sag, sensor noise).
+// --coulomb NM: the realistic plant with this Coulomb friction at every wheel.
 // --drop-answer-at: ignore the drive's answer to that step, as if the bus had
 //   lost it (the retransmit recovers it; a test of the link, repeatable).
 // SIGUSR1 lifts the robot (wheels in the air, no body), SIGUSR2 sets it down.
@@ -77,7 +78,8 @@ struct Options {
   std::vector<std::uint64_t> drop_answer_at;  // steps whose answer is ignored
   unsigned seed = 1;
   bool ideal = false;
-  double pace = 1.0;  // at most this many times real time; 0: as fast as the drive answers
+  double coulomb_nm = -1.0;  // < 0: the realistic effects' own
+  double pace = 1.0;         // at most this many times real time; 0: as fast as the drive answers
   kiwi::hil::Misbehaviour misbehaviour;
 };
 
@@ -88,7 +90,8 @@ struct Options {
   std::fprintf(stderr,
                "usage: kiwi-plant --can IFACE [--params FILE] [--node-id N] [--rate-hz HZ]\n"
                "                  [--mode lockstep|realtime] [--duration-s S] [--retransmit-ms MS]\n"
-               "                  [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--ideal]\n"
+               "                  [--wall-limit-s S] [--pace FACTOR] [--csv FILE] [--seed N] [--coulomb NM] "
+               "[--ideal]\n"
                "%s",
                kiwi::hil::kMisbehaviourUsage);
   std::exit(2);
@@ -118,8 +121,13 @@ Options parse(int argc, char** argv) {
       ->option_text("FACTOR")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--seed", options.seed, "sensor noise seed")->option_text("N");
-  app.add_flag("--ideal", options.ideal,
-               "the linear model only (no friction, PWM steps, bus sag, sensor noise)");
+  auto* ideal = app.add_flag("--ideal", options.ideal,
+                             "the linear model only (no friction, PWM steps, bus sag, sensor noise)");
+  app.add_option("--coulomb", options.coulomb_nm,
+                 "Coulomb friction at every wheel [N*m] (default: the realistic effects' own)")
+      ->option_text("NM")
+      ->check(CLI::NonNegativeNumber)
+      ->excludes(ideal);
   // Misbehaviour (misbehaviour.hpp): each option may repeat; its parser checks the values.
   const char* const misbehaviour_options[] = {"--reverse-motor", "--reverse-encoder", "--swap-motors",
                                               "--dead-encoder",  "--open-lead",       "--wheel-param",
@@ -229,9 +237,12 @@ int run_main(int argc, char** argv) {
   kiwi::board::HostClock wall;
   kiwi::hil::PlantLink link{bus, static_cast<std::uint8_t>(options.node_id), wall};
   link.reserve_round_trips(steps_wanted > 0 ? steps_wanted : 600'000);
-  const kiwi::control::PlantEffects effects = kiwi::hil::with_grip(
-      options.ideal ? kiwi::control::PlantEffects{} : kiwi::hil::realistic_effects(options.seed),
-      options.misbehaviour, parameters);
+  kiwi::control::PlantEffects chosen =
+      options.ideal ? kiwi::control::PlantEffects{} : kiwi::hil::realistic_effects(options.seed);
+  if (options.coulomb_nm >= 0.0) {
+    chosen.coulomb_torque_nm = options.coulomb_nm;
+  }
+  const kiwi::control::PlantEffects effects = kiwi::hil::with_grip(chosen, options.misbehaviour, parameters);
   kiwi::hil::DrivetrainPlant plant{parameters, period_s, effects, options.misbehaviour.faults};
   TruthRecorder truth{options.csv_path};
   const std::uint64_t record_every =
