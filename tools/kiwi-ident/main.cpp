@@ -281,11 +281,7 @@ int run_main(int argc, char** argv) {
         std::ofstream(truth_out) << "# Hidden plant parameters written by kiwi-ident simulate\n"
                                  << model::format_parameters(robot.truth);
       }
-      robot.effects = ideal ? control::PlantEffects{} : hil::realistic_effects(seed);
-      if (coulomb_nm >= 0.0) {
-        robot.effects.coulomb_torque_nm = coulomb_nm;
-      }
-      robot.effects = hil::with_grip(robot.effects, misbehaviour, robot.truth);
+      robot.effects = hil::with_grip(hil::chosen_effects(ideal, seed, coulomb_nm), misbehaviour, robot.truth);
       ident::ProcedureSettings settings;
       settings.seed = seed;
       const auto outcome = ident::simulate_procedure(robot, ident::procedure_excitations(nominal, settings));

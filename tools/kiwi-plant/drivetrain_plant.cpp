@@ -19,6 +19,14 @@ control::PlantEffects realistic_effects(std::uint32_t noise_seed) {
   return effects;
 }
 
+control::PlantEffects chosen_effects(bool ideal, std::uint32_t noise_seed, double coulomb_nm) {
+  control::PlantEffects effects = ideal ? control::PlantEffects{} : realistic_effects(noise_seed);
+  if (coulomb_nm >= 0.0) {
+    effects.coulomb_torque_nm = coulomb_nm;
+  }
+  return effects;
+}
+
 namespace {
 
 // A drive whose tick spans several PWM periods averages its PWM-rate current

@@ -30,6 +30,11 @@ struct Pose {
 // offset current sensing, whole encoder counts, the rotating body frame.
 control::PlantEffects realistic_effects(std::uint32_t noise_seed);
 
+// The effects a tool's options ask for (kiwi-plant, kiwi-ident simulate):
+// the linear model alone when ideal, else the realistic ones; a Coulomb
+// friction of at least 0 replaces the default one at every wheel.
+control::PlantEffects chosen_effects(bool ideal, std::uint32_t noise_seed, double coulomb_nm);
+
 class DrivetrainPlant {
  public:
   DrivetrainPlant(const model::Parameters& parameters, double period_s, const control::PlantEffects& effects,

@@ -237,12 +237,9 @@ int run_main(int argc, char** argv) {
   kiwi::board::HostClock wall;
   kiwi::hil::PlantLink link{bus, static_cast<std::uint8_t>(options.node_id), wall};
   link.reserve_round_trips(steps_wanted > 0 ? steps_wanted : 600'000);
-  kiwi::control::PlantEffects chosen =
-      options.ideal ? kiwi::control::PlantEffects{} : kiwi::hil::realistic_effects(options.seed);
-  if (options.coulomb_nm >= 0.0) {
-    chosen.coulomb_torque_nm = options.coulomb_nm;
-  }
-  const kiwi::control::PlantEffects effects = kiwi::hil::with_grip(chosen, options.misbehaviour, parameters);
+  const kiwi::control::PlantEffects effects =
+      kiwi::hil::with_grip(kiwi::hil::chosen_effects(options.ideal, options.seed, options.coulomb_nm),
+                           options.misbehaviour, parameters);
   kiwi::hil::DrivetrainPlant plant{parameters, period_s, effects, options.misbehaviour.faults};
   TruthRecorder truth{options.csv_path};
   const std::uint64_t record_every =
