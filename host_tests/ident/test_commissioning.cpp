@@ -45,10 +45,10 @@ std::string all(const ident::CommissioningReport& report) {
 }
 
 // Two robots the check never saw: seed 4 is the HIL tests' hidden set.
-constexpr std::array<std::uint32_t, 2> kFaultyRobotSeeds{4U, 11U};
+constexpr std::array<std::uint32_t, 2> kUnseenRobotSeeds{4U, 11U};
 
 void check_finds_only(const hil::WiringFaults& faults, ident::WiringFault fault, std::size_t channel) {
-  for (std::uint32_t seed : kFaultyRobotSeeds) {
+  for (std::uint32_t seed : kUnseenRobotSeeds) {
     const auto report = commission(ident::perturbed_parameters(ident_test::realistic(), seed), faults);
     CHECK_TEXT(report.has(fault, channel), all(report).c_str());
     CHECK_EQUAL_TEXT(1U, report.findings.size(), all(report).c_str());
@@ -60,7 +60,7 @@ void check_finds_only(const hil::WiringFaults& faults, ident::WiringFault fault,
 TEST_GROUP(Commissioning){};
 
 TEST(Commissioning, ReportsNothingOnCorrectWiring) {
-  for (std::uint32_t seed : {1U, 2U, kFaultyRobotSeeds[0], kFaultyRobotSeeds[1]}) {
+  for (std::uint32_t seed : {1U, 2U, kUnseenRobotSeeds[0], kUnseenRobotSeeds[1]}) {
     const auto report = commission(ident::perturbed_parameters(ident_test::realistic(), seed), {});
     CHECK_TEXT(report.wiring_ok(), all(report).c_str());
   }
@@ -160,7 +160,7 @@ TEST(Commissioning, FindsAReversedMotorAndADeadEncoderTogether) {
   hil::WiringFaults faults;
   faults.motor_reversed[0] = true;
   faults.dead_encoder[2] = true;
-  for (std::uint32_t seed : kFaultyRobotSeeds) {
+  for (std::uint32_t seed : kUnseenRobotSeeds) {
     const auto report = commission(ident::perturbed_parameters(ident_test::realistic(), seed), faults);
     CHECK_TEXT(report.has(ident::WiringFault::motor_reversed, 0), all(report).c_str());
     CHECK_TEXT(report.has(ident::WiringFault::dead_encoder, 2), all(report).c_str());
