@@ -226,18 +226,18 @@ class Procedure:
         finally:
             self.stop()
         result = status["excitation"]
-        if result == "fault" and run.phase == "commissioning":
-            # The drive's own open-circuit check stops a pulse into an open winding: what it recorded
-            # up to then tells kiwi-ident commission which motor.
+        # The drive's own open-circuit check stops a pulse into an open winding: what it recorded
+        # up to then tells kiwi-ident commission which motor.
+        stopped_pulses = result == "fault" and run.phase == "commissioning"
+        if result != "done" and not stopped_pulses:
+            raise IdentifyError(self.why_ended(run, result))
+        capture = self.drive.capture.download(timeout_s=self.s.run_wait_s)
+        if stopped_pulses:
             self.commissioning_stopped = self.why_ended(run, result)
-            capture = self.drive.capture.download(timeout_s=self.s.run_wait_s)
             self.say(f"  the drive stopped the pulses on {', '.join(self.drive.faults) or 'a stop'}: "
                      f"checking the {len(capture)} samples it recorded; fault reset")
             self.drive.fault_reset()
-            return capture
-        if result != "done":
-            raise IdentifyError(self.why_ended(run, result))
-        return self.drive.capture.download(timeout_s=self.s.run_wait_s)
+        return capture
 
     def stop(self):
         """Disables after a run; a drive that faulted meanwhile stays in fault (why_ended names it)."""
