@@ -306,10 +306,18 @@ TEST(FaultInjection, AnOffsetBelowTheFaultLimitIsLearntAtRestAndSubtracted) {
   robot.drive(kXi, kEta, kOmega, 1.5);
   LONGS_EQUAL(0, robot.h.app().faults());
   DOUBLES_EQUAL(kXi, robot.twist()(0), 0.03);
-  protocol::MotorCurrents currents;
-  CHECK_TRUE(robot.h.last_sent(currents));
-  // Reported within the noise of the true current, not 0.3 A above it.
-  DOUBLES_EQUAL(robot.plant.current_a()(1), currents.motor_current_2_a, 0.1);
+  // Reported within the noise of the true current, not 0.3 A above it: the
+  // mean over 0.5 s of each tick's newest MotorCurrents frame against the
+  // plant's (one frame alone lies up to 0.13 A off it).
+  double reported_minus_true_a = 0.0;
+  constexpr int kTicks = 500;
+  for (int i = 0; i < kTicks; ++i) {
+    robot.drive(kXi, kEta, kOmega, 0.001);  // one tick
+    protocol::MotorCurrents currents;
+    CHECK_TRUE(robot.h.last_sent(currents));
+    reported_minus_true_a += (currents.motor_current_2_a - robot.plant.current_a()(1)) / kTicks;
+  }
+  DOUBLES_EQUAL(0.0, reported_minus_true_a, 0.1);
   DOUBLES_EQUAL(0.3, learnt.offset_a(1), 0.005);  // nothing learnt while driving
 }
 
