@@ -105,21 +105,7 @@ double xi_rise_time_s(Controller& controller, const model::DiscreteModel<double>
 // Acceleration limit (weighted twist norm) that needs `fraction` of the
 // current limit in the worst direction.
 double accel_limit(const model::Parameters& p, double fraction) {
-  const Eigen::Matrix3d j_inv = model::wheel_speeds_from_twist_matrix<double>(p.geometry);
-  const Eigen::Matrix3d inertia = model::drive_inertia_matrix(p);
-  const Eigen::Vector3d kt = per_motor(p, &model::DriveBlock::torque_constant_nm_per_a);
-  double worst_current_per_accel = 0.0;
-  for (int k = 0; k < 360; ++k) {  // directions over the unit sphere of the weighted norm
-    for (int j = 0; j < 36; ++j) {
-      const double az = 2.0 * model::kPi * k / 360.0;
-      const double el = model::kPi * (j - 18) / 36.0;
-      const Eigen::Vector3d twist_accel(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
-                                        std::sin(el) / p.geometry.pitch_radius_m);
-      const Eigen::Vector3d current = (inertia * (j_inv * twist_accel)).cwiseQuotient(kt);
-      worst_current_per_accel = std::max(worst_current_per_accel, current.cwiseAbs().maxCoeff());
-    }
-  }
-  return fraction * p.electronics.current_limit_a / worst_current_per_accel;
+  return fraction * p.electronics.current_limit_a / model::worst_current_per_twist_accel(p);
 }
 
 }  // namespace

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cstddef>
 
 #include "kiwi/model/kinematics.hpp"
 #include "kiwi/model/parameters.hpp"
@@ -53,6 +55,23 @@ inline Matrix3<double> drive_inertia_matrix(const Parameters& p) {
     j(i, i) += p.motors[static_cast<std::size_t>(i)].resultant_inertia_kg_m2;
   }
   return j;
+}
+
+// The most current any motor needs per unit of body acceleration, in the
+// worst direction of the weighted twist norm ‖(ξ̈, η̈, l·φ̈z)‖ [A per m/s²]:
+// row r of diag(1/k_t)·(Θ_Σ + n1 M)·J⁻¹·diag(1, 1, 1/l) gives motor r's
+// current for a unit direction d, and its largest |row·d| is the row's norm.
+inline double worst_current_per_twist_accel(const Parameters& p) {
+  const Eigen::Vector3d weighted_to_twist(1.0, 1.0, 1.0 / p.geometry.pitch_radius_m);
+  const Matrix3<double> current_per_accel = drive_inertia_matrix(p) *
+                                            wheel_speeds_from_twist_matrix<double>(p.geometry) *
+                                            weighted_to_twist.asDiagonal();
+  double worst = 0.0;
+  for (std::size_t i = 0; i < kWheelCount; ++i) {
+    const auto r = static_cast<Eigen::Index>(i);
+    worst = std::max(worst, current_per_accel.row(r).norm() / p.motors[i].torque_constant_nm_per_a);
+  }
+  return worst;
 }
 
 // Continuous-time state space (30)-(37), computed in double, cast on request.
