@@ -30,7 +30,7 @@ SECTIONS
   } > FLASH
 
   /* The control tick's code, by (mangled) function name: the drive tick,
-   * the controller's observe and control halves and their saturation, the
+   * the controller's observe and control halves, their saturation and its reset, the
    * safety checks, the state machine's fault entry points, and the board's
    * tick interrupt, the drive image's run_tick (its handler, which then runs
    * the CAN poll, stays in flash) and the peripherals the tick reads and writes.
@@ -67,6 +67,8 @@ SECTIONS
     *(.text._ZN*4kiwi7control15DriveControllerIfE7observe*)
     *(.text._ZN*4kiwi7control15DriveControllerIfE17observe_symmetric*)
     *(.text._ZN*4kiwi7control15DriveControllerIfE7control*)
+    /* reset: an excursion's brake starts the controller afresh in its tick */
+    *(.text._ZN*4kiwi7control15DriveControllerIfE5reset*)
     *(.text._ZN*4kiwi7control*limit_keeping_torque_direction*)
     *(.text._ZN*4kiwi7control*saturate_keeping_direction*)
     /* the 3x3 float matrix times 3-vector product, which GCC keeps out of line */

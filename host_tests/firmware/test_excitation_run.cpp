@@ -67,6 +67,28 @@ RunOutcome run_excitation(Robot& robot, int max_ticks, bool keep_alive = true) {
   return outcome;
 }
 
+struct RollOut {
+  double max_distance_m = 0.0;
+  double final_speed_m_s = 0.0;
+  int braked_ticks = 0;
+};
+
+// After a run: `ticks` more with the host's 0 V keep-alive frames.
+RollOut roll_out_at_0_v(Robot& robot, int ticks) {
+  RollOut roll_out;
+  for (int i = 0; i < ticks; ++i) {
+    if (i % 20 == 0) {
+      robot.h.voltages(Eigen::Vector3f::Zero());
+    }
+    robot.step();
+    roll_out.braked_ticks += robot.h.app().motion_braking() ? 1 : 0;
+    const auto& pose = robot.true_pose();
+    roll_out.max_distance_m = std::fmax(roll_out.max_distance_m, std::hypot(pose.x_m, pose.y_m));
+  }
+  roll_out.final_speed_m_s = robot.twist().head<2>().norm();
+  return roll_out;
+}
+
 }  // namespace
 
 TEST_GROUP(ExcitationRun) {
@@ -319,13 +341,31 @@ TEST(ExcitationRun, TheCommandTimeoutStillApplies) {
   CHECK(outcome.ticks < 1000);
 }
 
-TEST(ExcitationRun, ARobotThatWandersTooFarEndsTheRun) {
+TEST(ExcitationRun, ARobotThatWouldWanderTooFarIsStoppedInsideTheBound) {
   enable();
   // Straight along ξ at 12 V for 3 s: out far beyond 0.5 m before coming back.
   deliver(start(Waveform::motion, 0, 12.0F, 3000, 10));
   const RunOutcome outcome = run_excitation(robot, 6000);
   LONGS_EQUAL(static_cast<int>(Result::excursion), static_cast<int>(robot.h.app().excitation_result()));
-  CHECK(outcome.max_distance_m < 0.6);
+  CHECK(outcome.max_distance_m > 0.2);  // it went some way
+  // At 0 V this robot rolls on for 1.2 m more: the drive brakes it, and the
+  // bound holds until it is at rest.
+  const RollOut roll_out = roll_out_at_0_v(robot, 3000);
+  CHECK_TRUE(roll_out.max_distance_m < 0.5);
+  CHECK_TRUE(roll_out.final_speed_m_s < 0.01);  // the brake ends below the standstill speed
+}
+
+TEST(ExcitationRun, AfterTheBrakeTheHostsVoltagesApplyAgain) {
+  enable();
+  deliver(start(Waveform::motion, 0, 12.0F, 3000, 10));
+  run_excitation(robot, 6000);
+  const RollOut roll_out = roll_out_at_0_v(robot, 3000);
+  CHECK_TRUE(roll_out.braked_ticks > 50);
+  CHECK_FALSE(robot.h.app().motion_braking());
+  robot.h.voltages(Eigen::Vector3f(1.0F, 0.0F, -1.0F));
+  robot.step(2);
+  DOUBLES_EQUAL(1.0, robot.h.app().tick().report().applied_voltage_v(0), 0.05);
+  DOUBLES_EQUAL(-1.0, robot.h.app().tick().report().applied_voltage_v(2), 0.05);
 }
 
 TEST(ExcitationRun, LiftedWheelWaveformsAreNotBoundedByOdometry) {

@@ -223,6 +223,8 @@ class Procedure:
             self.drive.capture.excite(run.waveform, run.target, run.amplitude_v, run.duration_ms,
                                       run.ticks_per_sample)
             status = self.drive.capture.wait_excitation(run.duration_ms / 1000.0 + self.s.run_wait_s)
+            if status["excitation"] == "excursion":
+                self.wait_at_rest()  # the drive brakes the robot to rest: disabled now, it would roll on
         finally:
             self.stop()
         result = status["excitation"]

@@ -3,9 +3,11 @@
 // root calls it, so no image can leave a constant out).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "kiwi/firmware/winding_constants.hpp"
+#include "kiwi/model/drivetrain.hpp"
 #include "kiwi/model/parameters.hpp"
 
 namespace kiwi::firmware {
@@ -21,6 +23,10 @@ struct AppConfig {
   // (open circuit, winding equation); a missing one (0) switches those
   // checks off.
   WindingConstants motor_constants;
+  // The body deceleration (weighted twist norm, m/s²) the parameter set's
+  // current limit gives in the worst direction: what the excursion bound
+  // plans its braking with (excitation_run.hpp). 0: not known.
+  float full_current_decel_m_s2 = 0.0F;
 };
 
 // What the board decides: how often the tick runs, what its cycle counter
@@ -39,6 +45,11 @@ inline AppConfig app_config_from(const model::Parameters& parameters, const Boar
   config.cycles_per_us = timing.cycles_per_us;
   config.watchdog_timeout_ms = timing.watchdog_timeout_ms;
   config.motor_constants = winding_constants_from(parameters);
+  const double current_per_accel = model::worst_current_per_twist_accel(parameters);
+  if (current_per_accel > 0.0 && std::isfinite(current_per_accel)) {
+    config.full_current_decel_m_s2 =
+        static_cast<float>(parameters.electronics.current_limit_a / current_per_accel);
+  }
   return config;
 }
 

@@ -93,7 +93,7 @@ class DriveApplication final : public hal::TickHandler {
         capture_(capture_storage),
         download_(capture_),
         wheel_from_twist_(model::wheel_speeds_from_twist_matrix<float>(config.geometry)),
-        excitation_(capture_, motion_, state_machine_, wheel_from_twist_, config.tick_period_us),
+        excitation_(capture_, motion_, state_machine_, wheel_from_twist_, config),
         tick_(tick_hardware, link, controller, config_,
               {state_machine_, stops_, motion_, parameters_, excitation_}),
         gains_(controller, parameters_.store(), parameters_.limits(), config.tick_period_us),
@@ -149,11 +149,11 @@ class DriveApplication final : public hal::TickHandler {
   void run_background() {
     if (tick_.handover().take()) {
       const TickHandover& handed = tick_.handover().readable();
+      const Vector3f& body_twist = twist_estimate_.update(handed.wheel_speed_rad_s);
       if (odometry_.update(handed.encoder_totals)) {
         pose_reports_.publish(odometry_.report());
-        excitation_.check_excursion(odometry_.pose());
+        excitation_.check_excursion(odometry_.pose(), body_twist);
       }
-      twist_estimate_.update(handed.wheel_speed_rad_s);
     }
     store_job_.run();
   }
@@ -161,6 +161,8 @@ class DriveApplication final : public hal::TickHandler {
   [[nodiscard]] DriveState state() const { return state_machine_.state(); }
   [[nodiscard]] std::uint16_t faults() const { return state_machine_.faults(); }
   [[nodiscard]] protocol::DriveMode mode() const { return motion_.mode(); }
+  // An excursion's brake holds the wheels (excitation_run.hpp).
+  [[nodiscard]] bool motion_braking() const { return motion_.braking(); }
   [[nodiscard]] const Parameters& parameters() const { return parameters_.parameters(); }
   [[nodiscard]] bool parameters_from_defaults() const { return parameters_.from_defaults(); }
   [[nodiscard]] const BadInputCounters& bad_input() const { return bad_input_; }

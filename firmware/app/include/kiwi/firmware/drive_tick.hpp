@@ -121,6 +121,7 @@ class DriveTick {
                            ? 6.28318530717958647692F / config.encoder_counts_per_wheel_rev
                            : 0.0F),
         rad_s_per_count_(rad_per_count_ / tick_period_s_),
+        brake_settle_ticks_(kBrakeSettleUs / (config.tick_period_us > 0 ? config.tick_period_us : 1U)),
         winding_(config.motor_constants),
         have_motor_constants_(winding_.complete()) {
     if constexpr (control::TakesEncoderCounts<Controller>) {
@@ -273,11 +274,18 @@ class DriveTick {
     bool estimates_finite = true;
     bool speed_finite = true;
     const bool drive_motors = stops_.driving();
-    const bool closed_loop = drive_motors && motion_.mode() != protocol::DriveMode::open_loop_voltage;
+    // An excursion's brake runs the controller in open-loop voltage mode too.
+    const bool braking = drive_motors && motion_.braking();
+    if (braking && motion_.take_brake_start()) {
+      controller_.reset();
+    }
+    const bool closed_loop =
+        drive_motors && (braking || motion_.mode() != protocol::DriveMode::open_loop_voltage);
     if (drive_motors && !closed_loop) {
       voltage_v = reference;
       estimates_finite = all_finite(voltage_v);
     } else if (closed_loop) {
+      // A brake's reference is zero (an open-loop one taken as a twist).
       if (motion_.mode() == protocol::DriveMode::wheel_speed) {
         controller_.set_twist_command((twist_from_wheel_ * reference).template cast<Scalar>());
       } else {
@@ -372,10 +380,14 @@ class DriveTick {
     report_.motor_current_a = sensors.currents_valid ? current_a : estimated_current_a;
     publish_encoder_totals(delta_counts);
 
-    // Only a stop in progress asks whether the robot is at rest.
-    const bool at_rest = stops_.ramping_down() && motion_.reference().isZero(0.0F) && speed_finite &&
-                         speed_rad_s.cwiseAbs().maxCoeff() < limits.standstill_speed;
-    stops_.complete(at_rest, limits.stop_limit_ticks);
+    // Only a stop in progress or a brake asks whether the robot is at rest.
+    const bool stopping = stops_.ramping_down();
+    const bool wheels_at_rest =
+        (stopping || braking) && speed_finite && speed_rad_s.cwiseAbs().maxCoeff() < limits.standstill_speed;
+    stops_.complete(stopping && motion_.reference().isZero(0.0F) && wheels_at_rest, limits.stop_limit_ticks);
+    if (braking) {
+      motion_.brake_tick(wheels_at_rest, brake_settle_ticks_, limits.stop_limit_ticks);
+    }
   }
 
   // The rest of what this tick saw, for the safety checks, in safety_sample_
@@ -459,6 +471,9 @@ class DriveTick {
   }
 
   static constexpr float kMinimumBusVoltageV = 0.5F;
+  // A brake's controller starts from rest: its observer needs this long to
+  // see the wheels turn before their estimated speeds can say they stopped.
+  static constexpr std::uint32_t kBrakeSettleUs = 50000;
 
   Board board_;
   const hal::SensorLink* link_;
@@ -480,6 +495,7 @@ class DriveTick {
   float wheel_radius_m_;  // the geometry's double, converted once
   float rad_per_count_;
   float rad_s_per_count_;  // a count in one tick as a speed: a multiply, not a division a wheel
+  std::uint32_t brake_settle_ticks_;
   WindingConstants winding_;
   bool have_motor_constants_;  // the winding checks run
 

@@ -4,13 +4,16 @@
 // voltage (excitation.hpp) as the open-loop reference. The run is bounded:
 //   - a current above over_current_a ends it at the tick that reads it,
 //   - any fault or stop (the drive no longer driving) ends it in its tick,
-//   - a robot more than 0.5 m or 1 rad (odometry) from its start ends a run
-//     of the floor waveforms (motion, pulses, host); steps, PRBS and chirp
-//     are for lifted wheels, whose odometry is no position,
+//   - a run of the floor waveforms (motion, pulses, host) ends where the
+//     robot, braked from its twist, would come to rest more than 0.5 m or
+//     1 rad (odometry) from its start, and the controller then brakes it to
+//     rest (at 0 V a robot rolls on for metres); steps, PRBS and chirp are
+//     for lifted wheels, whose odometry is no position,
 //   - the command timeout still applies: the host keeps sending
 //     VoltageCommand frames (their voltages are ignored during the run,
 //     except for the host waveform, which only records).
-// An ended run leaves 0 V and the capture complete (what it recorded so far).
+// An ended run leaves 0 V (after an excursion, once braked to rest) and the
+// capture complete (what it recorded so far).
 #pragma once
 
 #include <Eigen/Core>
@@ -19,6 +22,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "kiwi/firmware/app_config.hpp"
 #include "kiwi/firmware/capture_recorder.hpp"
 #include "kiwi/firmware/excitation.hpp"
 #include "kiwi/firmware/frame_sender.hpp"
@@ -43,14 +47,20 @@ class ExcitationRun {
  public:
   static constexpr float kMaxDistanceM = 0.5F;
   static constexpr float kMaxHeadingRad = 1.0F;
+  // The braking the bound plans with: half what the parameter set's current
+  // limit gives, so a robot up to twice as heavy as its model (the one being
+  // identified) still comes to rest inside.
+  static constexpr float kPlannedBrakeFraction = 0.5F;
 
   ExcitationRun(CaptureRecorder& capture, MotionCommand& motion, const DriveStateMachine& state_machine,
-                const Eigen::Matrix3f& wheel_from_twist, std::uint32_t tick_period_us)
+                const Eigen::Matrix3f& wheel_from_twist, const AppConfig& config)
       : capture_(capture),
         motion_(motion),
         state_machine_(state_machine),
         wheel_from_twist_(wheel_from_twist),
-        tick_period_us_(tick_period_us) {}
+        tick_period_us_(config.tick_period_us),
+        pitch_radius_m_(static_cast<float>(config.geometry.pitch_radius_m)),
+        planned_brake_decel_m_s2_(kPlannedBrakeFraction * config.full_current_decel_m_s2) {}
 
   // An excite or abort request (CaptureRequest); false when refused (and
   // counted). An excitation runs only operation enabled in open-loop voltage.
@@ -125,6 +135,7 @@ class ExcitationRun {
     if (on_floor_ &&
         excursion_run_.load(std::memory_order_acquire) == runs_started_.load(std::memory_order_relaxed)) {
       end(ExcitationResult::excursion);
+      motion_.brake();
       return;
     }
     ++next_tick_;
@@ -138,19 +149,34 @@ class ExcitationRun {
     }
   }
 
-  // The main loop's bound, on each integrated pose (the pose is the main
-  // loop's, not the tick's): a run that strays too far from where it started
-  // ends at the tick after.
-  void check_excursion(const Pose& pose) {
+  // The main loop's bound, on each integrated pose and the body twist of the
+  // same hand-over (the main loop's, not the tick's): a run ends at the tick
+  // after the robot, braked at the planned deceleration, would stop too far
+  // from where the run started. Braked along its twist, it comes to rest
+  // twist·|twist|/(2a) further on (|·| the weighted norm ‖(ξ̇, η̇, l·φ̇z)‖);
+  // without a known deceleration the pose alone is checked.
+  void check_excursion(const Pose& pose, const Vector3f& body_twist) {
     const std::uint32_t run = runs_started_.load(std::memory_order_acquire);
     if (run != pose_run_) {
       pose_run_ = run;
       start_pose_ = pose;
       return;
     }
-    const double dx = pose.x_m - start_pose_.x_m;
-    const double dy = pose.y_m - start_pose_.y_m;
-    const double dheading = model::wrap_angle(pose.heading_rad - start_pose_.heading_rad);
+    // In float (the image has sinf and cosf already): a braking distance
+    // needs no more, and only the pose differences are taken in double.
+    const float rim_m_s = pitch_radius_m_ * body_twist(2);
+    const float speed_m_s = std::sqrt(body_twist.head<2>().squaredNorm() + rim_m_s * rim_m_s);
+    const float braking_s =
+        planned_brake_decel_m_s2_ > 0.0F ? speed_m_s / (2.0F * planned_brake_decel_m_s2_) : 0.0F;
+    const auto heading_rad = static_cast<float>(model::wrap_angle(pose.heading_rad));
+    const float c = std::cos(heading_rad);
+    const float s = std::sin(heading_rad);
+    const double dx =
+        pose.x_m - start_pose_.x_m + static_cast<double>((c * body_twist(0) - s * body_twist(1)) * braking_s);
+    const double dy =
+        pose.y_m - start_pose_.y_m + static_cast<double>((s * body_twist(0) + c * body_twist(1)) * braking_s);
+    const double dheading = model::wrap_angle(pose.heading_rad - start_pose_.heading_rad +
+                                              static_cast<double>(body_twist(2) * braking_s));
     if (dx * dx + dy * dy > static_cast<double>(kMaxDistanceM * kMaxDistanceM) ||
         std::fabs(dheading) > static_cast<double>(kMaxHeadingRad)) {
       excursion_run_.store(run, std::memory_order_release);
@@ -209,6 +235,8 @@ class ExcitationRun {
   const DriveStateMachine& state_machine_;
   const Eigen::Matrix3f& wheel_from_twist_;
   std::uint32_t tick_period_us_;
+  float pitch_radius_m_;
+  float planned_brake_decel_m_s2_;  // weighted twist norm; 0: not known
   ExcitationShape shape_;
   Eigen::Vector3f pattern_ = Eigen::Vector3f::Zero();
   std::array<Prbs15, 3> prbs_{};

@@ -43,6 +43,33 @@ class MotionCommand {
   void end_excitation() {
     excitation_v_.setZero();
     excited_ = false;
+    braking_ = false;
+  }
+
+  // A run ended beyond its excursion bound (excitation_run.hpp), in open-loop
+  // voltage mode: the controller brakes the wheels to rest from the next
+  // tick on, where 0 V would let a robot roll on for metres. The host's
+  // voltages apply again once the brake ends (brake_tick).
+  void brake() {
+    end_excitation();
+    braking_ = mode_ == protocol::DriveMode::open_loop_voltage;
+    brake_starts_ = braking_;
+    brake_ticks_ = 0;
+  }
+  [[nodiscard]] bool braking() const { return braking_; }
+  // Whether the brake starts in this tick (its controller starts afresh); true once.
+  bool take_brake_start() {
+    const bool starts = brake_starts_;
+    brake_starts_ = false;
+    return starts;
+  }
+  // Once per braking tick: the brake ends at rest once the controller had
+  // settle_ticks to take hold, or after limit_ticks.
+  void brake_tick(bool at_rest, std::uint32_t settle_ticks, std::uint32_t limit_ticks) {
+    ++brake_ticks_;
+    if ((at_rest && brake_ticks_ > settle_ticks) || brake_ticks_ > limit_ticks) {
+      braking_ = false;
+    }
   }
 
   // A motion frame; false when refused (and counted).
@@ -94,7 +121,7 @@ class MotionCommand {
     return ticks_since_command_ > (seen_ ? limits.command_timeout_ticks : limits.first_command_timeout_ticks);
   }
 
-  // The reference of this tick: towards the command, or to zero when stopping
+  // The reference of this tick: towards the command, or to zero when stopping or braking
   // (at the quick-stop rate when `quick`).
   void update_reference(bool power_stage_on, bool stopping, bool quick, const DriveLimits& limits,
                         float wheel_radius_m, float tick_period_s) {
@@ -102,7 +129,7 @@ class MotionCommand {
       reference_.setZero();
       return;
     }
-    Vector3f target = stopping ? Vector3f::Zero() : target_;
+    Vector3f target = stopping || braking_ ? Vector3f::Zero() : target_;
     if (excited_ && !stopping && mode_ == protocol::DriveMode::open_loop_voltage) {
       target = excitation_v_;  // the drive's own excitation, not the host's voltages
     }
@@ -144,6 +171,9 @@ class MotionCommand {
   Vector3f reference_ = Vector3f::Zero();
   Vector3f excitation_v_ = Vector3f::Zero();
   bool excited_ = false;
+  bool braking_ = false;
+  bool brake_starts_ = false;
+  std::uint32_t brake_ticks_ = 0;
   bool have_alive_ = false;
   std::uint8_t last_alive_ = 0;
   bool seen_ = false;

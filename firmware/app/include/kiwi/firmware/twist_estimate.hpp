@@ -18,8 +18,12 @@ class TwistEstimate {
   // `twist_from_wheel`: the geometry's wheel speeds -> body twist.
   explicit TwistEstimate(const Eigen::Matrix3f& twist_from_wheel) : twist_from_wheel_(twist_from_wheel) {}
 
-  // The main loop: the twist of the tick's newest wheel speeds.
-  void update(const Vector3f& wheel_speed_rad_s) { twists_.publish(twist_from_wheel_ * wheel_speed_rad_s); }
+  // The main loop: the twist of the tick's newest wheel speeds, published and returned.
+  const Vector3f& update(const Vector3f& wheel_speed_rad_s) {
+    newest_ = twist_from_wheel_ * wheel_speed_rad_s;
+    twists_.publish(newest_);
+    return newest_;
+  }
 
   // The CAN poll: the newest twist the main loop made (zero before the first).
   [[nodiscard]] const Vector3f& latest() {
@@ -31,8 +35,9 @@ class TwistEstimate {
 
  private:
   Eigen::Matrix3f twist_from_wheel_;
-  SpscSlot<Vector3f> twists_;          // main loop -> CAN poll
-  Vector3f twist_ = Vector3f::Zero();  // the CAN poll's copy
+  Vector3f newest_ = Vector3f::Zero();  // the main loop's
+  SpscSlot<Vector3f> twists_;           // main loop -> CAN poll
+  Vector3f twist_ = Vector3f::Zero();   // the CAN poll's copy
 };
 
 }  // namespace kiwi::firmware
