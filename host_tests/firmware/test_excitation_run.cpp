@@ -355,6 +355,17 @@ TEST(ExcitationRun, ARobotThatWouldWanderTooFarIsStoppedInsideTheBound) {
   CHECK_TRUE(roll_out.final_speed_m_s < 0.01);  // the brake ends below the standstill speed
 }
 
+TEST(ExcitationRun, ARunStartedWhileTheBrakeHoldsIsRefusedAndCounted) {
+  enable();
+  deliver(start(Waveform::motion, 0, 12.0F, 3000, 10));
+  run_excitation(robot, 6000);
+  robot.step();
+  CHECK_TRUE(robot.h.app().motion_braking());
+  deliver(start(Waveform::motion, 0, 6.0F, 1000, 10));
+  LONGS_EQUAL(1, robot.h.app().bad_input().wrong_state);
+  LONGS_EQUAL(static_cast<int>(Result::excursion), static_cast<int>(robot.h.app().excitation_result()));
+}
+
 TEST(ExcitationRun, AfterTheBrakeTheHostsVoltagesApplyAgain) {
   enable();
   deliver(start(Waveform::motion, 0, 12.0F, 3000, 10));
@@ -362,6 +373,7 @@ TEST(ExcitationRun, AfterTheBrakeTheHostsVoltagesApplyAgain) {
   const RollOut roll_out = roll_out_at_0_v(robot, 3000);
   CHECK_TRUE(roll_out.braked_ticks > 50);
   CHECK_FALSE(robot.h.app().motion_braking());
+  LONGS_EQUAL(0, robot.h.app().bad_input().wrong_state);
   robot.h.voltages(Eigen::Vector3f(1.0F, 0.0F, -1.0F));
   robot.step(2);
   DOUBLES_EQUAL(1.0, robot.h.app().tick().report().applied_voltage_v(0), 0.05);

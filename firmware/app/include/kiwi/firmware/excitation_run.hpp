@@ -63,7 +63,8 @@ class ExcitationRun {
         planned_brake_decel_m_s2_(kPlannedBrakeFraction * config.full_current_decel_m_s2) {}
 
   // An excite or abort request (CaptureRequest); false when refused (and
-  // counted). An excitation runs only operation enabled in open-loop voltage.
+  // counted). An excitation runs only operation enabled in open-loop voltage,
+  // and not while an excursion's brake holds.
   bool command(const protocol::CaptureRequest& message, const DriveLimits& limits,
                BadInputCounters& bad_input) {
     if (static_cast<protocol::CaptureOperation>(message.operation) == protocol::CaptureOperation::abort) {
@@ -74,7 +75,8 @@ class ExcitationRun {
     }
     const bool open_loop_enabled = state_machine_.state() == DriveState::operation_enabled &&
                                    motion_.mode() == protocol::DriveMode::open_loop_voltage;
-    if (!open_loop_enabled || running_) {
+    // Nor while an excursion's brake holds the wheels: a run starts at rest.
+    if (!open_loop_enabled || running_ || motion_.braking()) {
       count(bad_input.wrong_state);
       return false;
     }
