@@ -341,6 +341,24 @@ TEST(ExcitationRun, TheCommandTimeoutStillApplies) {
   CHECK(outcome.ticks < 1000);
 }
 
+TEST(ExcitationRun, ACommandTimeoutDuringAFloorRunBrakesTheRobotToRest) {
+  enable();
+  deliver(start(Waveform::motion, 0, 12.0F, 3000, 10));
+  run_excitation(robot, 800);          // under way
+  run_excitation(robot, 6000, false);  // then the host falls silent
+  LONGS_EQUAL(static_cast<int>(Result::fault), static_cast<int>(robot.h.app().excitation_result()));
+  CHECK((robot.h.app().faults() & fault::command_timeout) != 0);
+  const double speed_at_stop_m_s = robot.twist().head<2>().norm();
+  const double distance_at_stop_m = std::hypot(robot.true_pose().x_m, robot.true_pose().y_m);
+  robot.step(1000);
+  const double rolled_m = std::hypot(robot.true_pose().x_m, robot.true_pose().y_m) - distance_at_stop_m;
+  CHECK(speed_at_stop_m_s > 0.2);  // it was under way
+  // Braked from 0.32 m/s it rolled 4 cm; at 0 V (τ 3.8 s) it would roll 1.2 m.
+  CHECK(rolled_m < 0.1);
+  CHECK(robot.twist().head<2>().norm() < 0.011);  // the standstill speed: 0.2 rad/s at a 51 mm wheel
+  CHECK(robot.h.app().state() == kiwi::firmware::DriveState::fault);
+}
+
 TEST(ExcitationRun, ARobotThatWouldWanderTooFarIsStoppedInsideTheBound) {
   enable();
   // Straight along ξ at 12 V for 3 s: out far beyond 0.5 m before coming back.
@@ -352,7 +370,7 @@ TEST(ExcitationRun, ARobotThatWouldWanderTooFarIsStoppedInsideTheBound) {
   // bound holds until it is at rest.
   const RollOut roll_out = roll_out_at_0_v(robot, 3000);
   CHECK_TRUE(roll_out.max_distance_m < 0.5);
-  CHECK_TRUE(roll_out.final_speed_m_s < 0.01);  // the brake ends below the standstill speed
+  CHECK_TRUE(roll_out.final_speed_m_s < 0.011);  // the standstill speed: 0.2 rad/s at a 51 mm wheel
 }
 
 TEST(ExcitationRun, ARunStartedWhileTheBrakeHoldsIsRefusedAndCounted) {

@@ -380,14 +380,16 @@ class DriveTick {
     report_.motor_current_a = sensors.currents_valid ? current_a : estimated_current_a;
     publish_encoder_totals(delta_counts);
 
-    // Only a stop in progress or a brake asks whether the robot is at rest.
+    // Only a stop in progress or a brake asks whether the robot is at rest; a
+    // stop that brakes ends with its brake.
     const bool stopping = stops_.ramping_down();
     const bool wheels_at_rest =
         (stopping || braking) && speed_finite && speed_rad_s.cwiseAbs().maxCoeff() < limits.standstill_speed;
-    stops_.complete(stopping && motion_.reference().isZero(0.0F) && wheels_at_rest, limits.stop_limit_ticks);
     if (braking) {
       motion_.brake_tick(wheels_at_rest, brake_settle_ticks_, limits.stop_limit_ticks);
     }
+    stops_.complete(stopping && motion_.reference().isZero(0.0F) && wheels_at_rest && !motion_.braking(),
+                    limits.stop_limit_ticks);
   }
 
   // The rest of what this tick saw, for the safety checks, in safety_sample_

@@ -3,7 +3,9 @@
 // open-loop voltage mode: the capture starts, and every tick the runner sets the next
 // voltage (excitation.hpp) as the open-loop reference. The run is bounded:
 //   - a current above over_current_a ends it at the tick that reads it,
-//   - any fault or stop (the drive no longer driving) ends it in its tick,
+//   - any fault or stop (the drive no longer driving) ends it in its tick;
+//     a controlled stop (command timeout, emergency or quick stop) of a
+//     motion run brakes the robot to rest through the controller,
 //   - a run of the floor waveforms (motion, pulses, host) ends where the
 //     robot, braked from its twist, would come to rest more than 0.5 m or
 //     1 rad (odometry) from its start, and the controller then brakes it to
@@ -128,6 +130,13 @@ class ExcitationRun {
     }
     if (!signals.driving) {
       end(ExcitationResult::fault);
+      // A controlled stop (command timeout, emergency or quick stop) of a run
+      // that is on the floor by its waveform brakes too; pulses and the
+      // host's waveform may run lifted, and the controller's model is the
+      // robot on the floor.
+      if (shape_.waveform == ExcitationWaveform::motion) {
+        motion_.brake();
+      }
       return;
     }
     if (signals.current_a.cwiseAbs().maxCoeff() > over_current_a_ || !signals.current_a.allFinite()) {

@@ -33,6 +33,8 @@ class MotionCommand {
     reference_.setZero();
     target_.setZero();
     end_excitation();
+    braking_ = false;
+    brake_starts_ = false;
   }
 
   // The open-loop voltage of an excitation the drive runs, from the next tick on.
@@ -43,13 +45,13 @@ class MotionCommand {
   void end_excitation() {
     excitation_v_.setZero();
     excited_ = false;
-    braking_ = false;
   }
 
-  // A run ended beyond its excursion bound (excitation_run.hpp), in open-loop
-  // voltage mode: the controller brakes the wheels to rest from the next
-  // tick on, where 0 V would let a robot roll on for metres. The host's
-  // voltages apply again once the brake ends (brake_tick).
+  // In open-loop voltage mode, a floor run that ended beyond its excursion
+  // bound or in a controlled stop (excitation_run.hpp): the controller brakes
+  // the wheels to rest from this tick on, where 0 V would let a robot roll
+  // on for metres. The host's voltages apply again once the brake ends
+  // (brake_tick); a power stage that goes off ends it too.
   void brake() {
     end_excitation();
     braking_ = mode_ == protocol::DriveMode::open_loop_voltage;
