@@ -353,7 +353,7 @@ TEST(ExcitationRun, ACommandTimeoutDuringAFloorRunBrakesTheRobotToRest) {
   robot.step(1000);
   const double rolled_m = std::hypot(robot.true_pose().x_m, robot.true_pose().y_m) - distance_at_stop_m;
   CHECK(speed_at_stop_m_s > 0.2);  // it was under way
-  // Braked from 0.32 m/s it rolled 4 cm; at 0 V (τ 3.8 s) it would roll 1.2 m.
+  // Braked from 0.32 m/s it rolled 4 cm; at 0 V it rolled 1.13 m in 10 s.
   CHECK(rolled_m < 0.1);
   CHECK(robot.twist().head<2>().norm() < 0.011);  // the standstill speed: 0.2 rad/s at a 51 mm wheel
   CHECK(robot.h.app().state() == kiwi::firmware::DriveState::fault);
