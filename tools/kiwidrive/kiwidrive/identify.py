@@ -41,6 +41,7 @@ PLACEMENT_PROMPTS = {
 }
 MECHANICAL_SAMPLE_S = 1e-3  # blocks, floor and validation: decimated to about 1 ms
 REST_RAD_S = 0.5  # a run starts once every wheel turns slower than this (telemetry)
+BRAKED_RAD_S = 0.2  # the drive's brake ends below its standstill_speed_rad_s (0.2 by default)
 EXIT_WIRING = 5  # commissioning found wiring faults: nothing identified
 
 
@@ -197,11 +198,11 @@ class Procedure:
             self.prompt("    press Enter when it is, Ctrl-C to stop: ")
         self.placement = placement
 
-    def wait_at_rest(self, timeout_s=10.0):
+    def wait_at_rest(self, timeout_s=10.0, rest_rad_s=REST_RAD_S):
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             speeds = self.drive.telemetry.wheel_speeds_rad_s
-            if speeds is not None and max(abs(v) for v in speeds) < REST_RAD_S:
+            if speeds is not None and max(abs(v) for v in speeds) < rest_rad_s:
                 return
             time.sleep(0.05)
         raise IdentifyError(f"the wheels still turn {timeout_s:g} s after the last run (WheelSpeeds telemetry): "
@@ -224,7 +225,8 @@ class Procedure:
                                       run.ticks_per_sample)
             status = self.drive.capture.wait_excitation(run.duration_ms / 1000.0 + self.s.run_wait_s)
             if status["excitation"] == "excursion":
-                self.wait_at_rest()  # the drive brakes the robot to rest: disabled now, it would roll on
+                # The drive brakes the robot to rest: disabled before the brake ends, it would roll on.
+                self.wait_at_rest(rest_rad_s=BRAKED_RAD_S)
         finally:
             self.stop()
         result = status["excitation"]
