@@ -276,7 +276,7 @@ class DriveTick {
     const bool drive_motors = stops_.driving();
     // An excursion's brake runs the controller in open-loop voltage mode too.
     const bool braking = drive_motors && motion_.braking();
-    if (braking && motion_.take_brake_start()) {
+    if (braking && motion_.brake_starts()) {
       controller_.reset();
     }
     const bool closed_loop =

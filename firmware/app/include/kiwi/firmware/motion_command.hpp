@@ -34,7 +34,6 @@ class MotionCommand {
     target_.setZero();
     end_excitation();
     braking_ = false;
-    brake_starts_ = false;
   }
 
   // The open-loop voltage of an excitation the drive runs, from the next tick on.
@@ -55,16 +54,12 @@ class MotionCommand {
   void brake() {
     end_excitation();
     braking_ = mode_ == protocol::DriveMode::open_loop_voltage;
-    brake_starts_ = braking_;
     brake_ticks_ = 0;
   }
   [[nodiscard]] bool braking() const { return braking_; }
-  // Whether the brake starts in this tick (its controller starts afresh); true once.
-  bool take_brake_start() {
-    const bool starts = brake_starts_;
-    brake_starts_ = false;
-    return starts;
-  }
+  // Whether the brake starts in this tick (its controller starts afresh):
+  // no braking tick has been counted yet.
+  [[nodiscard]] bool brake_starts() const { return braking_ && brake_ticks_ == 0; }
   // Once per braking tick: the brake ends at rest once the controller had
   // settle_ticks to take hold, or after limit_ticks.
   void brake_tick(bool at_rest, std::uint32_t settle_ticks, std::uint32_t limit_ticks) {
@@ -174,7 +169,6 @@ class MotionCommand {
   Vector3f excitation_v_ = Vector3f::Zero();
   bool excited_ = false;
   bool braking_ = false;
-  bool brake_starts_ = false;
   std::uint32_t brake_ticks_ = 0;
   bool have_alive_ = false;
   std::uint8_t last_alive_ = 0;
