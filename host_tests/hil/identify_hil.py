@@ -30,7 +30,6 @@ usage: identify_hil.py BUILD_DIR SOURCE_DIR
 import csv
 import math
 import sys
-import time
 import unittest
 
 from hil_env import IFACE, PARAMS
@@ -93,14 +92,8 @@ class IdentifyOverCan(unittest.TestCase):
         drive.capture.excite("motion", 0, 12.0, 3000, 10)
         status = drive.capture.wait_excitation(3.0 + RUN_WAIT_S)
         self.assertEqual("excursion", status["excitation"])
-        deadline = time.monotonic() + RUN_WAIT_S
-        while time.monotonic() < deadline:
-            speeds = drive.telemetry.wheel_speeds_rad_s
-            if speeds is not None and max(abs(v) for v in speeds) < REST_RAD_S:
-                break
-            time.sleep(0.05)
-        else:
-            self.fail(f"the wheels still turn {RUN_WAIT_S} s after the run: {drive.telemetry.wheel_speeds_rad_s}")
+        self.assertTrue(drive.wait_at_rest(REST_RAD_S, RUN_WAIT_S),
+                        f"the wheels still turn {RUN_WAIT_S} s after the run: {drive.telemetry.wheel_speeds_rad_s}")
         drive.disable()
         robot.hil.stop("plant")  # its motion file complete
         with open(motion_csv, encoding="utf-8") as stream:

@@ -463,6 +463,16 @@ class Drive:
         with self._condition:
             return self._condition.wait_for(reached, timeout_s)
 
+    def wait_at_rest(self, rest_rad_s, timeout_s):
+        """Waits until the WheelSpeeds telemetry shows every wheel slower than rest_rad_s; True when seen."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            speeds = self.telemetry.wheel_speeds_rad_s
+            if speeds is not None and max(abs(v) for v in speeds) < rest_rad_s:
+                return True
+            time.sleep(0.05)
+        return False
+
     # --- state machine
     def _command(self, command, wanted, mode="twist"):
         before = self.state

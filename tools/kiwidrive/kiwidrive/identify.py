@@ -28,7 +28,6 @@ import os
 import shlex
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, field
 
 from .capture import CaptureError
@@ -199,12 +198,8 @@ class Procedure:
         self.placement = placement
 
     def wait_at_rest(self, timeout_s=10.0, rest_rad_s=REST_RAD_S):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            speeds = self.drive.telemetry.wheel_speeds_rad_s
-            if speeds is not None and max(abs(v) for v in speeds) < rest_rad_s:
-                return
-            time.sleep(0.05)
+        if self.drive.wait_at_rest(rest_rad_s, timeout_s):
+            return
         raise IdentifyError(f"the wheels still turn {timeout_s:g} s after the last run (WheelSpeeds telemetry): "
                             "hold the robot still, or check that the WheelSpeeds frame is on (wheel_speeds_period_ms)")
 
